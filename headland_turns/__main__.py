@@ -1,0 +1,7 @@
+"""``python -m headland_turns``: the command-line planner (see ``cli``)."""
+
+import sys
+
+from headland_turns.cli import main
+
+sys.exit(main())

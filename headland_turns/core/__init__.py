@@ -1,0 +1,25 @@
+"""
+The ROS-free core of headland_turns: numpy and scipy only.
+
+Boryga, Kolodziej, Golacki, "Modification of Typical Headland Manoeuvres Using
+Transition Curves", Appl. Sci. 2025, 15, 8817.  One module per concept:
+
+- ``curves``      straights, arcs and trigonometric transition curves (eqs. 3-8)
+- ``turn``        a turn as a chain of segments with characteristic points
+- ``manoeuvres``  the modified and classical U- and Omega-turns (Tables 1, 2)
+- ``width``       the working-width solves: L3, theta and Algorithm 1
+- ``kinematics``  velocity, acceleration and jerk at constant speed (sec. 2.3)
+- ``steering``    wheel angles and rates of models I and II (eqs. 15-18)
+- ``frames``      pass-end poses and placing a turn in the world
+- ``plan``        requests in, turns out
+- ``analysis``    sampled profiles and peaks
+
+Nothing here imports rclpy or any message package (test_core_is_ros_free).
+"""
+
+from headland_turns.core.plan import SIDES, TURN_KINDS, TurnRequest, plan_turn
+from headland_turns.core.steering import Vehicle, WHEELS
+from headland_turns.core.turn import Turn, TurnSamples
+
+__all__ = ['SIDES', 'TURN_KINDS', 'Turn', 'TurnRequest', 'TurnSamples', 'Vehicle', 'WHEELS',
+           'plan_turn']

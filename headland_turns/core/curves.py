@@ -1,0 +1,172 @@
+"""
+Path segments of a headland turn: straights, circular arcs and transition curves.
+
+Implements eqs. (3)-(8) of Boryga et al. (2025): the trigonometric transition
+curve, whose curvature runs from k1 to k2 over an arc length L as
+
+    kappa(s) = (k1 + k2)/2 - (k2 - k1)/2 * cos(pi s / L)
+
+so that both curvature and its rate dkappa/dl = (k2 - k1) pi/(2L) sin(pi s/L)
+are continuous where it meets a straight or an arc.  A straight (k1 = k2 = 0)
+and a circular arc (k1 = k2 = k) are the degenerate cases and use closed forms.
+
+Curvature and heading are closed form.  Positions (eqs. 7-8) have no elementary
+closed form for a transition, so they come from composite Gauss-Legendre
+quadrature of exp(i theta(s)), which converges to machine precision because the
+integrand is entire and its phase changes by at most ~1 rad per panel.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.special import roots_legendre
+
+from headland_turns.core.validation import require_finite, require_positive
+
+#: Gauss-Legendre order per panel; with <= MAX_PANEL_PHASE rad of heading
+#: change per panel the quadrature error is far below 1e-15 m per metre.
+GAUSS_ORDER = 20
+MAX_PANEL_PHASE = 1.0
+GAUSS_NODES, GAUSS_WEIGHTS = roots_legendre(GAUSS_ORDER)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """
+    One piece of a turn: its arc length and its end curvatures.
+
+    ``k1`` is the curvature where the segment starts and ``k2`` where it ends,
+    in 1/m, positive turning left (REP-103).  ``k1 == k2`` is a straight (0) or
+    a circular arc; otherwise it is a trigonometric transition curve.
+    """
+
+    length: float
+    k1: float = 0.0
+    k2: float = 0.0
+
+    def __post_init__(self):
+        require_finite('segment length', self.length)
+        if self.length < 0.0:
+            raise ValueError(f'segment length must be >= 0 m, got {self.length!r}')
+        require_finite('segment start curvature k1', self.k1)
+        require_finite('segment end curvature k2', self.k2)
+
+    @property
+    def is_transition(self) -> bool:
+        """Tell whether this is a trigonometric transition curve (curvature varies)."""
+        return self.k1 != self.k2
+
+    @property
+    def heading_change(self) -> float:
+        """Heading turned over the whole segment, rad (= (k1 + k2) L / 2)."""
+        return 0.5 * (self.k1 + self.k2) * self.length
+
+    def mirrored(self) -> 'Segment':
+        """Return the same segment turning the other way (curvature negated)."""
+        return Segment(self.length, -self.k1, -self.k2)
+
+    def reversed(self) -> 'Segment':
+        """
+        Return the segment driven from its end to its start, as in the mirrored half.
+
+        Reflecting a path across a line and driving it backwards leaves each
+        curvature sign unchanged but swaps the segment's start and end.
+        """
+        return Segment(self.length, self.k2, self.k1)
+
+    def kappa(self, s):
+        """Curvature at arc length ``s`` from the segment start, 1/m (eq. 3)."""
+        s = np.asarray(s, dtype=float)
+        if not self.is_transition:
+            return np.full_like(s, self.k1)
+        mean, half = 0.5 * (self.k1 + self.k2), 0.5 * (self.k2 - self.k1)
+        return mean - half * np.cos(np.pi * s / self.length)
+
+    def dkappa_dl(self, s):
+        """Curvature rate along the path, 1/m^2 (derivative of eq. 3)."""
+        s = np.asarray(s, dtype=float)
+        if not self.is_transition:
+            return np.zeros_like(s)
+        amp = (self.k2 - self.k1) * np.pi / (2.0 * self.length)
+        return amp * np.sin(np.pi * s / self.length)
+
+    def d2kappa_dl2(self, s):
+        """Second derivative of curvature along the path, 1/m^3."""
+        s = np.asarray(s, dtype=float)
+        if not self.is_transition:
+            return np.zeros_like(s)
+        amp = (self.k2 - self.k1) * np.pi ** 2 / (2.0 * self.length ** 2)
+        return amp * np.cos(np.pi * s / self.length)
+
+    def heading(self, s):
+        """Heading turned from the segment start after arc length ``s``, rad (eq. 4)."""
+        s = np.asarray(s, dtype=float)
+        mean = 0.5 * (self.k1 + self.k2)
+        if not self.is_transition:
+            return mean * s
+        half = 0.5 * (self.k2 - self.k1)
+        return mean * s - half * self.length / np.pi * np.sin(np.pi * s / self.length)
+
+    def displacement(self, s, theta0=0.0):
+        """
+        Position after arc length ``s`` relative to the start, eqs. (7)-(8).
+
+        ``theta0`` is the heading at the segment start.  Returns ``(dx, dy)``
+        arrays in metres.
+        """
+        s = np.asarray(s, dtype=float)
+        if not self.is_transition:
+            return _arc_displacement(s, self.k1, theta0)
+        z = np.exp(1j * theta0) * self._unit_integral(s)
+        return z.real, z.imag
+
+    def _unit_integral(self, s):
+        """Integral of exp(i heading(u)) for u in [0, s], by Gauss-Legendre."""
+        max_phase = max(abs(self.k1), abs(self.k2)) * self.length
+        panels = max(1, math.ceil(max_phase / MAX_PANEL_PHASE))
+        # u[..., p, j]: node j of panel p on [0, s], panels of width s/panels.
+        offsets = np.arange(panels)[:, None] + 0.5 * (GAUSS_NODES + 1.0)[None, :]
+        u = s[..., None, None] * (offsets / panels)
+        values = np.exp(1j * self.heading(u)) @ GAUSS_WEIGHTS
+        return values.sum(axis=-1) * (0.5 * s / panels)
+
+
+def _arc_displacement(s, k, theta0):
+    """Closed-form chord of a circular arc or straight, exact as k -> 0."""
+    half_turn = 0.5 * k * s
+    # 2 sin(k s / 2) / k, written with sinc so that k = 0 needs no branch.
+    chord = s * np.sinc(half_turn / np.pi)
+    mid = theta0 + half_turn
+    return chord * np.cos(mid), chord * np.sin(mid)
+
+
+def straight(length: float) -> Segment:
+    """Make a straight of the given length, m."""
+    return Segment(length, 0.0, 0.0)
+
+
+def arc(length: float, kappa: float) -> Segment:
+    """Make a circular arc of constant curvature ``kappa`` (1/m) and given length."""
+    return Segment(length, kappa, kappa)
+
+
+def transition(length: float, k1: float, k2: float) -> Segment:
+    """Make a trigonometric transition curve from curvature ``k1`` to ``k2``."""
+    require_positive('transition length', length)
+    if k1 == k2:
+        raise ValueError(f'a transition needs k1 != k2, got both {k1!r}')
+    return Segment(length, k1, k2)
+
+
+def transition_for_heading(dtheta: float, kappa: float, rising: bool) -> Segment:
+    """
+    Transition between 0 and ``kappa`` that turns the heading by ``dtheta``.
+
+    A transition 0 -> k or k -> 0 turns by k L / 2, so L = 2 dtheta / k (eq. 9,
+    L = 2 theta Rmin with k = 1/Rmin).  ``rising`` picks 0 -> kappa, otherwise
+    kappa -> 0.  ``dtheta`` and ``kappa`` share their sign.
+    """
+    require_positive('transition curvature magnitude', abs(kappa))
+    length = 2.0 * dtheta / kappa
+    return transition(length, 0.0, kappa) if rising else transition(length, kappa, 0.0)

@@ -1,0 +1,70 @@
+"""
+Placing a turn in the world: pass-end poses and the rigid transform.
+
+A turn is planned in its own frame (P0 at the origin, heading 0); the pass-end
+pose (x, y, yaw) in a fixed frame such as ``map`` or ``odom`` (REP-105) maps it
+there by a rotation about z and a translation.  Orientation inputs arrive as
+quaternions; scipy's ``Rotation`` does the conversion, and a pose that is not
+level (roll or pitch beyond a tolerance) is refused, because the planar turn
+would then be wrong on the ground.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from headland_turns.core.validation import require_finite, require_non_negative
+
+#: Default largest roll or pitch of a pass-end pose that still counts as level.
+LEVEL_TOLERANCE = math.radians(10.0)
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """A planar pose: position (m) and yaw (rad, counter-clockwise from +x)."""
+
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+    def __post_init__(self):
+        for name in ('x', 'y', 'yaw'):
+            object.__setattr__(self, name, require_finite(f'pose {name}', getattr(self, name)))
+
+    def apply(self, x, y, heading):
+        """Map turn-frame points and headings into this pose's frame."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        return (self.x + c * x - s * y, self.y + s * x + c * y,
+                np.asarray(heading, dtype=float) + self.yaw)
+
+
+def yaw_from_quaternion(qx, qy, qz, qw, level_tolerance: float = LEVEL_TOLERANCE) -> float:
+    """
+    Yaw (rad) of a quaternion, refusing bad or tilted orientations.
+
+    A zero or non-finite quaternion raises ValueError; a non-unit one is
+    normalised.  If the pose's roll or pitch exceeds ``level_tolerance`` (rad)
+    the turn could not be driven as planned on level ground, so that raises too.
+    """
+    q = np.array([require_finite(f'quaternion {n}', v)
+                  for n, v in zip('xyzw', (qx, qy, qz, qw))])
+    require_non_negative('level tolerance', level_tolerance)
+    norm = float(np.linalg.norm(q))
+    if norm < 1e-9:
+        raise ValueError(f'orientation quaternion has norm {norm:.3g}; it must be non-zero '
+                         '(a unit quaternion, or one that can be normalised)')
+    rot = Rotation.from_quat(q / norm)
+    # Tilt of the body z axis from world z: roll and pitch combined, with no
+    # gimbal ambiguity.
+    body_z = rot.apply([0.0, 0.0, 1.0])
+    tilt = math.acos(max(-1.0, min(1.0, float(body_z[2]))))
+    if tilt > level_tolerance:
+        raise ValueError(f'pass-end pose is tilted {math.degrees(tilt):.2f} deg from level; '
+                         f'at most {math.degrees(level_tolerance):.2f} deg of roll/pitch '
+                         'is allowed')
+    body_x = rot.apply([1.0, 0.0, 0.0])
+    return math.atan2(float(body_x[1]), float(body_x[0]))

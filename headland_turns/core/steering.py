@@ -1,0 +1,135 @@
+"""
+Wheel steering angles of the two machines of the paper (eqs. 15-18, Figure 5).
+
+Model I steers the front axle only; model II steers every wheel, the rear
+wheels counter-steering.  With R = 1/kappa the signed turning radius of the
+reference point OT, written in kappa so that it is exact on straights:
+
+    delta_FL =  atan(LTF kappa / (1 - kappa BTF/2))
+    delta_FR =  atan(LTF kappa / (1 + kappa BTF/2))
+    delta_RL = -atan(LTR kappa / (1 - kappa BTR/2))     (model II only)
+    delta_RR = -atan(LTR kappa / (1 + kappa BTR/2))     (model II only)
+
+A positive angle steers the wheel to the left (REP-103).  The rates follow by
+the chain rule, d delta/dt = d delta/d kappa * v dkappa/dl, with
+d/dkappa atan(a k / (1 - b k)) = a / ((1 - b k)^2 + a^2 k^2).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from headland_turns.core.validation import require_choice, require_positive
+
+#: Wheel order used in every array and message: front-left, front-right,
+#: rear-left, rear-right.
+WHEELS = ('fl', 'fr', 'rl', 'rr')
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """
+    The machine's steering geometry (Figure 5), metres.
+
+    ``ltf`` and ``ltr`` are the longitudinal distances from the reference point
+    OT's normal through the instantaneous centre O to the front and rear axle;
+    ``btf`` and ``btr`` are the front and rear track widths.  ``model`` is
+    ``'I'`` (front-axle steering) or ``'II'`` (all-wheel steering).
+    """
+
+    model: str = 'II'
+    ltf: float = 0.65
+    ltr: float = 0.8
+    btf: float = 1.65
+    btr: float = 0.8
+
+    def __post_init__(self):
+        require_choice('steering model', self.model, ('I', 'II'))
+        for name in ('ltf', 'ltr', 'btf', 'btr'):
+            object.__setattr__(self, name, require_positive(name.upper(), getattr(self, name)))
+
+    @property
+    def steered_wheels(self) -> tuple:
+        """Name the wheels this model steers."""
+        return WHEELS if self.model == 'II' else WHEELS[:2]
+
+    def max_curvature(self) -> float:
+        """
+        Curvature at which an inner wheel would sit on the centre O (1/m).
+
+        The equations hold only while the reference point's turning radius
+        exceeds half of the widest steered track.
+        """
+        track = max(self.btf, self.btr) if self.model == 'II' else self.btf
+        return 2.0 / track
+
+    def check_curvature(self, kappa_max: float):
+        """Raise ValueError if |kappa| up to ``kappa_max`` is beyond the geometry."""
+        limit = self.max_curvature()
+        if kappa_max >= limit:
+            raise ValueError(
+                f'turning radius {1 / kappa_max:.6g} m is too tight for the steering '
+                f'geometry: it must exceed half the steered track, {1 / limit:.6g} m')
+
+
+def _angle(a, b, kappa):
+    # atan2 keeps the angle continuous should 1 - b kappa approach 0.
+    return np.arctan2(a * kappa, 1.0 - b * kappa)
+
+
+def _dangle_dkappa(a, b, kappa):
+    return a / ((1.0 - b * kappa) ** 2 + (a * kappa) ** 2)
+
+
+def _wheel_terms(vehicle: Vehicle):
+    """(sign, lever a, half-track b) per wheel in WHEELS order; None if unsteered."""
+    rear = vehicle.model == 'II'
+    return (
+        (1.0, vehicle.ltf, 0.5 * vehicle.btf),
+        (1.0, vehicle.ltf, -0.5 * vehicle.btf),
+        (-1.0, vehicle.ltr, 0.5 * vehicle.btr) if rear else None,
+        (-1.0, vehicle.ltr, -0.5 * vehicle.btr) if rear else None,
+    )
+
+
+def wheel_angles(vehicle: Vehicle, kappa) -> np.ndarray:
+    """Steering angle of each wheel, rad, shape (N, 4) in WHEELS order."""
+    kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
+    out = np.zeros(kappa.shape + (4,))
+    for i, terms in enumerate(_wheel_terms(vehicle)):
+        if terms is not None:
+            sign, a, b = terms
+            out[..., i] = sign * _angle(a, b, kappa)
+    return out
+
+
+def wheel_rates(vehicle: Vehicle, kappa, dkappa_dt) -> np.ndarray:
+    """Steering rate of each wheel, rad/s, shape (N, 4) in WHEELS order."""
+    kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
+    dkappa_dt = np.atleast_1d(np.asarray(dkappa_dt, dtype=float))
+    out = np.zeros(kappa.shape + (4,))
+    for i, terms in enumerate(_wheel_terms(vehicle)):
+        if terms is not None:
+            sign, a, b = terms
+            out[..., i] = sign * _dangle_dkappa(a, b, kappa) * dkappa_dt
+    return out
+
+
+def max_rate_per_curvature_rate(vehicle: Vehicle, kappa_max: float) -> float:
+    """
+    Largest |d delta / d kappa| over |kappa| <= kappa_max and steered wheels, m.
+
+    Multiplied by |dkappa/dt| it bounds every wheel's steering rate, which is
+    how a steering-rate limit becomes a curvature-rate limit.  For one wheel the
+    slope a / ((1 - b k)^2 + a^2 k^2) peaks at k* = b / (a^2 + b^2), where it is
+    (a^2 + b^2) / a; outside [-kappa_max, kappa_max] the peak is at an end.
+    """
+    best = 0.0
+    for terms in _wheel_terms(vehicle):
+        if terms is None:
+            continue
+        _, a, b = terms
+        k_star = b / (a * a + b * b)
+        candidates = [-kappa_max, kappa_max] + ([k_star] if abs(k_star) <= kappa_max else [])
+        best = max(best, max(float(_dangle_dkappa(a, b, k)) for k in candidates))
+    return best

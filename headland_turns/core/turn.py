@@ -1,0 +1,212 @@
+"""
+A headland turn: a chain of segments with named characteristic points.
+
+The turn lives in the *turn frame* (see EQUATIONS.md): the pass end P0 at the
+origin, heading 0 along +x, y to the left.  Headings are continuous and never
+wrapped inside a turn.  A turn is evaluated at arc length s or at time t = s/v
+(constant speed, section 2.3 of the paper), and placed in a fixed world frame
+by a rigid transform from the pass-end pose (see ``frames``).
+"""
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from headland_turns.core.validation import require_positive
+
+#: Joints closer than this (m) are the same point; protects searchsorted
+#: from float noise in accumulated segment lengths.
+_JOINT_EPS = 1e-12
+
+
+@dataclass(frozen=True)
+class TurnSamples:
+    """The turn evaluated at a set of arc lengths (all arrays, SI units)."""
+
+    s: np.ndarray
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    kappa: np.ndarray
+    dkappa_ds: np.ndarray
+    d2kappa_ds2: np.ndarray
+
+
+@dataclass(frozen=True)
+class Turn:
+    """
+    A planned headland turn in the turn frame.
+
+    ``segments`` are driven in order at constant ``speed`` (m/s).  ``points``
+    maps each characteristic point's name (P0, P1, ..., H, ..., E) to its arc
+    length.  ``kind`` names the manoeuvre and ``params`` keeps what was solved
+    for it (L3 of a U-turn, theta of an Omega-turn), for reports.
+    """
+
+    kind: str
+    segments: tuple
+    points: dict
+    speed: float
+    params: dict = field(default_factory=dict)
+    _s0: np.ndarray = field(init=False, repr=False, compare=False)
+    _theta0: np.ndarray = field(init=False, repr=False, compare=False)
+    _xy0: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        require_positive('turn speed', self.speed)
+        segments = tuple(seg for seg in self.segments if seg.length > 0.0)
+        if not segments:
+            raise ValueError('a turn needs at least one segment of positive length')
+        object.__setattr__(self, 'segments', segments)
+        lengths = np.array([seg.length for seg in segments])
+        s0 = np.concatenate(([0.0], np.cumsum(lengths)))
+        theta0 = np.zeros(len(segments) + 1)
+        xy0 = np.zeros((len(segments) + 1, 2))
+        for i, seg in enumerate(segments):
+            theta0[i + 1] = theta0[i] + seg.heading_change
+            dx, dy = seg.displacement(np.array(seg.length), theta0[i])
+            xy0[i + 1] = xy0[i] + (float(dx), float(dy))
+        object.__setattr__(self, '_s0', s0)
+        object.__setattr__(self, '_theta0', theta0)
+        object.__setattr__(self, '_xy0', xy0)
+
+    @property
+    def length(self) -> float:
+        """Total arc length, m."""
+        return float(self._s0[-1])
+
+    @property
+    def duration(self) -> float:
+        """Time to drive the turn at its speed, s."""
+        return self.length / self.speed
+
+    @property
+    def segment_starts(self) -> np.ndarray:
+        """Arc length where each segment starts, then the total length."""
+        return self._s0.copy()
+
+    @property
+    def joints(self) -> np.ndarray:
+        """Arc lengths where one segment meets the next (interior joints only)."""
+        return self._s0[1:-1].copy()
+
+    @property
+    def end_pose(self) -> tuple:
+        """(x, y, heading) at the end of the turn, in the turn frame."""
+        x, y = self._xy0[-1]
+        return float(x), float(y), float(self._theta0[-1])
+
+    def point(self, name: str) -> tuple:
+        """(x, y, heading) of a named characteristic point."""
+        if name not in self.points:
+            raise ValueError(f'unknown point {name!r}; this turn has {sorted(self.points)}')
+        smp = self.at_s(np.array([self.points[name]]))
+        return float(smp.x[0]), float(smp.y[0]), float(smp.heading[0])
+
+    def at_s(self, s) -> TurnSamples:
+        """Evaluate the turn at arc lengths ``s`` (clipped to [0, length])."""
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
+        index = np.searchsorted(self._s0, s + _JOINT_EPS, side='right') - 1
+        index = np.clip(index, 0, len(self.segments) - 1)
+        out = {name: np.empty_like(s) for name in
+               ('x', 'y', 'heading', 'kappa', 'dkappa_ds', 'd2kappa_ds2')}
+        for i in np.unique(index):
+            mask = index == i
+            self._eval_segment(i, s[mask] - self._s0[i], mask, out)
+        return TurnSamples(s=s, t=s / self.speed, **out)
+
+    def at_t(self, t) -> TurnSamples:
+        """Evaluate the turn at times ``t`` since its start, s."""
+        return self.at_s(np.asarray(t, dtype=float) * self.speed)
+
+    def sample(self, dt: float) -> TurnSamples:
+        """Evaluate every ``dt`` seconds from start to end, the end included."""
+        require_positive('sample period dt', dt)
+        t = np.arange(0.0, self.duration, dt)
+        if t.size == 0 or self.duration - t[-1] > 1e-9 * dt:
+            t = np.append(t, self.duration)
+        return self.at_t(t)
+
+    def sample_spacing(self, spacing: float) -> TurnSamples:
+        """Evaluate at (at most) ``spacing`` metres apart, both ends included."""
+        require_positive('path spacing', spacing)
+        n = max(2, math.ceil(self.length / spacing) + 1)
+        return self.at_s(np.linspace(0.0, self.length, n))
+
+    def _eval_segment(self, i, local, mask, out):
+        seg = self.segments[i]
+        theta0 = self._theta0[i]
+        dx, dy = seg.displacement(local, theta0)
+        out['x'][mask] = self._xy0[i, 0] + dx
+        out['y'][mask] = self._xy0[i, 1] + dy
+        out['heading'][mask] = theta0 + seg.heading(local)
+        out['kappa'][mask] = seg.kappa(local)
+        out['dkappa_ds'][mask] = seg.dkappa_dl(local)
+        out['d2kappa_ds2'][mask] = seg.d2kappa_dl2(local)
+
+    def mirrored(self) -> 'Turn':
+        """Mirror the turn across the pass line: y -> -y, a left turn becomes right."""
+        return Turn(self.kind, tuple(seg.mirrored() for seg in self.segments),
+                    dict(self.points), self.speed, dict(self.params))
+
+    def x_range(self) -> tuple:
+        """
+        (min x, max x) over the whole turn, exact to the root finder's precision.
+
+        Heading is monotonic inside each segment, so x is extreme only at joints
+        or where the heading crosses pi/2 + n pi (cos(heading) = 0).
+        """
+        candidates = list(self._s0)
+        for i, seg in enumerate(self.segments):
+            candidates.extend(self._heading_crossings(i, seg))
+        x = self.at_s(np.array(candidates)).x
+        return float(x.min()), float(x.max())
+
+    @property
+    def headland_depth(self) -> float:
+        """Largest forward excursion past the pass-end line (max x), m."""
+        return max(0.0, self.x_range()[1])
+
+    def _heading_crossings(self, i, seg):
+        """Arc lengths inside segment i where cos(heading) = 0."""
+        if seg.k1 == 0.0 and seg.k2 == 0.0:
+            return []  # a straight's x is extreme at its ends
+        a, b = self._theta0[i], self._theta0[i + 1]
+        lo, hi = min(a, b), max(a, b)
+        n_first = math.ceil((lo - math.pi / 2) / math.pi)
+        found = []
+        for n in range(n_first, math.floor((hi - math.pi / 2) / math.pi) + 1):
+            target = math.pi / 2 + n * math.pi - a
+            f = lambda u: float(seg.heading(u)) - target  # noqa: E731
+            if f(0.0) * f(seg.length) < 0.0:
+                found.append(self._s0[i] + brentq(f, 0.0, seg.length, xtol=1e-14))
+        return found
+
+
+def mirror_half(half: tuple) -> tuple:
+    """
+    Build the whole symmetric turn from its first half (P0 to H).
+
+    The second half is the first reflected across the line through H normal to
+    the heading there and driven onwards: the segments in reverse order, each
+    with its start and end curvatures swapped (EQUATIONS.md, figures 3 and 4).
+    """
+    return tuple(half) + tuple(seg.reversed() for seg in reversed(half))
+
+
+def mirror_points(names_s: list, half_length: float) -> dict:
+    """
+    Characteristic points of a whole symmetric turn from those of its half.
+
+    ``names_s`` lists (name, s) from P0 to H; the mirrored ones get a prime and
+    P0's mirror is the end point E.
+    """
+    points = dict(names_s)
+    for name, s in names_s:
+        if s < half_length:
+            mirror = 'E' if name == 'P0' else name + "'"
+            points[mirror] = 2.0 * half_length - s
+    return points

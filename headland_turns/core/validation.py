@@ -1,0 +1,44 @@
+"""
+Checks for numbers that cross the core's boundary.
+
+Every public constructor and planner in the core validates its inputs with
+these helpers, so that a bad value is refused with a message saying what was
+wrong and what is allowed, instead of propagating NaN into a turn.
+"""
+
+import math
+import numbers
+
+
+def require_finite(name: str, value) -> float:
+    """Return ``value`` as a float, or raise ValueError if it is not a finite real."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f'{name} must be a finite real number, got {value!r}')
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f'{name} must be finite, got {value!r}')
+    return value
+
+
+def require_positive(name: str, value) -> float:
+    """Return ``value`` as a float, or raise ValueError unless it is finite and > 0."""
+    value = require_finite(name, value)
+    if value <= 0.0:
+        raise ValueError(f'{name} must be > 0, got {value!r}')
+    return value
+
+
+def require_non_negative(name: str, value) -> float:
+    """Return ``value`` as a float, or raise ValueError unless it is finite and >= 0."""
+    value = require_finite(name, value)
+    if value < 0.0:
+        raise ValueError(f'{name} must be >= 0, got {value!r}')
+    return value
+
+
+def require_choice(name: str, value, choices):
+    """Return ``value`` if it is one of ``choices``, else raise ValueError naming them."""
+    if value not in choices:
+        allowed = ', '.join(repr(c) for c in choices)
+        raise ValueError(f'{name} must be one of {allowed}, got {value!r}')
+    return value

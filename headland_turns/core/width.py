@@ -1,0 +1,163 @@
+"""
+Working-width solves: the free parameter of each turn for a set width Wset.
+
+- Modified U-turn (section 3): L3 = Wset/2 - y_P2, closed form (eq. 19).
+  y_P2 = 1.83597... Rmin, so the turn exists for Wset >= 3.67195 Rmin.
+- Modified Omega-turn: W(theta) = 2 (Rmin - y_P3) (eq. 20) falls strictly from
+  2 Rmin at theta -> 0 to 0 at theta = 18.9678 deg, so theta for a given Wset
+  is found by a bracketing root finder (Brent) to machine precision.
+- ``algorithm1`` is the paper's Algorithm 1 exactly as printed: a linear search
+  in steps of dtheta, with the y-integrals taken over time at speed v.  It is
+  kept to reproduce the paper's numbers and as the baseline of ``bench/``.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.integrate import quad
+from scipy.optimize import brentq
+
+from headland_turns.core.curves import GAUSS_NODES, GAUSS_WEIGHTS
+from headland_turns.core.manoeuvres import u_turn_half
+from headland_turns.core.validation import require_finite, require_positive
+
+
+_UNIT_NODES = 0.5 * (GAUSS_NODES + 1.0)
+_UNIT_WEIGHTS = 0.5 * GAUSS_WEIGHTS
+_G = _UNIT_NODES - np.sin(np.pi * _UNIT_NODES) / np.pi
+_H = _UNIT_NODES + np.sin(np.pi * _UNIT_NODES) / np.pi
+
+#: Upper end of theta's bracket: just past OMEGA_THETA_MAX, where W < 0.
+OMEGA_THETA_BRACKET = math.radians(19.0)
+
+
+def _half_end_y(segments) -> float:
+    """Return the y reached by a chain of segments from the origin at heading 0."""
+    theta, y = 0.0, 0.0
+    for seg in segments:
+        y += float(seg.displacement(np.array(seg.length), theta)[1])
+        theta += seg.heading_change
+    return y
+
+
+def u_turn_y_p2(rmin: float) -> float:
+    """Return y_P2, the y where the U-turn's transition pair ends, m."""
+    return _half_end_y(u_turn_half(rmin, 0.0)[:2])
+
+
+def u_turn_min_width(rmin: float) -> float:
+    """Smallest working width of the modified U-turn (L3 = 0), m."""
+    return 2.0 * u_turn_y_p2(rmin)
+
+
+def u_turn_l3(width: float, rmin: float) -> float:
+    """Straight length L3 = Wset/2 - y_P2 that gives working width ``width``."""
+    require_positive('working width', width)
+    l3 = 0.5 * width - u_turn_y_p2(rmin)
+    if l3 < 0.0:
+        raise ValueError(
+            f'the modified U-turn reaches working widths >= {u_turn_min_width(rmin):.6g} m '
+            f'(3.67195 Rmin) at Rmin = {rmin:.6g} m, got {width:.6g} m; '
+            f'use the Omega-turn below 2 Rmin = {2 * rmin:.6g} m or the auto planner')
+    return l3
+
+
+def omega_width(theta: float, rmin: float) -> float:
+    """
+    Working width W = 2 (Rmin - y_P3) of the Omega-turn with swing-out ``theta``.
+
+    The three transitions of Algorithm 1 in the unit variable u = l/L_i, where
+    their headings are theta g(u), theta (1 + h(u)) and 2 theta (1 - g(u)) with
+    g = u - sin(pi u)/pi, h = u + sin(pi u)/pi, and L1 = L2 = L3/2 = 2 theta Rmin:
+
+        y_P3 = 2 theta Rmin * int_0^1 [sin(theta g) + sin(theta (1 + h))
+                                       + 2 sin(2 theta (1 - g))] du
+
+    Gauss-Legendre on fixed nodes makes this cheap enough for a root finder;
+    test_width checks it against the segment chain and a 30-digit integral.
+    """
+    require_finite('swing-out angle theta', theta)
+    require_positive('Rmin', rmin)
+    integrand = (np.sin(theta * _G) + np.sin(theta * (1.0 + _H))
+                 + 2.0 * np.sin(2.0 * theta * (1.0 - _G)))
+    y_p3 = 2.0 * theta * rmin * float(integrand @ _UNIT_WEIGHTS)
+    return 2.0 * (rmin - y_p3)
+
+
+def omega_theta(width: float, rmin: float) -> float:
+    """Swing-out angle theta (rad) that gives working width ``width``, to ~1e-15 rad."""
+    require_positive('working width', width)
+    require_positive('Rmin', rmin)
+    if width >= 2.0 * rmin:
+        raise ValueError(
+            f'the modified Omega-turn reaches working widths 0 < W < 2 Rmin = '
+            f'{2 * rmin:.6g} m at Rmin = {rmin:.6g} m, got {width:.6g} m; '
+            f'use the U-turn from {3.67195 * rmin:.6g} m or the auto planner')
+    return brentq(lambda th: omega_width(th, rmin) - width, 0.0, OMEGA_THETA_BRACKET,
+                  xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+
+
+@dataclass(frozen=True)
+class Algorithm1Result:
+    """What the paper's Algorithm 1 returns: theta, its width and the loop count."""
+
+    theta: float
+    width: float
+    iterations: int
+
+    @property
+    def theta_deg(self) -> float:
+        """Return the swing-out angle in degrees, as the paper prints it."""
+        return math.degrees(self.theta)
+
+
+def algorithm1(theta_init: float, dtheta: float, rmin: float, v: float, wset: float,
+               max_iterations: int = 100_000) -> Algorithm1Result:
+    """
+    Algorithm 1 of the paper, as printed (angles in rad).
+
+    Starting from ``theta_init``, theta grows by ``dtheta`` until the width
+    W = 2 (Rmin - y_P3) is <= Wset.  The three y-integrals are taken over time
+    with l = v t, by adaptive quadrature as Mathcad would.
+    """
+    require_finite('theta_init', theta_init)
+    require_positive('dtheta', dtheta)
+    require_positive('Rmin', rmin)
+    require_positive('speed v', v)
+    require_finite('Wset', wset)
+    kappa = 1.0 / rmin
+    theta = theta_init
+    for iteration in range(1, max_iterations + 1):
+        theta = theta + dtheta
+        width = 2.0 * (rmin - _algorithm1_y_p3(theta, kappa, rmin, v))
+        if width <= wset:
+            return Algorithm1Result(theta, width, iteration)
+    raise ValueError(f'Algorithm 1 did not reach W <= {wset!r} m in {max_iterations} '
+                     f'iterations from theta_init = {theta_init!r} rad')
+
+
+def _algorithm1_y_p3(theta, kappa, rmin, v):
+    """Take the three time integrals of Algorithm 1 for y_P3."""
+    lengths = (2 * rmin * theta, 2 * rmin * theta, 2 * rmin * 2 * theta)
+    t1 = lengths[0] / v
+    t2 = t1 + lengths[1] / v
+    t3 = t2 + lengths[2] / v
+    pi = math.pi
+
+    def seg1(t):
+        return math.sin(kappa / 2 * (v * t - lengths[0] / pi * math.sin(pi * v * t / lengths[0])))
+
+    def seg2(t):
+        u = t - t1
+        return math.sin(theta + kappa / 2 * (v * u + lengths[1] / pi
+                                             * math.sin(pi * v * u / lengths[1])))
+
+    def seg3(t):
+        u = t - t2
+        return math.sin(2 * theta - kappa / 2 * (v * u - lengths[2] / pi
+                                                 * math.sin(pi * v * u / lengths[2])))
+
+    y_p1 = v * quad(seg1, 0.0, t1)[0]
+    y_p2 = y_p1 + v * quad(seg2, t1, t2)[0]
+    return y_p2 + v * quad(seg3, t2, t3)[0]

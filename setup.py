@@ -1,0 +1,33 @@
+"""ament_python packaging of headland_turns."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'headland_turns'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*', 'bench']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+    ],
+    install_requires=['setuptools', 'numpy', 'scipy', 'PyYAML', 'matplotlib'],
+    extras_require={
+        'test': ['pytest', 'hypothesis', 'mpmath', 'flake8', 'pydocstyle'],
+    },
+    zip_safe=True,
+    maintainer='headland_turns developers',
+    maintainer_email='dev@headland-turns.invalid',
+    description='Smooth headland turns and per-wheel steering setpoints for tractors.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'planner = headland_turns.node:main',
+        ],
+    },
+)

@@ -1,0 +1,20 @@
+"""
+Test environment: DDS on loopback only, a domain of this run's own, logs in the tree.
+
+These are set before any test imports rclpy, and subprocesses inherit them.
+"""
+
+import os
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+# A domain of this run's own (1..100), so that concurrent runs don't cross-talk.
+os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
+os.environ.setdefault('ROS_LOG_DIR', str(ROOT / 'log' / 'ros'))
+os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+os.environ.setdefault('MPLBACKEND', 'Agg')
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))

@@ -1,0 +1,128 @@
+"""Geometry invariants of every turn, as property tests over Rmin, width, speed, side."""
+
+import math
+
+from hypothesis import assume, given, settings, strategies as st
+import numpy as np
+import pytest
+
+from headland_turns.core import width
+from headland_turns.core.plan import plan_turn, TurnRequest
+from headland_turns.core.steering import Vehicle, wheel_angles
+
+RMIN = st.floats(1.5, 15.0)
+SPEED = st.floats(0.2, 8.0)
+SIDE = st.sampled_from(['left', 'right'])
+#: Widths as a fraction of each turn's feasible range.
+FRACTION = st.floats(0.02, 0.98)
+
+
+def _width(kind, rmin, fraction):
+    if kind in ('u',):
+        return width.u_turn_min_width(rmin) * (1.0 + 3.0 * fraction)
+    if kind == 'classic-u':
+        return 2.0 * rmin * (1.0 + 3.0 * fraction)
+    return 2.0 * rmin * fraction  # omega and classic-omega: 0 < W < 2 Rmin
+
+
+KINDS = st.sampled_from(['u', 'omega', 'classic-u', 'classic-omega'])
+
+
+def _turn(kind, rmin, fraction, speed, side):
+    return plan_turn(TurnRequest(kind, _width(kind, rmin, fraction), rmin, speed, side))
+
+
+@settings(max_examples=60, deadline=None)
+@given(kind=KINDS, rmin=RMIN, fraction=FRACTION, speed=SPEED, side=SIDE)
+def test_end_pose_lies_exactly_on_the_next_pass(kind, rmin, fraction, speed, side):
+    w = _width(kind, rmin, fraction)
+    turn = _turn(kind, rmin, fraction, speed, side)
+    x, y, heading = turn.end_pose
+    sign = 1.0 if side == 'left' else -1.0
+    assert abs(x) < 1e-9
+    assert abs(y - sign * w) < 1e-9
+    # Heading pi turned left (U) or after a loop (Omega): the reverse direction.
+    assert abs(math.remainder(heading - math.pi, 2 * math.pi)) < 1e-9
+    # The evaluated end agrees with the chained joints.
+    e = turn.at_s(np.array([turn.length]))
+    assert abs(e.x[0] - x) < 1e-9 and abs(e.y[0] - y) < 1e-9
+
+
+def _jumps_at_joints(turn):
+    eps = 1e-9
+    j = turn.joints
+    before, after = turn.at_s(j - eps), turn.at_s(j + eps)
+    return (np.abs(after.kappa - before.kappa), np.abs(after.dkappa_ds - before.dkappa_ds),
+            np.abs(after.heading - before.heading))
+
+
+@settings(max_examples=40, deadline=None)
+@given(kind=st.sampled_from(['u', 'omega']), rmin=RMIN, fraction=FRACTION, speed=SPEED,
+       side=SIDE)
+def test_modified_turns_have_continuous_curvature_and_rate(kind, rmin, fraction, speed, side):
+    turn = _turn(kind, rmin, fraction, speed, side)
+    dk, ddk, dh = _jumps_at_joints(turn)
+    assert dk.max() < 1e-8 / rmin
+    assert ddk.max() < 1e-6 / rmin ** 2
+    assert dh.max() < 1e-8
+
+
+@settings(max_examples=30, deadline=None)
+@given(kind=st.sampled_from(['classic-u', 'classic-omega']), rmin=RMIN, fraction=FRACTION,
+       speed=SPEED, side=SIDE)
+def test_classical_turns_jump_in_curvature_at_joints(kind, rmin, fraction, speed, side):
+    turn = _turn(kind, rmin, fraction, speed, side)
+    dk, _, dh = _jumps_at_joints(turn)
+    # Two joints jump: straight to arc by 1/Rmin (U), arc to reversed arc by
+    # 2/Rmin (Omega).  The joint at H only splits a straight or an arc.
+    expected = 1.0 / rmin if kind == 'classic-u' else 2.0 / rmin
+    jumps = np.sort(dk)
+    assert jumps[-2:] == pytest.approx([expected, expected], rel=1e-9)
+    assert np.all(jumps[:-2] < 1e-12)
+    assert dh.max() < 1e-8  # the path itself is still C1
+
+
+@settings(max_examples=30, deadline=None)
+@given(kind=KINDS, rmin=RMIN, fraction=FRACTION, speed=SPEED, side=SIDE,
+       model=st.sampled_from(['I', 'II']))
+def test_every_wheel_angle_is_zero_on_straights(kind, rmin, fraction, speed, side, model):
+    turn = _turn(kind, rmin, fraction, speed, side)
+    vehicle = Vehicle(model, 0.65, 0.8, 1.65, 0.8)
+    starts = turn.segment_starts
+    straights = [(a, b) for seg, a, b in zip(turn.segments, starts[:-1], starts[1:])
+                 if seg.k1 == 0.0 and seg.k2 == 0.0]
+    assume(straights)
+    s = np.concatenate([np.linspace(a, b, 11)[1:-1] for a, b in straights])
+    assert np.all(wheel_angles(vehicle, turn.at_s(s).kappa) == 0.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(kind=KINDS, rmin=RMIN, fraction=FRACTION, speed=SPEED)
+def test_right_turn_is_the_mirror_image_of_the_left(kind, rmin, fraction, speed):
+    left = _turn(kind, rmin, fraction, speed, 'left')
+    right = _turn(kind, rmin, fraction, speed, 'right')
+    s = np.linspace(0.0, left.length, 101)
+    a, b = left.at_s(s), right.at_s(s)
+    assert right.length == left.length
+    assert np.allclose(b.x, a.x, atol=1e-12) and np.allclose(b.y, -a.y, atol=1e-12)
+    assert np.allclose(b.heading, -a.heading, atol=1e-12)
+    assert np.allclose(b.kappa, -a.kappa, atol=1e-15)
+    vehicle = Vehicle('II', 0.65, 0.8, 1.65, 0.8)
+    wa, wb = wheel_angles(vehicle, a.kappa), wheel_angles(vehicle, b.kappa)
+    # Left and right wheels swap, with the angle's sign flipped.
+    assert np.allclose(wb[:, [1, 0, 3, 2]], -wa, atol=1e-15)
+
+
+@settings(max_examples=30, deadline=None)
+@given(kind=KINDS, rmin=RMIN, fraction=FRACTION, speed=SPEED, side=SIDE)
+def test_characteristic_points_and_depth_are_consistent(kind, rmin, fraction, speed, side):
+    turn = _turn(kind, rmin, fraction, speed, side)
+    dense = turn.at_s(np.linspace(0.0, turn.length, 4001))
+    depth = turn.headland_depth
+    assert dense.x.max() <= depth + 1e-9
+    assert dense.x.max() > depth - 1e-4 * rmin
+    hx, _, hh = turn.point('H')
+    assert abs(abs(hh) - math.pi / 2) < 1e-9  # the apex turns across the headland
+    assert hx == pytest.approx(depth, abs=1e-9)
+    assert turn.point('P0') == pytest.approx((0.0, 0.0, 0.0), abs=1e-15)
+    assert turn.point('E') == pytest.approx(turn.end_pose, abs=1e-12)

@@ -1,0 +1,84 @@
+"""Working-width solves: ranges, monotonicity, agreement with the segment chain."""
+
+import math
+
+from hypothesis import given, settings, strategies as st
+import mpmath
+import numpy as np
+import pytest
+
+from headland_turns.core import manoeuvres, width
+from paper import RMIN
+
+
+def _chain_width(theta, rmin):
+    half = manoeuvres.omega_turn_half(rmin, theta)[:3]
+    y, heading = 0.0, 0.0
+    for seg in half:
+        y += float(seg.displacement(np.array(seg.length), heading)[1])
+        heading += seg.heading_change
+    return 2.0 * (rmin - y)
+
+
+@settings(max_examples=40, deadline=None)
+@given(theta=st.floats(1e-4, math.radians(18.9)), rmin=st.floats(0.5, 20.0))
+def test_fast_width_matches_segment_chain(theta, rmin):
+    assert width.omega_width(theta, rmin) == pytest.approx(_chain_width(theta, rmin),
+                                                           abs=1e-12 * rmin)
+
+
+def test_fast_width_matches_30_digit_algorithm1_integrals():
+    mpmath.mp.dps = 30
+    theta = mpmath.radians(mpmath.mpf('15.65'))
+    k = 1 / mpmath.mpf(RMIN)
+    L1 = 2 * RMIN * theta
+    L3 = 4 * RMIN * theta
+
+    def phase(th0, sign, L, u, mean_sign):
+        return th0 + sign * k / 2 * (u + mean_sign * L / mpmath.pi * mpmath.sin(mpmath.pi * u / L))
+
+    y = mpmath.quad(lambda u: mpmath.sin(phase(0, 1, L1, u, -1)), [0, L1])
+    y += mpmath.quad(lambda u: mpmath.sin(phase(theta, 1, L1, u, 1)), [0, L1])
+    y += mpmath.quad(lambda u: mpmath.sin(phase(2 * theta, -1, L3, u, -1)), [0, L3])
+    expected = float(2 * (RMIN - y))
+    assert width.omega_width(float(theta), RMIN) == pytest.approx(expected, abs=1e-13)
+
+
+def test_omega_width_falls_strictly_from_2_rmin():
+    thetas = np.linspace(0.0, manoeuvres.OMEGA_THETA_MAX, 500)
+    w = np.array([width.omega_width(t, RMIN) for t in thetas])
+    assert w[0] == pytest.approx(2 * RMIN)
+    assert np.all(np.diff(w) < 0.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(fraction=st.floats(1e-6, 1.0 - 1e-9, exclude_max=True), rmin=st.floats(0.5, 20.0))
+def test_theta_solve_hits_the_width_to_machine_precision(fraction, rmin):
+    w = 2.0 * rmin * fraction
+    theta = width.omega_theta(w, rmin)
+    assert 0.0 < theta < manoeuvres.OMEGA_THETA_MAX + 1e-12
+    assert width.omega_width(theta, rmin) == pytest.approx(w, abs=2e-14 * rmin)
+    # 1e-12 rad: the width it gives is indistinguishable from one 1e-12 rad away.
+    slope = abs(width.omega_width(theta + 1e-7, rmin) - width.omega_width(theta - 1e-7, rmin))
+    assert abs(width.omega_width(theta, rmin) - w) <= slope / 2e-7 * 1e-12 + 1e-14 * rmin
+
+
+@pytest.mark.parametrize('w', [6.5, 7.0, 11.9])
+def test_gap_between_the_paper_turns_is_refused_with_the_range(w):
+    with pytest.raises(ValueError, match=r'0 < W < 2 Rmin = 6\.5 m'):
+        width.omega_theta(w, RMIN)
+    with pytest.raises(ValueError, match=r'>= 11\.9338 m'):
+        width.u_turn_l3(w, RMIN)
+
+
+@pytest.mark.parametrize('bad', [0.0, -1.0, float('nan'), float('inf')])
+def test_width_must_be_positive_and_finite(bad):
+    with pytest.raises(ValueError, match='working width'):
+        width.u_turn_l3(bad, RMIN)
+    with pytest.raises(ValueError, match='working width'):
+        width.omega_theta(bad, RMIN)
+
+
+def test_algorithm1_gives_up_with_a_reason():
+    with pytest.raises(ValueError, match='did not reach'):
+        width.algorithm1(0.0, math.radians(1.0), RMIN, 1.0, -1e9, max_iterations=5)

@@ -1,0 +1,18 @@
+# Minimal interface package: generate C/C++/Python code and typesupports for
+# the two Ackermann messages. Built by tools/build_ackermann_msgs.sh.
+cmake_minimum_required(VERSION 3.16)
+project(ackermann_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+# Header comes from std_msgs.
+find_package(std_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/AckermannDrive.msg"
+  "msg/AckermannDriveStamped.msg"
+  DEPENDENCIES std_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
