@@ -18,3 +18,9 @@ os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
 os.environ.setdefault('MPLBACKEND', 'Agg')
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+# Before any test imports headland_turns.node, so that its optional
+# ackermann_cmd publisher exists and is tested for real.
+from ackermann_support import ensure_ackermann_msgs  # noqa: E402
+
+ACKERMANN = ensure_ackermann_msgs()

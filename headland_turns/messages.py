@@ -1,0 +1,120 @@
+"""
+Core types to ROS messages, for the planner node.
+
+Each function turns an already planned, already validated turn (or one
+setpoint of it) into a message.  Nothing here plans or decides: the node
+calls these and publishes the result.  Angles are radians (REP-103).
+"""
+
+import json
+import math
+
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, TwistStamped
+from nav_msgs.msg import Path
+import numpy as np
+from std_msgs.msg import ColorRGBA, Float64, Float64MultiArray, MultiArrayDimension, String
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from visualization_msgs.msg import Marker, MarkerArray
+
+from headland_turns.core.frames import Pose2D
+
+try:  # optional: no registry serves ackermann_msgs
+    from ackermann_msgs.msg import AckermannDriveStamped
+except ImportError:  # pragma: no cover - depends on the machine
+    AckermannDriveStamped = None
+
+
+def quaternion_from_yaw(yaw: float) -> Quaternion:
+    """Return the level orientation with the given yaw, rad."""
+    return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
+
+
+def path_message(turn, pass_end: Pose2D, header, spacing: float) -> Path:
+    """Build the turn's path in the pass-end frame, poses at most ``spacing`` apart."""
+    smp = turn.sample_spacing(spacing)
+    x, y, heading = pass_end.apply(smp.x, smp.y, smp.heading)
+    msg = Path(header=header)
+    msg.poses = [PoseStamped(header=header, pose=Pose(
+        position=Point(x=float(px), y=float(py), z=0.0), orientation=quaternion_from_yaw(h)))
+        for px, py, h in zip(x, y, heading)]
+    return msg
+
+
+def marker_array(turn, pass_end: Pose2D, header, spacing: float) -> MarkerArray:
+    """Build markers: the path coloured by curvature and the labelled characteristic points."""
+    smp = turn.sample_spacing(spacing)
+    x, y, _ = pass_end.apply(smp.x, smp.y, smp.heading)
+    kmax = max(float(np.max(np.abs(smp.kappa))), 1e-12)
+    line = Marker(header=header, ns='turn_path', id=0, type=Marker.LINE_STRIP,
+                  action=Marker.ADD)
+    line.pose.orientation.w = 1.0
+    line.scale.x = 0.08
+    line.points = [Point(x=float(a), y=float(b), z=0.0) for a, b in zip(x, y)]
+    # Blue on straights, red at full curvature: where the steering works hardest.
+    line.colors = [ColorRGBA(r=float(abs(k) / kmax), g=0.2, b=float(1 - abs(k) / kmax), a=1.0)
+                   for k in smp.kappa]
+    markers = [line]
+    for i, name in enumerate(sorted(turn.points, key=turn.points.get)):
+        px, py, _ = turn.point(name)
+        wx, wy, _ = pass_end.apply(px, py, 0.0)
+        for kind, offset in ((Marker.SPHERE, 0), (Marker.TEXT_VIEW_FACING, 0.4)):
+            m = Marker(header=header, ns='turn_points', id=2 * i + (kind == Marker.SPHERE),
+                       type=kind, action=Marker.ADD)
+            m.pose.position = Point(x=float(wx), y=float(wy), z=float(offset))
+            m.pose.orientation.w = 1.0
+            m.scale.x = m.scale.y = m.scale.z = 0.25 if kind == Marker.SPHERE else 0.4
+            m.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
+            m.text = name if kind == Marker.TEXT_VIEW_FACING else ''
+            markers.append(m)
+    return MarkerArray(markers=markers)
+
+
+def joint_trajectory(joint_names, times, angles, rates, header) -> JointTrajectory:
+    """Build the whole turn's wheel angles and rates for a joint_trajectory_controller."""
+    msg = JointTrajectory(header=header, joint_names=list(joint_names))
+    for t, a, r in zip(times, angles, rates):
+        sec = int(math.floor(t))
+        msg.points.append(JointTrajectoryPoint(
+            positions=[float(v) for v in a], velocities=[float(v) for v in r],
+            time_from_start=Duration(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 10**9)))
+    return msg
+
+
+def float64(value: float) -> Float64:
+    """Wrap one wheel angle."""
+    return Float64(data=float(value))
+
+
+def commands(values) -> Float64MultiArray:
+    """Build the forward_command_controller message for the angles, in joint order."""
+    msg = Float64MultiArray(data=[float(v) for v in values])
+    msg.layout.dim = [MultiArrayDimension(label='joints', size=len(msg.data),
+                                          stride=len(msg.data))]
+    return msg
+
+
+def reference(header, speed: float, kappa: float) -> TwistStamped:
+    """Build the body-frame velocity reference: linear.x = v, angular.z = v kappa."""
+    msg = TwistStamped(header=header)
+    msg.twist.linear.x = float(speed)
+    msg.twist.angular.z = float(speed * kappa)
+    return msg
+
+
+def ackermann(header, steering_angle, steering_rate, speed, acceleration=0.0, jerk=0.0):
+    """Build an AckermannDriveStamped, or return None when the package is absent."""
+    if AckermannDriveStamped is None:
+        return None
+    msg = AckermannDriveStamped(header=header)
+    msg.drive.steering_angle = float(steering_angle)
+    msg.drive.steering_angle_velocity = float(steering_rate)
+    msg.drive.speed = float(speed)
+    msg.drive.acceleration = float(acceleration)
+    msg.drive.jerk = float(jerk)
+    return msg
+
+
+def status(event: str, **fields) -> String:
+    """Encode one turn event as a line of JSON."""
+    return String(data=json.dumps(dict(event=event, **fields), sort_keys=True))

@@ -1,0 +1,277 @@
+"""
+The planner node: pass-end poses in, the turn and its steering setpoints out.
+
+A thin adapter around ``headland_turns.core``: it turns parameters into a
+vehicle and a turn request, a ``pass_end`` pose into a planned turn, and the
+planned turn into messages.  Every topic name is relative, so a namespace and
+remapping work.  See the README for the interface.
+"""
+
+from dataclasses import dataclass
+import math
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Path
+from rcl_interfaces.msg import SetParametersResult
+from std_msgs.msg import Float64, Float64MultiArray, Header, String
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from headland_turns import messages
+from headland_turns.core.analysis import peaks
+from headland_turns.core.frames import Pose2D, yaw_from_quaternion
+from headland_turns.core.plan import plan_turn, TurnRequest
+from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
+from headland_turns.parameters import declare_all, Settings, settings_from
+
+#: Latched: RViz and late subscribers get the latest turn.
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+EVENTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@dataclass
+class _ActiveTurn:
+    """A turn being streamed: what was planned and when it started (node clock)."""
+
+    turn: object
+    settings: Settings
+    frame_id: str
+    start_ns: int
+    number: int
+
+
+class PlannerNode(Node):
+    """Plan a headland turn at each pass end and stream its wheel steering setpoints."""
+
+    def __init__(self, **kwargs):
+        super().__init__('headland_planner', **kwargs)
+        declare_all(self)
+        self._settings = settings_from(self._values())
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._active = None
+        self._timer = None
+        self._turns = 0
+        self._last_pass_end_ns = None
+        self._last_event = 'idle'
+        self._next_side = 'left'
+
+        self._path_pub = self.create_publisher(Path, 'turn_path', LATCHED)
+        self._marker_pub = self.create_publisher(MarkerArray, 'turn_markers', LATCHED)
+        self._traj_pub = self.create_publisher(JointTrajectory, 'steering/trajectory', LATCHED)
+        self._wheel_pubs = {w: self.create_publisher(Float64, f'steering/{_WHEEL_TOPIC[w]}',
+                                                     STREAM)
+                            for w in self._settings.vehicle.steered_wheels}
+        self._cmd_pub = self.create_publisher(Float64MultiArray, 'steering/commands', STREAM)
+        self._ref_pub = self.create_publisher(TwistStamped, 'reference', STREAM)
+        self._status_pub = self.create_publisher(String, 'turn_status', EVENTS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._ack_pub = None
+        if messages.AckermannDriveStamped is not None:
+            self._ack_pub = self.create_publisher(messages.AckermannDriveStamped,
+                                                  'ackermann_cmd', STREAM)
+        else:
+            self.get_logger().info('ackermann_msgs is not installed: ackermann_cmd is not '
+                                   'published (the other topics are)')
+        self.create_subscription(PoseStamped, 'pass_end', self._on_pass_end, 10)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.get_logger().info(
+            f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
+            f'{self._settings.width:g} m at {self._settings.speed:g} m/s, '
+            f'{self._settings.control_rate:g} Hz')
+
+    # -- parameters -------------------------------------------------------
+
+    def _values(self, overrides=()):
+        values = {name: p.value for name, p in self._parameters.items()}
+        values.update((p.name, p.value) for p in overrides)
+        return values
+
+    def _on_set_parameters(self, params):
+        try:
+            settings = settings_from(self._values(params))
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        if set(settings.vehicle.steered_wheels) != set(self._wheel_pubs):
+            return SetParametersResult(
+                successful=False,
+                reason='vehicle.model cannot change at run time (it sets which steering '
+                       'topics exist); restart the node with the new model')
+        self._settings = settings
+        self.get_logger().info('parameters changed; they apply from the next turn')
+        return SetParametersResult(successful=True)
+
+    # -- pass ends --------------------------------------------------------
+
+    def _on_pass_end(self, msg: PoseStamped):
+        now_ns = self.get_clock().now().nanoseconds
+        try:
+            turn, pass_end, settings = self._plan(msg, now_ns)
+        except ValueError as exc:
+            self._reject(str(exc), msg.header.frame_id)
+            return
+        self._last_pass_end_ns = now_ns
+        replaced = self._active
+        self._turns += 1
+        self._publish_turn(turn, pass_end, settings, msg.header)
+        if replaced is not None:
+            self.get_logger().info(f'turn {replaced.number} replaced by turn {self._turns} '
+                                   'after a new pass end')
+            self._event('replaced', turn_number=replaced.number, by=self._turns)
+        self._start(turn, settings, msg.header.frame_id, now_ns)
+
+    def _plan(self, msg, now_ns):
+        """Validate a pass-end message and plan its turn; ValueError says what was wrong."""
+        s = self._settings
+        interval = s.min_interval * 1e9
+        if self._last_pass_end_ns is not None and now_ns - self._last_pass_end_ns < interval:
+            gap = (now_ns - self._last_pass_end_ns) * 1e-9
+            raise ValueError(f'pass_end came {gap:.3f} s after the last accepted one; at most '
+                             f'one per {s.min_interval:g} s (parameter pass_end.min_interval)')
+        if not msg.header.frame_id.strip():
+            raise ValueError('pass_end has an empty header.frame_id; give the fixed frame '
+                             '(map or odom) the pose is in')
+        p, q = msg.pose.position, msg.pose.orientation
+        yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w, s.level_tolerance)
+        pass_end = Pose2D(p.x, p.y, yaw)
+        if not math.isfinite(p.z):
+            raise ValueError(f'pose z must be finite, got {p.z!r}')
+        side = s.side if s.side != 'alternate' else self._next_side
+        turn = plan_turn(TurnRequest(s.kind, s.width, s.rmin, s.speed, side))
+        self._check_limits(turn, s)
+        if s.side == 'alternate':
+            self._next_side = 'right' if side == 'left' else 'left'
+        return turn, pass_end, s
+
+    def _check_limits(self, turn, s):
+        pk = peaks(turn, s.vehicle)
+        for wheel in s.vehicle.steered_wheels:
+            angle, rate = pk['wheels'][wheel]['angle'], pk['wheels'][wheel]['rate']
+            if angle > s.max_steering_angle:
+                raise ValueError(f'the {turn.kind} turn needs {angle:.4f} rad on wheel {wheel}, '
+                                 f'over vehicle.max_steering_angle {s.max_steering_angle:g} rad')
+            if rate > s.max_steering_rate:
+                raise ValueError(f'the {turn.kind} turn needs {rate:.4f} rad/s on wheel {wheel}, '
+                                 f'over vehicle.max_steering_rate {s.max_steering_rate:g} rad/s')
+
+    def _reject(self, reason, frame_id):
+        self.get_logger().warning(f'pass_end rejected: {reason}', throttle_duration_sec=1.0)
+        self._event('rejected', reason=reason, frame_id=frame_id)
+
+    # -- publishing -------------------------------------------------------
+
+    def _publish_turn(self, turn, pass_end, s, header):
+        if header.stamp.sec == 0 and header.stamp.nanosec == 0:
+            header.stamp = self.get_clock().now().to_msg()
+        self._path_pub.publish(messages.path_message(turn, pass_end, header, s.path_spacing))
+        self._marker_pub.publish(messages.marker_array(turn, pass_end, header, s.path_spacing))
+        smp = turn.sample(1.0 / s.control_rate)
+        angles, rates = self._wheel_columns(s, smp.kappa, smp.dkappa_ds * turn.speed)
+        traj_header = Header(stamp=header.stamp, frame_id=s.base_frame)
+        self._traj_pub.publish(messages.joint_trajectory(
+            s.joint_names, smp.t, angles, rates, traj_header))
+        x, y, h = turn.end_pose
+        self._event('planned', turn_number=self._turns, turn=turn.kind, frame_id=header.frame_id,
+                    length=turn.length, duration=turn.duration,
+                    side='left' if y > 0 else 'right', end_pose=[x, y, h],
+                    params={k: v for k, v in turn.params.items()})
+
+    def _wheel_columns(self, s, kappa, dkappa_dt):
+        """Angles and rates of the steered wheels, in joint_names order."""
+        idx = [WHEELS.index(w) for w in s.vehicle.steered_wheels]
+        return (wheel_angles(s.vehicle, kappa)[:, idx],
+                wheel_rates(s.vehicle, kappa, dkappa_dt)[:, idx])
+
+    def _start(self, turn, settings, frame_id, now_ns):
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._active = _ActiveTurn(turn, settings, frame_id, now_ns, self._turns)
+        self._timer = self.create_timer(1.0 / settings.control_rate, self._tick)
+        self._event('started', turn_number=self._turns, start_time=now_ns * 1e-9,
+                    start_stamp={'sec': now_ns // 10**9, 'nanosec': now_ns % 10**9})
+        self._tick()
+
+    def _tick(self):
+        active = self._active
+        if active is None:
+            return
+        now = self.get_clock().now()
+        t = max(0.0, (now.nanoseconds - active.start_ns) * 1e-9)
+        turn, s = active.turn, active.settings
+        header = self._stream_header(now)
+        if t >= turn.duration:
+            self._publish_setpoint(s, header, 0.0, 0.0)
+            self._timer.cancel()
+            self._active = None
+            self._event('completed', turn_number=active.number, duration=turn.duration)
+            return
+        smp = turn.at_t([t])
+        self._publish_setpoint(s, header, float(smp.kappa[0]),
+                               float(smp.dkappa_ds[0]) * turn.speed)
+
+    def _stream_header(self, now):
+        return Header(stamp=now.to_msg(), frame_id=self._settings.base_frame)
+
+    def _publish_setpoint(self, s, header, kappa, dkappa_dt):
+        angles, rates = self._wheel_columns(s, [kappa], [dkappa_dt])
+        for wheel, value in zip(s.vehicle.steered_wheels, angles[0]):
+            self._wheel_pubs[wheel].publish(messages.float64(value))
+        self._cmd_pub.publish(messages.commands(angles[0]))
+        self._ref_pub.publish(messages.reference(header, s.speed, kappa))
+        if self._ack_pub is not None:
+            # The bicycle-model angle at the front axle's centre.
+            a = s.vehicle.ltf
+            steer = math.atan(a * kappa)
+            self._ack_pub.publish(messages.ackermann(
+                header, steer, a * dkappa_dt / (1.0 + (a * kappa) ** 2), s.speed))
+
+    def _event(self, event, **fields):
+        self._last_event = event
+        self._status_pub.publish(messages.status(event, **fields))
+
+    def _publish_diagnostics(self):
+        st = DiagnosticStatus(name='headland_turns: planner', hardware_id=self.get_name())
+        streaming = self._active is not None
+        st.level = DiagnosticStatus.WARN if self._last_event == 'rejected' else DiagnosticStatus.OK
+        st.message = 'streaming a turn' if streaming else f'idle (last event: {self._last_event})'
+        st.values = [KeyValue(key='turns', value=str(self._turns)),
+                     KeyValue(key='streaming', value=str(streaming).lower()),
+                     KeyValue(key='last_event', value=self._last_event)]
+        msg = DiagnosticArray(status=[st])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(msg)
+
+
+_WHEEL_TOPIC = {'fl': 'front_left', 'fr': 'front_right', 'rl': 'rear_left', 'rr': 'rear_right'}
+
+
+def main(args=None):
+    """Run the planner until Ctrl-C or shutdown; exit 2 on invalid parameters."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PlannerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, ParameterException) as exc:
+        print(f'headland_turns planner: invalid parameters: {exc}', flush=True)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

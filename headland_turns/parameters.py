@@ -1,0 +1,118 @@
+"""
+The planner node's parameters: declarations with descriptors, and validation.
+
+``PARAMETERS`` is the single list of what the node accepts (name, default,
+description, range); ``declare_all`` declares them on a node and
+``settings_from`` turns a dict of values into validated ``Settings``,
+raising ValueError with what was wrong and what is allowed.  The set-parameters
+callback of the node uses the same function, so a run-time change is checked
+exactly as a start-up value is.  Defaults are the paper's tractor.
+"""
+
+from dataclasses import dataclass
+import math
+
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+
+from headland_turns.core.frames import LEVEL_TOLERANCE
+from headland_turns.core.plan import plan_turn, SIDES, TURN_KINDS, TurnRequest
+from headland_turns.core.steering import Vehicle
+from headland_turns.core.validation import require_choice, require_positive
+
+_JOINTS = ['front_left_steering_joint', 'front_right_steering_joint',
+           'rear_left_steering_joint', 'rear_right_steering_joint']
+
+#: (name, default, description, (min, max) or None).  Lengths in m, angles in rad.
+PARAMETERS = (
+    ('vehicle.model', 'II', 'steering model: I (front axle) or II (all wheels)', None),
+    ('vehicle.rmin', 3.25, 'minimum turning radius of the reference point, m', (0.1, 1000.0)),
+    ('vehicle.ltf', 0.65, 'reference point to front axle (LTF), m', (0.001, 50.0)),
+    ('vehicle.ltr', 0.8, 'reference point to rear axle (LTR), m', (0.001, 50.0)),
+    ('vehicle.btf', 1.65, 'front track width (BTF), m', (0.001, 20.0)),
+    ('vehicle.btr', 0.8, 'rear track width (BTR), m', (0.001, 20.0)),
+    ('vehicle.max_steering_angle', 0.6, 'largest wheel steering angle, rad', (0.001, 1.5)),
+    ('vehicle.max_steering_rate', 1.0, 'largest wheel steering rate, rad/s', (0.001, 50.0)),
+    ('vehicle.joint_names', _JOINTS,
+     'steering joints in the order fl, fr, rl, rr (model I: the first two are used)', None),
+    ('turn.type', 'u', 'turn: ' + ', '.join(TURN_KINDS), None),
+    ('turn.width', 16.0, 'working width: distance between passes, m', (0.001, 10000.0)),
+    ('turn.side', 'alternate', 'side of the next pass: left, right or alternate', None),
+    ('turn.speed', 2.0 * math.pi / 3.0, 'turn speed, m/s', (0.001, 50.0)),
+    ('stream.control_rate', 50.0, 'steering setpoints per second, Hz', (1.0, 1000.0)),
+    ('stream.path_spacing', 0.1, 'distance between poses of turn_path, m', (0.001, 10.0)),
+    ('pass_end.min_interval', 0.2,
+     'pass ends closer together than this are refused (flood guard), s', (0.0, 3600.0)),
+    ('pass_end.level_tolerance', LEVEL_TOLERANCE,
+     'largest roll or pitch of a pass-end pose, rad', (0.0, 1.5)),
+    ('base_frame', 'base_link', 'frame_id of the streamed setpoints', None),
+)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Validated parameter values, as the node uses them for one turn."""
+
+    vehicle: Vehicle
+    rmin: float
+    max_steering_angle: float
+    max_steering_rate: float
+    joint_names: tuple
+    kind: str
+    width: float
+    side: str
+    speed: float
+    control_rate: float
+    path_spacing: float
+    min_interval: float
+    level_tolerance: float
+    base_frame: str
+
+
+def _descriptor(name, description, bounds):
+    d = ParameterDescriptor(name=name, description=description)
+    if bounds is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(bounds[0]),
+                                                     to_value=float(bounds[1]), step=0.0)]
+    return d
+
+
+def declare_all(node):
+    """Declare every parameter of PARAMETERS on ``node``, with its descriptor."""
+    for name, default, description, bounds in PARAMETERS:
+        node.declare_parameter(name, default, _descriptor(name, description, bounds))
+
+
+def settings_from(values: dict) -> Settings:
+    """Validate parameter ``values`` (name -> value) into Settings, or raise ValueError."""
+    v = values
+    vehicle = Vehicle(v['vehicle.model'], v['vehicle.ltf'], v['vehicle.ltr'],
+                      v['vehicle.btf'], v['vehicle.btr'])
+    rmin = require_positive('vehicle.rmin', v['vehicle.rmin'])
+    vehicle.check_curvature(1.0 / rmin)
+    joints = tuple(v['vehicle.joint_names'])
+    steered = len(vehicle.steered_wheels)
+    if len(joints) not in (steered, 4) or not all(isinstance(j, str) and j for j in joints):
+        raise ValueError(f'vehicle.joint_names must name {steered} steering joints '
+                         f'(or 4, of which model I uses the first two), got {list(joints)!r}')
+    side = require_choice('turn.side', v['turn.side'], SIDES + ('alternate',))
+    settings = Settings(
+        vehicle=vehicle, rmin=rmin,
+        max_steering_angle=require_positive('vehicle.max_steering_angle',
+                                            v['vehicle.max_steering_angle']),
+        max_steering_rate=require_positive('vehicle.max_steering_rate',
+                                           v['vehicle.max_steering_rate']),
+        joint_names=joints[:steered],
+        kind=require_choice('turn.type', v['turn.type'], TURN_KINDS),
+        width=require_positive('turn.width', v['turn.width']),
+        side=side,
+        speed=require_positive('turn.speed', v['turn.speed']),
+        control_rate=require_positive('stream.control_rate', v['stream.control_rate']),
+        path_spacing=require_positive('stream.path_spacing', v['stream.path_spacing']),
+        min_interval=float(v['pass_end.min_interval']),
+        level_tolerance=float(v['pass_end.level_tolerance']),
+        base_frame=str(v['base_frame']) or 'base_link')
+    # A trial plan refuses a width the chosen turn cannot reach, now rather
+    # than at the next pass end.
+    plan_turn(TurnRequest(settings.kind, settings.width, rmin, settings.speed,
+                          'left' if side == 'alternate' else side))
+    return settings

@@ -1,0 +1,161 @@
+"""
+Test harness for the planner node through real topics (rclpy + rmw_fastrtps).
+
+``RosFixture`` owns one rclpy context and an executor spinning in a thread;
+``Probe`` is a node that records every message the planner publishes, with
+the time it arrived, and can publish pass-end poses.
+"""
+
+import json
+import math
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Path
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64, Float64MultiArray, String
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from headland_turns import messages
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+EVENTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+TOPICS = {
+    'turn_path': (Path, LATCHED),
+    'turn_markers': (MarkerArray, LATCHED),
+    'steering/trajectory': (JointTrajectory, LATCHED),
+    'steering/front_left': (Float64, STREAM),
+    'steering/front_right': (Float64, STREAM),
+    'steering/rear_left': (Float64, STREAM),
+    'steering/rear_right': (Float64, STREAM),
+    'steering/commands': (Float64MultiArray, STREAM),
+    'reference': (TwistStamped, STREAM),
+    'turn_status': (String, EVENTS),
+    '/diagnostics': (DiagnosticArray, QoSProfile(depth=100)),
+}
+if messages.AckermannDriveStamped is not None:
+    TOPICS['ackermann_cmd'] = (messages.AckermannDriveStamped, STREAM)
+
+
+class RosFixture:
+    """One rclpy context with a background executor; add nodes, then close."""
+
+    def __init__(self):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._nodes = []
+        self._thread.start()
+
+    def _spin(self):
+        try:
+            self.executor.spin()
+        except Exception:  # noqa: BLE001 - the executor stops at shutdown
+            pass
+
+    def add(self, node):
+        """Spin ``node`` in the background executor."""
+        self._nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def remove(self, node):
+        """Stop spinning ``node`` and destroy it."""
+        self.executor.remove_node(node)
+        self._nodes.remove(node)
+        node.destroy_node()
+
+    def close(self):
+        """Destroy every node and shut the context down."""
+        for node in list(self._nodes):
+            self.remove(node)
+        self.executor.shutdown()
+        rclpy.shutdown(context=self.context)
+        self._thread.join(timeout=5)
+
+
+class Probe(Node):
+    """Record what the planner publishes in ``namespace``; publish pass ends."""
+
+    def __init__(self, context, namespace='/', name='probe'):
+        super().__init__(name, namespace=namespace, context=context)
+        self.lock = threading.Lock()
+        self.received = {topic: [] for topic in TOPICS}
+        for topic, (msg_type, qos) in TOPICS.items():
+            self.create_subscription(msg_type, topic, self._recorder(topic), qos)
+        self.pass_end_pub = self.create_publisher(PoseStamped, 'pass_end', 10)
+
+    def _recorder(self, topic):
+        def record(msg):
+            with self.lock:
+                self.received[topic].append((time.monotonic(), msg))
+        return record
+
+    def messages(self, topic):
+        """Return the messages received on ``topic`` so far."""
+        with self.lock:
+            return [m for _, m in self.received[topic]]
+
+    def arrivals(self, topic):
+        """Return (monotonic arrival time, message) pairs for ``topic``."""
+        with self.lock:
+            return list(self.received[topic])
+
+    def events(self):
+        """Return the decoded turn_status events so far."""
+        return [json.loads(m.data) for m in self.messages('turn_status')]
+
+    def clear(self):
+        """Forget everything received."""
+        with self.lock:
+            for topic in self.received:
+                self.received[topic].clear()
+
+    def wait_for(self, predicate, timeout=10.0):
+        """Poll ``predicate`` until it is true; return it, or False after ``timeout``."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            result = predicate()
+            if result:
+                return result
+            time.sleep(0.02)
+        return predicate()
+
+    def wait_for_event(self, event, count=1, timeout=10.0):
+        """Wait until ``count`` events of kind ``event`` arrived; return them."""
+        def ready():
+            found = [e for e in self.events() if e['event'] == event]
+            return found if len(found) >= count else None
+        return self.wait_for(ready, timeout) or []
+
+    def wait_for_subscriber(self, timeout=10.0):
+        """Wait until the planner's pass_end subscription has matched ours."""
+        return self.wait_for(lambda: self.pass_end_pub.get_subscription_count() > 0, timeout)
+
+    def send_pass_end(self, x=0.0, y=0.0, yaw=0.0, frame_id='map', quaternion=None, z=0.0):
+        """Publish one pass-end pose (quaternion overrides yaw)."""
+        msg = PoseStamped()
+        msg.header.frame_id = frame_id
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, y, z
+        q = quaternion or (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = q
+        self.pass_end_pub.publish(msg)
+        return msg
+
+
+def stamp_seconds(stamp) -> float:
+    """Return a builtin_interfaces/Time as float seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9

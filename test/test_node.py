@@ -1,0 +1,286 @@
+"""The planner node through real topics, in-process (rclpy + rmw_fastrtps)."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+
+from headland_turns.core.frames import Pose2D
+from headland_turns.core.plan import plan_turn, TurnRequest
+from headland_turns.core.steering import Vehicle, wheel_angles
+from headland_turns.node import PlannerNode
+from ros_harness import Probe, RosFixture, stamp_seconds
+
+pytestmark = pytest.mark.ros
+
+FAST = 8.0  # m/s: a 16 m U-turn takes about 3 s
+
+
+@pytest.fixture(scope='module')
+def ros():
+    fixture = RosFixture()
+    yield fixture
+    fixture.close()
+
+
+_counter = [0]
+
+
+@pytest.fixture
+def planner(ros):
+    """Start a planner in a fresh namespace with test overrides; yield (node, probe)."""
+    made = []
+
+    def start(**params):
+        _counter[0] += 1
+        ns = f'/t{_counter[0]}'
+        values = {'turn.speed': FAST, 'turn.side': 'left', 'stream.control_rate': 50.0,
+                  'vehicle.max_steering_rate': 5.0, 'pass_end.min_interval': 0.2}
+        values.update(params)
+        overrides = [Parameter(k, value=v) for k, v in values.items()]
+        node = ros.add(PlannerNode(context=ros.context, namespace=ns,
+                                   parameter_overrides=overrides))
+        probe = ros.add(Probe(ros.context, namespace=ns))
+        assert probe.wait_for_subscriber()
+        made.extend([node, probe])
+        return node, probe
+
+    yield start
+    for node in made:
+        ros.remove(node)
+
+
+def _pose_xy(pose):
+    return pose.pose.position.x, pose.pose.position.y
+
+
+def test_path_in_map_frame_at_arbitrary_yaw_ends_on_the_next_pass(planner):
+    node, probe = planner(**{'turn.width': 16.0})
+    pass_end = Pose2D(12.3, -4.5, 2.2)
+    probe.send_pass_end(pass_end.x, pass_end.y, pass_end.yaw)
+    paths = probe.wait_for(lambda: probe.messages('turn_path'))
+    path = paths[-1]
+    assert path.header.frame_id == 'map'
+    # The next pass starts 16 m to the left of the pass end, driven the other way.
+    ex, ey, eh = pass_end.apply(0.0, 16.0, math.pi)
+    assert _pose_xy(path.poses[-1]) == pytest.approx((float(ex), float(ey)), abs=1e-9)
+    q = path.poses[-1].pose.orientation
+    assert math.atan2(2 * q.w * q.z, 1 - 2 * q.z ** 2) == pytest.approx(
+        math.remainder(float(eh), 2 * math.pi), abs=1e-9)
+    assert _pose_xy(path.poses[0]) == pytest.approx((12.3, -4.5), abs=1e-12)
+    gaps = np.hypot(*np.diff([_pose_xy(p) for p in path.poses], axis=0).T)
+    assert gaps.max() <= 0.1 + 1e-9
+
+
+def test_streamed_angles_match_the_core_at_their_timestamps(planner):
+    node, probe = planner(**{'turn.type': 'omega', 'turn.width': 2.0})
+    probe.send_pass_end(1.0, 2.0, 0.3)
+    done = probe.wait_for_event('completed', timeout=15)
+    assert done
+    start = probe.wait_for_event('started')[0]['start_stamp']
+    start_ns = start['sec'] * 10**9 + start['nanosec']
+    turn = plan_turn(TurnRequest('omega', 2.0, 3.25, FAST, 'left'))
+    refs = probe.messages('reference')
+    fl = [m.data for m in probe.messages('steering/front_left')]
+    rr = [m.data for m in probe.messages('steering/rear_right')]
+    cmds = [list(m.data) for m in probe.messages('steering/commands')]
+    assert len(refs) == len(fl) == len(rr) == len(cmds) > 100
+    # Integer nanoseconds: float seconds since 1970 would cost 1e-7 s.
+    t = np.array([(r.header.stamp.sec * 10**9 + r.header.stamp.nanosec - start_ns) * 1e-9
+                  for r in refs])
+    streaming = t < turn.duration
+    expected = wheel_angles(Vehicle('II'), turn.at_t(np.clip(t, 0, None)).kappa)
+    kappa = np.array([r.twist.angular.z for r in refs]) / FAST
+    assert kappa[streaming] == pytest.approx(turn.at_t(t[streaming]).kappa, abs=1e-12)
+    assert np.array(fl)[streaming] == pytest.approx(expected[streaming, 0], abs=1e-12)
+    assert np.array(rr)[streaming] == pytest.approx(expected[streaming, 3], abs=1e-12)
+    assert np.array(cmds)[streaming] == pytest.approx(expected[streaming], abs=1e-12)
+    # Then one straight-ahead setpoint.
+    assert not streaming[-1] and streaming[:-1].all()
+    assert fl[-1] == 0.0 and cmds[-1] == [0.0] * 4 and refs[-1].twist.angular.z == 0.0
+    assert all(math.isfinite(v) for row in cmds for v in row)
+
+
+def test_stream_runs_at_the_control_rate_for_the_duration_then_stops(planner):
+    node, probe = planner(**{'stream.control_rate': 100.0})
+    probe.send_pass_end()
+    assert probe.wait_for_event('completed', timeout=15)
+    duration = probe.wait_for_event('planned')[0]['duration']
+    n_done = len(probe.messages('reference'))
+    time.sleep(0.5)
+    arrivals = probe.arrivals('reference')
+    assert len(arrivals) == n_done, 'the stream must fall silent after the final setpoint'
+    stamps = np.array([stamp_seconds(m.header.stamp) for _, m in arrivals])
+    span = stamps[-1] - stamps[0]
+    assert span == pytest.approx(duration, abs=0.05)
+    # Nominal count: one per period plus the final straight-ahead setpoint.
+    assert len(arrivals) == pytest.approx(duration * 100.0 + 1, rel=0.05)
+
+
+def test_trajectory_and_markers_are_published_once_per_turn(planner):
+    node, probe = planner()
+    probe.send_pass_end()
+    traj = probe.wait_for(lambda: probe.messages('steering/trajectory'))[-1]
+    assert traj.joint_names == ['front_left_steering_joint', 'front_right_steering_joint',
+                                'rear_left_steering_joint', 'rear_right_steering_joint']
+    last = traj.points[-1]
+    turn = plan_turn(TurnRequest('u', 16.0, 3.25, FAST, 'left'))
+    assert last.time_from_start.sec + last.time_from_start.nanosec * 1e-9 == pytest.approx(
+        turn.duration, abs=1e-6)
+    assert max(abs(p.velocities[0]) for p in traj.points) > 0.0
+    markers = probe.wait_for(lambda: probe.messages('turn_markers'))[-1].markers
+    labels = {m.text for m in markers if m.text}
+    assert {'P0', 'P1', 'P2', 'H', 'E'} <= labels
+    assert len(markers[0].colors) == len(markers[0].points)
+
+
+def test_model_i_publishes_no_rear_topics(planner):
+    node, probe = planner(**{'vehicle.model': 'I'})
+    ns = node.get_namespace()
+    assert node.count_publishers(f'{ns}/steering/front_left') == 1
+    assert node.count_publishers(f'{ns}/steering/rear_left') == 0
+    assert node.count_publishers(f'{ns}/steering/rear_right') == 0
+    probe.send_pass_end()
+    assert probe.wait_for_event('completed', timeout=15)
+    assert probe.messages('steering/rear_left') == []
+    assert all(len(m.data) == 2 for m in probe.messages('steering/commands'))
+
+
+def test_a_new_pass_end_replaces_the_running_turn(planner):
+    node, probe = planner()
+    probe.send_pass_end()
+    assert probe.wait_for_event('started')
+    time.sleep(0.5)
+    probe.send_pass_end(5.0, 5.0, 1.0)
+    replaced = probe.wait_for_event('replaced')
+    assert replaced and replaced[0]['turn_number'] == 1 and replaced[0]['by'] == 2
+    done = probe.wait_for_event('completed', timeout=15)
+    assert [e['turn_number'] for e in done] == [2]
+
+
+def test_alternate_side_flips_every_turn(planner):
+    node, probe = planner(**{'turn.side': 'alternate'})
+    sides = []
+    for i in range(3):
+        probe.send_pass_end(0.0, 0.0, 0.0)
+        planned = probe.wait_for_event('planned', count=i + 1)
+        sides.append(planned[-1]['side'])
+        time.sleep(0.3)
+    assert sides == ['left', 'right', 'left']
+    paths = probe.wait_for(lambda: len(probe.messages('turn_path')) >= 1)
+    assert paths
+
+
+@pytest.mark.parametrize('kwargs, reason', [
+    (dict(x=float('nan')), 'finite'),
+    (dict(y=float('inf')), 'finite'),
+    (dict(z=float('nan')), 'finite'),
+    (dict(quaternion=(0.0, 0.0, 0.0, 0.0)), 'norm'),
+    (dict(quaternion=(0.0, 0.0, float('nan'), 1.0)), 'finite'),
+    (dict(quaternion=(0.0, math.sin(0.3), 0.0, math.cos(0.3))), 'tilted'),
+    (dict(frame_id=''), 'frame_id'),
+    (dict(frame_id='  '), 'frame_id'),
+])
+def test_bad_pass_end_is_rejected_and_nothing_streams(planner, kwargs, reason):
+    node, probe = planner()
+    probe.send_pass_end(**kwargs)
+    rejected = probe.wait_for_event('rejected')
+    assert rejected and reason in rejected[0]['reason']
+    time.sleep(0.3)
+    assert probe.messages('reference') == [] and probe.messages('turn_path') == []
+    # The node keeps working.
+    probe.send_pass_end()
+    assert probe.wait_for(lambda: probe.messages('turn_path'))
+
+
+def test_non_unit_quaternion_is_normalised(planner):
+    node, probe = planner()
+    yaw = 0.8
+    probe.send_pass_end(quaternion=(0.0, 0.0, 3 * math.sin(yaw / 2), 3 * math.cos(yaw / 2)))
+    path = probe.wait_for(lambda: probe.messages('turn_path'))[-1]
+    ex, ey, _ = Pose2D(0.0, 0.0, yaw).apply(0.0, 16.0, math.pi)
+    assert _pose_xy(path.poses[-1]) == pytest.approx((float(ex), float(ey)), abs=1e-9)
+
+
+@pytest.mark.parametrize('name, value, reason', [
+    ('turn.width', -1.0, ''),
+    ('turn.width', 8.0, '11.9338'),
+    ('vehicle.rmin', 0.0, ''),
+    ('turn.speed', float('nan'), ''),
+    ('turn.type', 'zigzag', 'turn.type'),
+    ('turn.side', 'up', 'turn.side'),
+    ('turn.width', 'wide', ''),
+    ('stream.control_rate', 0.0, ''),
+    ('vehicle.model', 'I', 'restart'),
+])
+def test_bad_parameter_is_refused_with_a_reason(planner, name, value, reason):
+    node, probe = planner()
+    before = node.get_parameter(name).value
+    result = node.set_parameters([Parameter(name, value=value)])[0]
+    assert not result.successful
+    assert reason in result.reason
+    assert node.get_parameter(name).value == before
+
+
+def test_good_parameter_change_applies_from_the_next_turn(planner):
+    node, probe = planner()
+    assert node.set_parameters([Parameter('turn.width', value=20.0)])[0].successful
+    probe.send_pass_end()
+    path = probe.wait_for(lambda: probe.messages('turn_path'))[-1]
+    assert _pose_xy(path.poses[-1]) == pytest.approx((0.0, 20.0), abs=1e-9)
+
+
+def test_steering_limit_refuses_a_turn_that_would_break_it(planner):
+    node, probe = planner(**{'vehicle.max_steering_rate': 0.2})
+    probe.send_pass_end()
+    rejected = probe.wait_for_event('rejected')
+    assert rejected and 'max_steering_rate' in rejected[0]['reason']
+    assert probe.messages('reference') == []
+
+
+def test_flood_of_pass_ends_is_survived_without_nan(planner):
+    node, probe = planner(**{'stream.control_rate': 100.0})
+    t_end = time.monotonic() + 5.0
+    sent = 0
+    while time.monotonic() < t_end:
+        # 1,000 a second, every other one malformed.
+        for i in range(10):
+            probe.send_pass_end(float('nan') if i % 2 else 1.0, 0.0, 0.0)
+            sent += 1
+        time.sleep(0.01)
+    assert sent >= 4000
+    time.sleep(1.0)
+    events = probe.events()
+    assert any(e['event'] == 'rejected' and 'min_interval' in e['reason'] for e in events)
+    values = [v for m in probe.messages('steering/commands') for v in m.data]
+    assert values and all(math.isfinite(v) for v in values)
+    # Still alive and answering.
+    probe.clear()
+    time.sleep(0.3)
+    probe.send_pass_end(3.0, 3.0, 0.0)
+    assert probe.wait_for(lambda: probe.messages('turn_path'))
+
+
+def test_diagnostics_are_published(planner):
+    node, probe = planner()
+    diag = probe.wait_for(lambda: [m for m in probe.messages('/diagnostics')
+                                   if m.status and m.status[0].hardware_id == node.get_name()],
+                          timeout=5)
+    assert diag and diag[-1].status[0].name == 'headland_turns: planner'
+
+
+def test_ackermann_cmd_carries_the_bicycle_angle_and_speed(planner):
+    node, probe = planner()
+    probe.send_pass_end()
+    assert probe.wait_for_event('completed', timeout=15)
+    cmds = probe.messages('ackermann_cmd')
+    refs = probe.messages('reference')
+    assert len(cmds) == len(refs) > 10
+    for c, r in zip(cmds, refs):
+        assert c.drive.speed == pytest.approx(FAST, rel=1e-6)
+        assert c.drive.steering_angle == pytest.approx(
+            math.atan(0.65 * r.twist.angular.z / FAST), abs=1e-6)
+    assert max(abs(c.drive.steering_angle) for c in cmds) > 0.1
+    assert cmds[-1].drive.steering_angle == 0.0
