@@ -13,7 +13,7 @@ and a circular arc (k1 = k2 = k) are the degenerate cases and use closed forms.
 Curvature and heading are closed form.  Positions (eqs. 7-8) have no elementary
 closed form for a transition, so they come from composite Gauss-Legendre
 quadrature of exp(i theta(s)), which converges to machine precision because the
-integrand is entire and its phase changes by at most ~1 rad per panel.
+integrand is entire and its phase changes by at most ~2 rad per panel.
 """
 
 from dataclasses import dataclass
@@ -25,10 +25,15 @@ from scipy.special import roots_legendre
 from headland_turns.core.validation import require_finite, require_positive
 
 #: Gauss-Legendre order per panel; with <= MAX_PANEL_PHASE rad of heading
-#: change per panel the quadrature error is far below 1e-15 m per metre.
+#: change per panel the quadrature error is far below 1e-15 m per metre
+#: (test_curves checks it against a 30-digit integral).
 GAUSS_ORDER = 20
-MAX_PANEL_PHASE = 1.0
+MAX_PANEL_PHASE = 2.0
 GAUSS_NODES, GAUSS_WEIGHTS = roots_legendre(GAUSS_ORDER)
+#: The nodes mapped to [0, 1], and sin(pi u) there: a whole one-panel
+#: transition needs no other transcendental than one exp per node.
+_UNIT = 0.5 * (GAUSS_NODES + 1.0)
+_SIN_PI_UNIT = np.sin(np.pi * _UNIT)
 
 
 @dataclass(frozen=True)
@@ -119,6 +124,28 @@ class Segment:
         if not self.is_transition:
             return _arc_displacement(s, self.k1, theta0)
         z = np.exp(1j * theta0) * self._unit_integral(s)
+        return z.real, z.imag
+
+    def end_displacement(self, theta0=0.0) -> tuple:
+        """
+        Return (dx, dy) from the start to the end of the segment, as floats.
+
+        The same integral as ``displacement`` at s = L, with the nodes' sines
+        precomputed: this is what chaining a turn's joints costs.
+        """
+        if not self.is_transition:
+            half_turn = 0.5 * self.k1 * self.length
+            # 2 sin(k L / 2) / k, with its series where k L is tiny.
+            chord = (2.0 * math.sin(half_turn) / self.k1 if abs(half_turn) > 1e-4
+                     else self.length * (1.0 - half_turn * half_turn / 6.0))
+            mid = theta0 + half_turn
+            return chord * math.cos(mid), chord * math.sin(mid)
+        if max(abs(self.k1), abs(self.k2)) * self.length > MAX_PANEL_PHASE:
+            dx, dy = self.displacement(np.array(self.length), theta0)
+            return float(dx), float(dy)
+        mean, half = 0.5 * (self.k1 + self.k2), 0.5 * (self.k2 - self.k1)
+        phase = theta0 + self.length * (mean * _UNIT - half / np.pi * _SIN_PI_UNIT)
+        z = (np.exp(1j * phase) @ GAUSS_WEIGHTS) * (0.5 * self.length)
         return z.real, z.imag
 
     def _unit_integral(self, s):

@@ -60,13 +60,15 @@ def omega_turn_half(rmin: float, theta: float) -> tuple:
 
 def _symmetric_turn(kind, half, names, speed, params, side):
     require_choice('side', side, ('left', 'right'))
+    if side != NATIVE_SIDE[kind]:
+        half = tuple(seg.mirrored() for seg in half)
     s = 0.0
     names_s = [(names[0], 0.0)]
     for name, seg in zip(names[1:], half):
         s += seg.length
         names_s.append((name, s))
-    turn = Turn(kind, mirror_half(half), mirror_points(names_s, s), speed, params)
-    return turn if side == NATIVE_SIDE[kind] else turn.mirrored()
+    return Turn(kind, mirror_half(half), mirror_points(names_s, s), speed, params,
+                symmetric=True)
 
 
 def modified_u_turn(rmin: float, l3: float, speed: float, side: str = 'left') -> Turn:

@@ -44,6 +44,9 @@ class Turn:
     maps each characteristic point's name (P0, P1, ..., H, ..., E) to its arc
     length.  ``kind`` names the manoeuvre and ``params`` keeps what was solved
     for it (L3 of a U-turn, theta of an Omega-turn), for reports.
+    ``symmetric`` says that the second half of ``segments`` mirrors the first
+    (as ``mirror_half`` builds it), so its joints are reflections of the first
+    half's and the end pose is exact by construction.
     """
 
     kind: str
@@ -51,6 +54,7 @@ class Turn:
     points: dict
     speed: float
     params: dict = field(default_factory=dict)
+    symmetric: bool = False
     _s0: np.ndarray = field(init=False, repr=False, compare=False)
     _theta0: np.ndarray = field(init=False, repr=False, compare=False)
     _xy0: np.ndarray = field(init=False, repr=False, compare=False)
@@ -61,14 +65,21 @@ class Turn:
         if not segments:
             raise ValueError('a turn needs at least one segment of positive length')
         object.__setattr__(self, 'segments', segments)
-        lengths = np.array([seg.length for seg in segments])
-        s0 = np.concatenate(([0.0], np.cumsum(lengths)))
-        theta0 = np.zeros(len(segments) + 1)
-        xy0 = np.zeros((len(segments) + 1, 2))
-        for i, seg in enumerate(segments):
-            theta0[i + 1] = theta0[i] + seg.heading_change
-            dx, dy = seg.displacement(np.array(seg.length), theta0[i])
-            xy0[i + 1] = xy0[i] + (float(dx), float(dy))
+        n = len(segments) // 2 if self.symmetric else len(segments)
+        if self.symmetric and (len(segments) % 2 or segments[n:] != tuple(
+                seg.reversed() for seg in reversed(segments[:n]))):
+            raise ValueError('a symmetric turn needs its second half to mirror its first')
+        # Plain floats while chaining: numpy element access would cost more
+        # than the quadrature itself on turns of a handful of segments.
+        s0, theta0, xy0 = [0.0], [0.0], [(0.0, 0.0)]
+        for seg in segments[:n]:
+            dx, dy = seg.end_displacement(theta0[-1])
+            s0.append(s0[-1] + seg.length)
+            theta0.append(theta0[-1] + seg.heading_change)
+            xy0.append((xy0[-1][0] + dx, xy0[-1][1] + dy))
+        if self.symmetric:
+            _reflect_joints(s0, theta0, xy0)
+        s0, theta0, xy0 = np.array(s0), np.array(theta0), np.array(xy0)
         object.__setattr__(self, '_s0', s0)
         object.__setattr__(self, '_theta0', theta0)
         object.__setattr__(self, '_xy0', xy0)
@@ -150,7 +161,7 @@ class Turn:
     def mirrored(self) -> 'Turn':
         """Mirror the turn across the pass line: y -> -y, a left turn becomes right."""
         return Turn(self.kind, tuple(seg.mirrored() for seg in self.segments),
-                    dict(self.points), self.speed, dict(self.params))
+                    dict(self.points), self.speed, dict(self.params), self.symmetric)
 
     def x_range(self) -> tuple:
         """
@@ -184,6 +195,26 @@ class Turn:
             if f(0.0) * f(seg.length) < 0.0:
                 found.append(self._s0[i] + brentq(f, 0.0, seg.length, xtol=1e-14))
         return found
+
+
+def _reflect_joints(s0, theta0, xy0):
+    """
+    Append the mirrored half's joints to the first half's (lists, in place).
+
+    The mirror is the line through H perpendicular to the heading there: a
+    point p maps to p - 2 ((p - H) . t) t, and the heading, driven onwards,
+    to 2 theta_H - theta.
+    """
+    n = len(s0) - 1
+    hx, hy = xy0[n]
+    th = theta0[n]
+    tx, ty = math.cos(th), math.sin(th)
+    for i in range(n - 1, -1, -1):
+        px, py = xy0[i]
+        d = 2.0 * ((px - hx) * tx + (py - hy) * ty)
+        xy0.append((px - d * tx, py - d * ty))
+        theta0.append(2.0 * th - theta0[i])
+        s0.append(2.0 * s0[n] - s0[i])
 
 
 def mirror_half(half: tuple) -> tuple:

@@ -12,6 +12,8 @@ import numbers
 
 def require_finite(name: str, value) -> float:
     """Return ``value`` as a float, or raise ValueError if it is not a finite real."""
+    if type(value) is float and math.isfinite(value):
+        return value  # the common case, without the slow ABC check below
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f'{name} must be a finite real number, got {value!r}')
     value = float(value)

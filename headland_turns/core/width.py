@@ -27,6 +27,10 @@ _UNIT_NODES = 0.5 * (GAUSS_NODES + 1.0)
 _UNIT_WEIGHTS = 0.5 * GAUSS_WEIGHTS
 _G = _UNIT_NODES - np.sin(np.pi * _UNIT_NODES) / np.pi
 _H = _UNIT_NODES + np.sin(np.pi * _UNIT_NODES) / np.pi
+#: The Omega-turn's three transition phases per unit theta, and their weights
+#: (the third transition is twice as long).
+_PHASE = np.concatenate((_G, 1.0 + _H, 2.0 * (1.0 - _G)))
+_PHASE_WEIGHTS = np.concatenate((_UNIT_WEIGHTS, _UNIT_WEIGHTS, 2.0 * _UNIT_WEIGHTS))
 
 #: Upper end of theta's bracket: just past OMEGA_THETA_MAX, where W < 0.
 OMEGA_THETA_BRACKET = math.radians(19.0)
@@ -36,7 +40,7 @@ def _half_end_y(segments) -> float:
     """Return the y reached by a chain of segments from the origin at heading 0."""
     theta, y = 0.0, 0.0
     for seg in segments:
-        y += float(seg.displacement(np.array(seg.length), theta)[1])
+        y += seg.end_displacement(theta)[1]
         theta += seg.heading_change
     return y
 
@@ -65,7 +69,7 @@ def u_turn_l3(width: float, rmin: float) -> float:
 
 def omega_width(theta: float, rmin: float) -> float:
     """
-    Working width W = 2 (Rmin - y_P3) of the Omega-turn with swing-out ``theta``.
+    Return the working width W = 2 (Rmin - y_P3) of the Omega-turn with swing-out ``theta``.
 
     The three transitions of Algorithm 1 in the unit variable u = l/L_i, where
     their headings are theta g(u), theta (1 + h(u)) and 2 theta (1 - g(u)) with
@@ -74,15 +78,16 @@ def omega_width(theta: float, rmin: float) -> float:
         y_P3 = 2 theta Rmin * int_0^1 [sin(theta g) + sin(theta (1 + h))
                                        + 2 sin(2 theta (1 - g))] du
 
-    Gauss-Legendre on fixed nodes makes this cheap enough for a root finder;
+    Every phase is theta times a fixed function of u, so on fixed Gauss-Legendre
+    nodes the whole width is one dot product: cheap enough for a root finder.
     test_width checks it against the segment chain and a 30-digit integral.
     """
     require_finite('swing-out angle theta', theta)
-    require_positive('Rmin', rmin)
-    integrand = (np.sin(theta * _G) + np.sin(theta * (1.0 + _H))
-                 + 2.0 * np.sin(2.0 * theta * (1.0 - _G)))
-    y_p3 = 2.0 * theta * rmin * float(integrand @ _UNIT_WEIGHTS)
-    return 2.0 * (rmin - y_p3)
+    return _omega_width(theta, require_positive('Rmin', rmin))
+
+
+def _omega_width(theta, rmin):
+    return 2.0 * rmin * (1.0 - 2.0 * theta * float(np.sin(theta * _PHASE) @ _PHASE_WEIGHTS))
 
 
 def omega_theta(width: float, rmin: float) -> float:
@@ -94,7 +99,7 @@ def omega_theta(width: float, rmin: float) -> float:
             f'the modified Omega-turn reaches working widths 0 < W < 2 Rmin = '
             f'{2 * rmin:.6g} m at Rmin = {rmin:.6g} m, got {width:.6g} m; '
             f'use the U-turn from {3.67195 * rmin:.6g} m or the auto planner')
-    return brentq(lambda th: omega_width(th, rmin) - width, 0.0, OMEGA_THETA_BRACKET,
+    return brentq(lambda th: _omega_width(th, rmin) - width, 0.0, OMEGA_THETA_BRACKET,
                   xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
 
 

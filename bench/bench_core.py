@@ -1,0 +1,97 @@
+"""
+Benchmark of the core: planning time, sampling time, and Algorithm 1 side by side.
+
+Run: ``make bench`` (or ``.venv/bin/python bench/bench_core.py``).  Figures are
+measured in one run on this machine and printed with their ratios; they are
+never asserted in tests, because these machines are shared and noisy.
+"""
+
+import math
+import pathlib
+import sys
+import time
+
+import mpmath
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from headland_turns.core import width  # noqa: E402
+from headland_turns.core.plan import plan_turn, TurnRequest  # noqa: E402
+
+RMIN, SPEED = 3.25, 2.0 * math.pi / 3.0
+
+
+def timed(fn, repeat):
+    """Run ``fn`` ``repeat`` times; return the per-call times in seconds."""
+    out = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return np.array(out)
+
+
+def describe(name, times):
+    """Print median and p95 of ``times`` in ms."""
+    print(f'{name:<44} median {np.median(times) * 1e3:8.3f} ms   '
+          f'p95 {np.percentile(times, 95) * 1e3:8.3f} ms   (n={len(times)})')
+
+
+def exact_theta(wset):
+    """Return theta for ``wset`` to 30 digits (mpmath), the precision reference."""
+    mpmath.mp.dps = 30
+    k = 1 / mpmath.mpf(RMIN)
+
+    def w(theta):
+        L1, L3 = 2 * RMIN * theta, 4 * RMIN * theta
+        y = mpmath.quad(lambda u: mpmath.sin(k / 2 * (u - L1 / mpmath.pi
+                                                      * mpmath.sin(mpmath.pi * u / L1))), [0, L1])
+        y += mpmath.quad(lambda u: mpmath.sin(theta + k / 2 * (
+            u + L1 / mpmath.pi * mpmath.sin(mpmath.pi * u / L1))), [0, L1])
+        y += mpmath.quad(lambda u: mpmath.sin(2 * theta - k / 2 * (
+            u - L3 / mpmath.pi * mpmath.sin(mpmath.pi * u / L3))), [0, L3])
+        return 2 * (RMIN - y) - wset
+
+    return mpmath.findroot(w, mpmath.mpf('0.27'))
+
+
+def main():
+    """Print the figures."""
+    print(f'Rmin {RMIN} m, v {SPEED:.4f} m/s (the paper\'s data)\n')
+    u = timed(lambda: plan_turn(TurnRequest('u', 16.0, RMIN, SPEED)), 2000)
+    om = timed(lambda: plan_turn(TurnRequest('omega', 2.0, RMIN, SPEED, 'right')), 2000)
+    solve = timed(lambda: width.omega_theta(2.0, RMIN), 2000)
+    describe('plan U-turn, W 16 m (L3 solve + build)', u)
+    describe('plan Omega-turn, W 2 m (theta solve + build)', om)
+    describe('  of which the theta solve (Brent)', solve)
+    turn = plan_turn(TurnRequest('omega', 2.0, RMIN, SPEED, 'right'))
+    s = np.linspace(0.0, turn.length, 10_000)
+    samp = timed(lambda: turn.at_s(s), 200)
+    describe('sample 10,000 points (x, y, heading, kappa..)', samp)
+    alg = timed(lambda: width.algorithm1(math.radians(9.0), math.radians(0.025), RMIN,
+                                         SPEED, 2.0), 5)
+    describe('Algorithm 1, theta_init 9 deg, dtheta 0.025', alg)
+
+    ref = exact_theta(2.0)
+    ours = width.omega_theta(2.0, RMIN)
+    res = width.algorithm1(math.radians(9.0), math.radians(0.025), RMIN, SPEED, 2.0)
+    err_ours = abs(float(mpmath.mpf(ours) - ref))
+    err_alg = abs(float(mpmath.mpf(res.theta) - ref))
+    print()
+    print(f'theta reference (30 digits)   {mpmath.nstr(mpmath.degrees(ref), 20)} deg')
+    print(f'theta, Brent                  error {err_ours:.3e} rad')
+    print(f'theta, Algorithm 1            error {err_alg:.3e} rad '
+          f'({res.iterations} iterations, W = {res.width:.6f} m)')
+    print()
+    ratio = np.median(alg) / np.median(om)
+    precision = err_alg / max(err_ours, np.finfo(float).eps * float(ref))
+    print(f'Omega planning vs Algorithm 1: {ratio:,.0f} x faster (target >= 100 x)')
+    print(f'precision vs Algorithm 1:      {precision:.2e} x more precise (target >= 1e6 x)'
+          + ('  [error at or below one ulp; ulp used]' if err_ours == 0 else ''))
+    print(f'planning median: U {np.median(u) * 1e3:.3f} ms, Omega {np.median(om) * 1e3:.3f} ms '
+          '(target < 1 ms)')
+
+
+if __name__ == '__main__':
+    main()
