@@ -11,15 +11,23 @@ Transition Curves", Appl. Sci. 2025, 15, 8817.  One module per concept:
 - ``kinematics``  velocity, acceleration and jerk at constant speed (sec. 2.3)
 - ``steering``    wheel angles and rates of models I and II (eqs. 15-18)
 - ``frames``      pass-end poses and placing a turn in the world
+- ``limits``      steering limits -> curvature and curvature-rate bounds, checks
+- ``families``    smooth turn families sized by those bounds (u-arc, dip, ...)
+- ``auto``        the shortest (or fastest) turn of any family within the limits
 - ``plan``        requests in, turns out
 - ``analysis``    sampled profiles and peaks
 
 Nothing here imports rclpy or any message package (test_core_is_ros_free).
 """
 
+from headland_turns.core.auto import max_auto_speed, plan_auto
+from headland_turns.core.families import FAMILIES
+from headland_turns.core.limits import (
+    advise_speed, curvature_bounds, CurvatureBounds, limit_violations, SteeringLimits)
 from headland_turns.core.plan import SIDES, TURN_KINDS, TurnRequest, plan_turn
 from headland_turns.core.steering import Vehicle, WHEELS
 from headland_turns.core.turn import Turn, TurnSamples
 
-__all__ = ['SIDES', 'TURN_KINDS', 'Turn', 'TurnRequest', 'TurnSamples', 'Vehicle', 'WHEELS',
-           'plan_turn']
+__all__ = ['CurvatureBounds', 'FAMILIES', 'SIDES', 'SteeringLimits', 'TURN_KINDS', 'Turn',
+           'TurnRequest', 'TurnSamples', 'Vehicle', 'WHEELS', 'advise_speed',
+           'curvature_bounds', 'limit_violations', 'max_auto_speed', 'plan_auto', 'plan_turn']

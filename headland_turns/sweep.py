@@ -1,0 +1,295 @@
+"""
+Sweeps over the working width: the auto planner against the paper's turns.
+
+For every working width of a range this plans the auto turn (``core.auto``),
+the paper's modified U- and Omega-turns (Tables 1, 2) and the classical turns
+(Figure 1), and tabulates length, headland depth, duration and the peak wheel
+steering rate, with what each breaks: Rmin, the steering limits, the pass-end
+line (x < 0: a cut back into the crop) or simplicity (a path crossing itself:
+a loop).  ``family_changes`` locates every width where the auto planner
+switches family and measures the step in length and depth there.
+
+The figure needs matplotlib, imported only by ``plot_sweep``.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from headland_turns.core.limits import limit_violations, peak_wheel_angle, peak_wheel_rate
+from headland_turns.core.plan import plan_turn, TurnRequest
+from headland_turns.core.steering import Vehicle
+from headland_turns.core.validation import require_positive
+
+#: What a sweep compares, in table order.
+SWEEP_KINDS = ('auto', 'u', 'omega', 'classic-u', 'classic-omega')
+#: Path spacing of the loop and pass-end checks, m (at most 4000 samples).
+CHECK_SPACING = 0.05
+#: Widths examined between two sweep rows of different auto families.
+_CHANGE_GRID = 17
+
+
+@dataclass(frozen=True)
+class SweepRow:
+    """
+    One turn of a sweep, or why there is none (``error``).
+
+    Lengths in m, ``duration`` in s, ``peak_rate`` in rad/s (infinite where the
+    curvature jumps), ``peak_angle`` in rad, ``min_x`` the furthest point
+    behind the pass-end line (negative: into the crop), ``end_error`` the
+    largest miss of the next pass's pose (m or rad), ``loop`` whether the path
+    crosses itself, ``violations`` the broken limits (``limit_violations``).
+    """
+
+    width: float
+    kind: str
+    family: str = ''
+    length: float = math.nan
+    depth: float = math.nan
+    duration: float = math.nan
+    peak_rate: float = math.nan
+    peak_angle: float = math.nan
+    min_x: float = math.nan
+    end_error: float = math.nan
+    loop: bool = False
+    violations: tuple = ()
+    error: str = ''
+
+    @property
+    def ok(self) -> bool:
+        """Tell whether the turn exists and breaks nothing: limits, field, loop, end."""
+        return (not self.error and not self.violations and not self.loop
+                and self.min_x >= -1e-9 and self.end_error <= 1e-9)
+
+
+def parse_widths(text: str) -> np.ndarray:
+    """Parse ``A:B:STEP`` (m) into the widths A, A + STEP, ... up to B inclusive."""
+    try:
+        a, b, step = (float(p) for p in text.split(':'))
+    except ValueError:
+        raise ValueError(f'widths must be A:B:STEP in metres, got {text!r}') from None
+    require_positive('first width A', a)
+    require_positive('width step', step)
+    if b < a:
+        raise ValueError(f'widths A:B:STEP need B >= A, got {text!r}')
+    n = int(math.floor((b - a) / step * (1 + 1e-12) + 1e-9)) + 1
+    return a + step * np.arange(n)
+
+
+def self_intersects(x, y) -> bool:
+    """Tell whether the polyline through (x, y) crosses itself (non-adjacent pieces)."""
+    p = np.column_stack([x, y])
+    a, b = p[:-1], p[1:]
+    n = len(a)
+    if n < 3:
+        return False
+    d = b - a
+    for start in range(0, n, 512):
+        i = np.arange(start, min(start + 512, n))[:, None]
+        j = np.arange(n)[None, :]
+
+        def cross(u, v):
+            return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+        r = a[None, :, :] - a[i[:, 0], None, :]
+        denom = cross(d[i[:, 0], None, :], d[None, :, :])
+        ok = (j > i + 1) & (np.abs(denom) > 1e-15)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            t = cross(r, d[None, :, :]) / denom
+            u = cross(r, d[i[:, 0], None, :]) / denom
+        hit = ok & (t > 1e-12) & (t < 1 - 1e-12) & (u > 1e-12) & (u < 1 - 1e-12)
+        if hit.any():
+            return True
+    return False
+
+
+def check_turn(turn, width, side, rmin, vehicle, limits) -> dict:
+    """Measure what a sweep row reports about a planned turn."""
+    n = min(4000, max(200, math.ceil(turn.length / CHECK_SPACING)))
+    smp = turn.at_s(np.linspace(0.0, turn.length, n))
+    x, y, heading = turn.end_pose
+    sign = 1.0 if side == 'left' else -1.0
+    end_error = max(abs(x), abs(y - sign * width),
+                    abs(math.remainder(heading - sign * math.pi, 2.0 * math.pi)))
+    return dict(family=turn.params.get('family', turn.kind), length=turn.length,
+                depth=turn.headland_depth, duration=turn.duration,
+                peak_rate=peak_wheel_rate(turn, vehicle)[0],
+                peak_angle=peak_wheel_angle(turn, vehicle)[0],
+                min_x=min(turn.x_range()[0], float(smp.x.min())), end_error=end_error,
+                loop=self_intersects(smp.x, smp.y),
+                violations=limit_violations(turn, rmin, vehicle, limits))
+
+
+def sweep(widths, rmin: float, speed: float, vehicle: Vehicle | None = None, limits=None,
+          kinds=SWEEP_KINDS, side: str = 'left', skip: int = 1,
+          max_depth: float | None = None) -> tuple:
+    """
+    Plan every kind at every working width and check each turn.
+
+    The paper's and the classical turns are planned as printed (no limits)
+    and then checked, so that the table shows what they break; the auto turn
+    is planned within the limits and ``max_depth``.
+    """
+    vehicle = Vehicle() if vehicle is None else vehicle
+    rows = []
+    for w in widths:
+        for kind in kinds:
+            auto = kind == 'auto'
+            request = TurnRequest(kind, float(w), rmin, speed, side, skip=skip,
+                                  max_depth=max_depth if auto else None, vehicle=vehicle,
+                                  limits=limits if auto else None)
+            try:
+                turn = plan_turn(request)
+            except ValueError as exc:
+                rows.append(SweepRow(float(w), kind, error=str(exc)))
+                continue
+            rows.append(SweepRow(float(w), kind,
+                                 **check_turn(turn, request.span, side, rmin, vehicle, limits)))
+    return tuple(rows)
+
+
+def _auto_turn(w, rmin, speed, vehicle, limits, side, skip, max_depth):
+    return plan_turn(TurnRequest('auto', w, rmin, speed, side, skip=skip, max_depth=max_depth,
+                                 vehicle=vehicle, limits=limits))
+
+
+def family_changes(rows, rmin: float, speed: float, vehicle=None, limits=None,
+                   side: str = 'left', skip: int = 1, max_depth=None) -> list:
+    """
+    Locate each width where auto changes family and measure the steps there.
+
+    Between two sweep rows of different families the interval is searched on
+    a finer grid, each switch bracketed to ~1e-12 m and the turns either side
+    of it (1e-9 m away) compared.
+    Returns dicts: width, before, after, d_length (m), d_depth (m).
+
+    At W_semi (Omega lobe to semicircle or dip) the length is continuous but
+    steep: a rate-limited lobe's lateral swing grows as the cube of its
+    length, so the step measured 1e-9 m either side is ~2e-4 m and shrinks as
+    the cube root of the distance.  Where the dip and the semicircle trade
+    places their lengths are equal but their depths differ (a few cm).
+    """
+    auto = [r for r in rows if r.kind == 'auto' and not r.error]
+    out = []
+
+    def family(w):
+        return _auto_turn(w, rmin, speed, vehicle, limits, side, skip,
+                          max_depth).params['family']
+    for r0, r1 in zip(auto[:-1], auto[1:]):
+        if r0.family == r1.family:
+            continue
+        # A row interval may hold more than one switch: look closer first.
+        grid = np.linspace(r0.width, r1.width, _CHANGE_GRID)
+        fams = [r0.family] + [family(w) for w in grid[1:-1]] + [r1.family]
+        for lo, hi, before, after in zip(grid[:-1], grid[1:], fams[:-1], fams[1:]):
+            if before != after:
+                out.append(_measure_change(lo, hi, before, family, rmin, speed, vehicle,
+                                           limits, side, skip, max_depth))
+    return out
+
+
+def _measure_change(lo, hi, before, family, rmin, speed, vehicle, limits, side, skip,
+                    max_depth, eps=1e-9):
+    """Bisect the switch away from ``before`` in [lo, hi]; compare turns eps either side."""
+    wb = brentq(lambda w: -1.0 if family(w) == before else 1.0, lo, hi, xtol=1e-12)
+    a = _auto_turn(wb - eps, rmin, speed, vehicle, limits, side, skip, max_depth)
+    b = _auto_turn(wb + eps, rmin, speed, vehicle, limits, side, skip, max_depth)
+    return dict(width=wb, before=a.params['family'], after=b.params['family'],
+                d_length=b.length - a.length, d_depth=b.headland_depth - a.headland_depth)
+
+
+def _cell(row):
+    if row.error:
+        return '-'
+    mark = '!' if row.violations else ''
+    mark += 'x' if row.min_x < -1e-9 else ''
+    mark += 'o' if row.loop else ''
+    return f'{row.length:.2f}{mark}'
+
+
+def format_table(rows, kinds=SWEEP_KINDS) -> str:
+    """
+    Format the sweep as a markdown table, one line per working width.
+
+    The auto turn gets its family, length, depth, duration and peak rate; the
+    other kinds their length, '-' where they do not exist, with '!' where they
+    break a limit, 'x' where they cut behind the pass-end line, 'o' for a loop.
+    """
+    by_width = {}
+    for row in rows:
+        by_width.setdefault(row.width, {})[row.kind] = row
+    others = [k for k in kinds if k != 'auto']
+    head = ['W m', 'auto family', 'L m', 'depth m', 'T s', 'rate deg/s', 'ok']
+    head += [f'{k} L m' for k in others]
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for w, kinds_row in by_width.items():
+        a = kinds_row.get('auto')
+        if a is None or a.error:
+            cells = [f'{w:.2f}', 'FAILED: ' + (a.error if a else 'not planned'),
+                     '', '', '', '', 'no']
+        else:
+            cells = [f'{w:.2f}', a.family, f'{a.length:.3f}', f'{a.depth:.3f}',
+                     f'{a.duration:.3f}', f'{math.degrees(a.peak_rate):.2f}',
+                     'yes' if a.ok else 'NO']
+        cells += [_cell(kinds_row[k]) if k in kinds_row else '' for k in others]
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def summarise(rows) -> dict:
+    """Return the sweep's verdict on the auto turns: failures, loops, incursions, margins."""
+    auto = [r for r in rows if r.kind == 'auto']
+    good = [r for r in auto if not r.error]
+    return {
+        'widths': len(auto),
+        'failures': sum(1 for r in auto if r.error),
+        'violations': sum(1 for r in good if r.violations),
+        'loops': sum(1 for r in good if r.loop),
+        'incursions': sum(1 for r in good if r.min_x < -1e-9),
+        'min_x': min((r.min_x for r in good), default=math.nan),
+        'max_end_error': max((r.end_error for r in good), default=math.nan),
+        'max_peak_rate': max((r.peak_rate for r in good), default=math.nan),
+        'families': sorted({r.family for r in good}),
+    }
+
+
+def plot_sweep(rows, path: str, rate_limit: float | None = None, title: str = ''):
+    """Write length, depth, duration and peak steering rate against W to ``path`` (PNG)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(13, 9), constrained_layout=True)
+    fig.suptitle(title or 'headland turns against the working width')
+    panels = (('length', 'length [m]', 1.0), ('depth', 'headland depth [m]', 1.0),
+              ('duration', 'duration [s]', 1.0),
+              ('peak_rate', 'peak wheel steering rate [deg/s]', math.degrees(1.0)))
+    kinds = [k for k in SWEEP_KINDS if any(r.kind == k for r in rows)]
+    for ax, (field, label, scale) in zip(axes.flat, panels):
+        for kind in kinds:
+            sel = [r for r in rows if r.kind == kind and not r.error]
+            w = np.array([r.width for r in sel])
+            v = np.array([getattr(r, field) for r in sel]) * scale
+            finite = np.isfinite(v)
+            if kind == 'auto':
+                ax.plot(w[finite], v[finite], 'k-', lw=2.0, label='auto', zorder=3)
+                for fam in sorted({r.family for r in sel}):
+                    m = np.array([r.family == fam for r in sel]) & finite
+                    ax.plot(w[m], v[m], 'o', ms=3, label=f'auto: {fam}', zorder=4)
+            elif finite.any():
+                bad = np.array([bool(r.violations) for r in sel]) & finite
+                line, = ax.plot(w[finite], v[finite], '-', lw=1.0, label=kind)
+                ax.plot(w[bad], v[bad], 'x', color=line.get_color(), ms=4)
+        if field == 'peak_rate' and rate_limit is not None:
+            ax.axhline(math.degrees(rate_limit), color='tab:red', ls='--', lw=1.0,
+                       label='steering-rate limit')
+        if field == 'peak_rate':
+            ax.set_title('classical turns: infinite (curvature jumps); x: breaks a limit',
+                         fontsize=9)
+        ax.set(xlabel='working width W [m]', ylabel=label)
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=7, ncol=2)
+    axes[1, 1].legend(fontsize=7)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

@@ -1,0 +1,118 @@
+"""The width sweep of issue 3: the paper's data, W = 0.5 to 40 m, within the limits."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from headland_turns.cli import main
+from headland_turns.core.limits import SteeringLimits
+from headland_turns.sweep import (
+    family_changes, format_table, parse_widths, self_intersects, summarise, sweep)
+from paper import RMIN, SPEED, VEHICLE_II
+
+#: The limits of config/planner.yaml: 0.6 rad (34.4 deg), 1 rad/s (57.3 deg/s).
+LIMITS = SteeringLimits(max_angle=0.6, max_rate=1.0)
+WIDTHS = parse_widths('0.5:40:0.5')
+
+
+@pytest.fixture(scope='module')
+def rows():
+    return sweep(WIDTHS, RMIN, SPEED, VEHICLE_II, LIMITS, kinds=('auto', 'u', 'omega'))
+
+
+def test_widths_parse_inclusively():
+    assert len(WIDTHS) == 80 and WIDTHS[0] == 0.5 and WIDTHS[-1] == pytest.approx(40.0)
+    assert parse_widths('1:1:1').tolist() == [1.0]
+    assert parse_widths('0.1:0.3:0.1') == pytest.approx([0.1, 0.2, 0.3])
+    for bad in ('1:2', '2:1:0.5', '0:5:1', '1:5:0', 'a:b:c'):
+        with pytest.raises(ValueError, match='width'):
+            parse_widths(bad)
+
+
+def test_auto_never_fails_loops_or_cuts_into_the_crop(rows):
+    verdict = summarise(rows)
+    assert verdict['widths'] == 80
+    assert verdict['failures'] == 0 and verdict['violations'] == 0
+    assert verdict['loops'] == 0 and verdict['incursions'] == 0
+    assert verdict['max_end_error'] < 1e-9
+    assert verdict['max_peak_rate'] <= LIMITS.max_rate
+    assert all(r.ok for r in rows if r.kind == 'auto')
+    assert set(verdict['families']) == {'omega-lobe', 'dip', 'u-arc'}
+
+
+def test_auto_is_shorter_than_the_papers_turns_wherever_they_are_drivable(rows):
+    by = {(r.width, r.kind): r for r in rows}
+    compared = 0
+    for w in WIDTHS:
+        auto = by[(w, 'auto')]
+        for kind in ('u', 'omega'):
+            paper = by[(w, kind)]
+            if not paper.error and not paper.violations:
+                compared += 1
+                assert auto.length < paper.length
+    assert compared > 60
+
+
+def test_papers_omega_breaks_the_rate_limit_as_it_nears_2_rmin(rows):
+    omega = {r.width: r for r in rows if r.kind == 'omega'}
+    assert not omega[2.0].violations
+    assert any('max steering rate' in v for v in omega[6.0].violations)
+    assert omega[6.0].peak_rate > LIMITS.max_rate
+    # Between the paper's turns (6.5 to 11.93 m) neither exists; auto does.
+    gap = [r for r in rows if 6.5 <= r.width < 11.9]
+    assert all(r.error for r in gap if r.kind in ('u', 'omega'))
+    assert all(r.ok for r in gap if r.kind == 'auto')
+
+
+def test_length_and_depth_do_not_jump_where_the_family_changes(rows):
+    changes = family_changes(rows, RMIN, SPEED, VEHICLE_II, LIMITS)
+    assert [(c['before'], c['after']) for c in changes] == [('omega-lobe', 'dip'),
+                                                            ('dip', 'u-arc')]
+    for c in changes:
+        assert abs(c['d_length']) < 1e-3 and abs(c['d_depth']) < 1e-3
+    assert changes[0]['width'] == pytest.approx(6.5177, abs=1e-4)  # W_semi = 2.005 Rmin
+    assert changes[1]['width'] == pytest.approx(7.6198, abs=1e-4)  # W_uarc = 2.345 Rmin
+    # Above W_uarc only the straight grows: length + 1 m per metre of width.
+    auto = [r for r in rows if r.kind == 'auto' and r.width >= 8.0]
+    assert np.diff([r.length for r in auto]) == pytest.approx(0.5, abs=1e-9)
+    assert np.ptp([r.depth for r in auto]) < 1e-9
+
+
+def test_table_has_a_row_per_width(rows):
+    table = format_table(rows, ('auto', 'u', 'omega'))
+    lines = table.splitlines()
+    assert len(lines) == 2 + 80
+    assert lines[0].startswith('| W m | auto family |')
+    assert '| 6.00 | omega-lobe |' in table and '14.87!' in table
+
+
+def test_loop_detector_sees_a_crossing_and_not_a_simple_curve():
+    t = np.linspace(-0.5, math.pi + 0.5, 400)
+    # Through the figure eight's centre at t = 0 and t = pi.
+    assert self_intersects(np.sin(2 * t), np.sin(t))
+    assert not self_intersects(np.sin(2 * t[60:-60]), np.sin(t[60:-60]))
+    t = np.linspace(0.0, 1.9 * math.pi, 400)
+    assert not self_intersects(np.cos(t), np.sin(t))  # an open circle
+    assert self_intersects(np.array([0.0, 1.0, 1.0, 0.5, 0.5]),
+                           np.array([0.0, 0.0, 1.0, 1.0, -1.0]))
+
+
+def test_cli_sweep_prints_the_table_and_plots(tmp_path, capsys):
+    png, csv_path = tmp_path / 'sweep.png', tmp_path / 'sweep.csv'
+    assert main(['sweep', '--widths', '1:13:3', '--max-angle', '0.6', '--max-rate', '1.0',
+                 '--plot', str(png), '--csv', str(csv_path)]) == 0
+    out = capsys.readouterr().out
+    assert '| 7.00 | dip |' in out and 'failures 0' in out and 'family change' in out
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert len(csv_path.read_text(encoding='utf-8').splitlines()) == 1 + 5 * 5
+
+
+def test_cli_sweep_json(capsys):
+    assert main(['sweep', '--widths', '7:8:1', '--kinds', 'auto,u', '--rmin', '3.25',
+                 '--max-rate-deg', '57.3', '--json']) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [r['kind'] for r in data['rows']] == ['auto', 'u', 'auto', 'u']
+    assert data['rows'][1]['error'] and data['summary']['failures'] == 0
+    assert main(['sweep', '--kinds', 'auto,zigzag']) == 2
