@@ -17,10 +17,13 @@
       joint_names: ["front_left_steering_joint", "front_right_steering_joint",
                     "rear_left_steering_joint", "rear_right_steering_joint"]
     turn:
-      type: "u"                # u, omega, classic-u, classic-omega, auto
+      type: "auto"             # auto (shortest smooth turn within the limits), or the
+                               # paper's u, omega, classic-u, classic-omega
       width: 16.0              # working width: distance between passes, m
       side: "alternate"        # left, right or alternate (flips every turn)
       speed: 2.0943951023931953  # 2 pi / 3 m/s, the paper's speed
+      skip: 1                  # the next pass is this many working widths away
+      max_depth: 0.0           # headland depth available past the pass end, m (0: no limit)
     stream:
       control_rate: 50.0       # steering setpoints per second, Hz
       path_spacing: 0.1        # distance between poses of turn_path, m

@@ -15,10 +15,12 @@
       max_steering_rate: 0.5
       joint_names: ["front_left_steering_joint", "front_right_steering_joint"]
     turn:
-      type: "u"
+      type: "auto"
       width: 18.0
       side: "alternate"
       speed: 2.5
+      skip: 1
+      max_depth: 0.0
     stream:
       control_rate: 50.0
       path_spacing: 0.1

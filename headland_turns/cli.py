@@ -121,6 +121,8 @@ def load_config(path: str) -> dict:
                      ('skip', 'skip'), ('max_depth', 'max_depth'), ('min_speed', 'min_speed')):
         if src in turn and turn[src] != 'alternate':
             out[dst] = turn[src]
+    if not out.get('max_depth'):
+        out.pop('max_depth', None)  # the node's 0: no depth limit
     return out
 
 

@@ -10,7 +10,7 @@ import json
 import math
 
 from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, TwistStamped
+from geometry_msgs.msg import Point, PoseStamped, Quaternion, TwistStamped
 from nav_msgs.msg import Path
 import numpy as np
 from std_msgs.msg import ColorRGBA, Float64, Float64MultiArray, MultiArrayDimension, String
@@ -35,10 +35,22 @@ def path_message(turn, pass_end: Pose2D, header, spacing: float) -> Path:
     smp = turn.sample_spacing(spacing)
     x, y, heading = pass_end.apply(smp.x, smp.y, smp.heading)
     msg = Path(header=header)
-    msg.poses = [PoseStamped(header=header, pose=Pose(
-        position=Point(x=float(px), y=float(py), z=0.0), orientation=quaternion_from_yaw(h)))
-        for px, py, h in zip(x, y, heading)]
+    # Setting fields on default-constructed messages is ~2.5 times faster
+    # than nested keyword constructors, and this is on the latency path.
+    for px, py, qz, qw in zip(x.tolist(), y.tolist(), np.sin(0.5 * heading).tolist(),
+                              np.cos(0.5 * heading).tolist()):
+        pose = PoseStamped()
+        pose.header = header
+        pose.pose.position.x, pose.pose.position.y = px, py
+        pose.pose.orientation.z, pose.pose.orientation.w = qz, qw
+        msg.poses.append(pose)
     return msg
+
+
+def _point(x, y, z=0.0):
+    p = Point()
+    p.x, p.y, p.z = x, y, z
+    return p
 
 
 def marker_array(turn, pass_end: Pose2D, header, spacing: float) -> MarkerArray:
@@ -50,7 +62,7 @@ def marker_array(turn, pass_end: Pose2D, header, spacing: float) -> MarkerArray:
                   action=Marker.ADD)
     line.pose.orientation.w = 1.0
     line.scale.x = 0.08
-    line.points = [Point(x=float(a), y=float(b), z=0.0) for a, b in zip(x, y)]
+    line.points = [_point(a, b) for a, b in zip(x.tolist(), y.tolist())]
     # Blue on straights, red at full curvature: where the steering works hardest.
     line.colors = [ColorRGBA(r=float(abs(k) / kmax), g=0.2, b=float(1 - abs(k) / kmax), a=1.0)
                    for k in smp.kappa]
@@ -73,11 +85,12 @@ def marker_array(turn, pass_end: Pose2D, header, spacing: float) -> MarkerArray:
 def joint_trajectory(joint_names, times, angles, rates, header) -> JointTrajectory:
     """Build the whole turn's wheel angles and rates for a joint_trajectory_controller."""
     msg = JointTrajectory(header=header, joint_names=list(joint_names))
-    for t, a, r in zip(times, angles, rates):
-        sec = int(math.floor(t))
-        msg.points.append(JointTrajectoryPoint(
-            positions=[float(v) for v in a], velocities=[float(v) for v in r],
-            time_from_start=Duration(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 10**9)))
+    ns = np.round(np.asarray(times) * 1e9).astype(np.int64)
+    for t_ns, a, r in zip(ns.tolist(), np.asarray(angles).tolist(), np.asarray(rates).tolist()):
+        point = JointTrajectoryPoint()
+        point.positions, point.velocities = a, r
+        point.time_from_start = Duration(sec=t_ns // 10**9, nanosec=t_ns % 10**9)
+        msg.points.append(point)
     return msg
 
 

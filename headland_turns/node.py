@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import math
 
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -25,11 +26,10 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from headland_turns import messages
-from headland_turns.core.analysis import peaks
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
-from headland_turns.core.plan import plan_turn, TurnRequest
+from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
-from headland_turns.parameters import declare_all, Settings, settings_from
+from headland_turns.parameters import declare_all, request, Settings, settings_from
 
 #: Latched: RViz and late subscribers get the latest turn.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -68,17 +68,16 @@ class PlannerNode(Node):
         self._path_pub = self.create_publisher(Path, 'turn_path', LATCHED)
         self._marker_pub = self.create_publisher(MarkerArray, 'turn_markers', LATCHED)
         self._traj_pub = self.create_publisher(JointTrajectory, 'steering/trajectory', LATCHED)
-        self._wheel_pubs = {w: self.create_publisher(Float64, f'steering/{_WHEEL_TOPIC[w]}',
-                                                     STREAM)
+        self._wheel_pubs = {w: self._stream_publisher(Float64, f'steering/{_WHEEL_TOPIC[w]}')
                             for w in self._settings.vehicle.steered_wheels}
-        self._cmd_pub = self.create_publisher(Float64MultiArray, 'steering/commands', STREAM)
-        self._ref_pub = self.create_publisher(TwistStamped, 'reference', STREAM)
+        self._cmd_pub = self._stream_publisher(Float64MultiArray, 'steering/commands')
+        self._ref_pub = self._stream_publisher(TwistStamped, 'reference')
         self._status_pub = self.create_publisher(String, 'turn_status', EVENTS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._ack_pub = None
         if messages.AckermannDriveStamped is not None:
-            self._ack_pub = self.create_publisher(messages.AckermannDriveStamped,
-                                                  'ackermann_cmd', STREAM)
+            self._ack_pub = self._stream_publisher(messages.AckermannDriveStamped,
+                                                   'ackermann_cmd')
         else:
             self.get_logger().info('ackermann_msgs is not installed: ackermann_cmd is not '
                                    'published (the other topics are)')
@@ -88,6 +87,14 @@ class PlannerNode(Node):
             f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
             f'{self._settings.width:g} m at {self._settings.speed:g} m/s, '
             f'{self._settings.control_rate:g} Hz')
+
+    def _stream_publisher(self, msg_type, topic):
+        # No QoS event handlers on the control-rate topics: the executor
+        # walks every handler at every wake-up, which at 100 Hz cost more CPU
+        # than the setpoints themselves.  A reliable, volatile publisher is
+        # compatible with every subscriber QoS but a latched one anyway.
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        return self.create_publisher(msg_type, topic, STREAM, event_callbacks=quiet)
 
     # -- parameters -------------------------------------------------------
 
@@ -122,12 +129,21 @@ class PlannerNode(Node):
         self._last_pass_end_ns = now_ns
         replaced = self._active
         self._turns += 1
-        self._publish_turn(turn, pass_end, settings, msg.header)
+        header = msg.header
+        if header.stamp.sec == 0 and header.stamp.nanosec == 0:
+            header.stamp = self.get_clock().now().to_msg()
+        # The path first (what planners and RViz wait for), then the stream;
+        # markers and the whole-turn trajectory can follow the first setpoint.
+        spacing = settings.path_spacing
+        self._path_pub.publish(messages.path_message(turn, pass_end, header, spacing))
+        self._event_planned(turn, header.frame_id)
         if replaced is not None:
             self.get_logger().info(f'turn {replaced.number} replaced by turn {self._turns} '
                                    'after a new pass end')
             self._event('replaced', turn_number=replaced.number, by=self._turns)
-        self._start(turn, settings, msg.header.frame_id, now_ns)
+        self._start(turn, settings, header.frame_id, now_ns)
+        self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing))
+        self._publish_trajectory(turn, settings, header)
 
     def _plan(self, msg, now_ns):
         """Validate a pass-end message and plan its turn; ValueError says what was wrong."""
@@ -146,22 +162,10 @@ class PlannerNode(Node):
         if not math.isfinite(p.z):
             raise ValueError(f'pose z must be finite, got {p.z!r}')
         side = s.side if s.side != 'alternate' else self._next_side
-        turn = plan_turn(TurnRequest(s.kind, s.width, s.rmin, s.speed, side))
-        self._check_limits(turn, s)
+        turn = plan_turn(request(s, side))
         if s.side == 'alternate':
             self._next_side = 'right' if side == 'left' else 'left'
         return turn, pass_end, s
-
-    def _check_limits(self, turn, s):
-        pk = peaks(turn, s.vehicle)
-        for wheel in s.vehicle.steered_wheels:
-            angle, rate = pk['wheels'][wheel]['angle'], pk['wheels'][wheel]['rate']
-            if angle > s.max_steering_angle:
-                raise ValueError(f'the {turn.kind} turn needs {angle:.4f} rad on wheel {wheel}, '
-                                 f'over vehicle.max_steering_angle {s.max_steering_angle:g} rad')
-            if rate > s.max_steering_rate:
-                raise ValueError(f'the {turn.kind} turn needs {rate:.4f} rad/s on wheel {wheel}, '
-                                 f'over vehicle.max_steering_rate {s.max_steering_rate:g} rad/s')
 
     def _reject(self, reason, frame_id):
         self.get_logger().warning(f'pass_end rejected: {reason}', throttle_duration_sec=1.0)
@@ -169,21 +173,19 @@ class PlannerNode(Node):
 
     # -- publishing -------------------------------------------------------
 
-    def _publish_turn(self, turn, pass_end, s, header):
-        if header.stamp.sec == 0 and header.stamp.nanosec == 0:
-            header.stamp = self.get_clock().now().to_msg()
-        self._path_pub.publish(messages.path_message(turn, pass_end, header, s.path_spacing))
-        self._marker_pub.publish(messages.marker_array(turn, pass_end, header, s.path_spacing))
+    def _publish_trajectory(self, turn, s, header):
         smp = turn.sample(1.0 / s.control_rate)
         angles, rates = self._wheel_columns(s, smp.kappa, smp.dkappa_ds * turn.speed)
         traj_header = Header(stamp=header.stamp, frame_id=s.base_frame)
-        self._traj_pub.publish(messages.joint_trajectory(
-            s.joint_names, smp.t, angles, rates, traj_header))
+        self._traj_pub.publish(messages.joint_trajectory(s.joint_names, smp.t, angles, rates,
+                                                         traj_header))
+
+    def _event_planned(self, turn, frame_id):
         x, y, h = turn.end_pose
-        self._event('planned', turn_number=self._turns, turn=turn.kind, frame_id=header.frame_id,
+        self._event('planned', turn_number=self._turns, turn=turn.kind, frame_id=frame_id,
                     length=turn.length, duration=turn.duration,
                     side='left' if y > 0 else 'right', end_pose=[x, y, h],
-                    params={k: v for k, v in turn.params.items()})
+                    params=dict(turn.params))
 
     def _wheel_columns(self, s, kappa, dkappa_dt):
         """Angles and rates of the steered wheels, in joint_names order."""

@@ -12,9 +12,10 @@ exactly as a start-up value is.  Defaults are the paper's tractor.
 from dataclasses import dataclass
 import math
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from headland_turns.core.frames import LEVEL_TOLERANCE
+from headland_turns.core.limits import SteeringLimits
 from headland_turns.core.plan import plan_turn, SIDES, TURN_KINDS, TurnRequest
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.validation import require_choice, require_positive
@@ -34,10 +35,14 @@ PARAMETERS = (
     ('vehicle.max_steering_rate', 1.0, 'largest wheel steering rate, rad/s', (0.001, 50.0)),
     ('vehicle.joint_names', _JOINTS,
      'steering joints in the order fl, fr, rl, rr (model I: the first two are used)', None),
-    ('turn.type', 'u', 'turn: ' + ', '.join(TURN_KINDS), None),
+    ('turn.type', 'auto', 'turn: ' + ', '.join(TURN_KINDS)
+     + " ('auto': the shortest smooth turn within the limits)", None),
     ('turn.width', 16.0, 'working width: distance between passes, m', (0.001, 10000.0)),
     ('turn.side', 'alternate', 'side of the next pass: left, right or alternate', None),
     ('turn.speed', 2.0 * math.pi / 3.0, 'turn speed, m/s', (0.001, 50.0)),
+    ('turn.skip', 1, 'the next pass is this many working widths away', (1, 1000)),
+    ('turn.max_depth', 0.0, 'headland depth available past the pass-end line, m (0: no limit)',
+     (0.0, 10000.0)),
     ('stream.control_rate', 50.0, 'steering setpoints per second, Hz', (1.0, 1000.0)),
     ('stream.path_spacing', 0.1, 'distance between poses of turn_path, m', (0.001, 10.0)),
     ('pass_end.min_interval', 0.2,
@@ -54,13 +59,14 @@ class Settings:
 
     vehicle: Vehicle
     rmin: float
-    max_steering_angle: float
-    max_steering_rate: float
+    limits: SteeringLimits
     joint_names: tuple
     kind: str
     width: float
     side: str
     speed: float
+    skip: int
+    max_depth: float | None
     control_rate: float
     path_spacing: float
     min_interval: float
@@ -70,7 +76,9 @@ class Settings:
 
 def _descriptor(name, description, bounds):
     d = ParameterDescriptor(name=name, description=description)
-    if bounds is not None:
+    if isinstance(bounds, tuple) and isinstance(bounds[0], int):
+        d.integer_range = [IntegerRange(from_value=bounds[0], to_value=bounds[1], step=1)]
+    elif bounds is not None:
         d.floating_point_range = [FloatingPointRange(from_value=float(bounds[0]),
                                                      to_value=float(bounds[1]), step=0.0)]
     return d
@@ -97,22 +105,27 @@ def settings_from(values: dict) -> Settings:
     side = require_choice('turn.side', v['turn.side'], SIDES + ('alternate',))
     settings = Settings(
         vehicle=vehicle, rmin=rmin,
-        max_steering_angle=require_positive('vehicle.max_steering_angle',
-                                            v['vehicle.max_steering_angle']),
-        max_steering_rate=require_positive('vehicle.max_steering_rate',
-                                           v['vehicle.max_steering_rate']),
+        limits=SteeringLimits(v['vehicle.max_steering_angle'], v['vehicle.max_steering_rate']),
         joint_names=joints[:steered],
         kind=require_choice('turn.type', v['turn.type'], TURN_KINDS),
         width=require_positive('turn.width', v['turn.width']),
         side=side,
         speed=require_positive('turn.speed', v['turn.speed']),
+        skip=v['turn.skip'],
+        max_depth=float(v['turn.max_depth']) or None,
         control_rate=require_positive('stream.control_rate', v['stream.control_rate']),
         path_spacing=require_positive('stream.path_spacing', v['stream.path_spacing']),
         min_interval=float(v['pass_end.min_interval']),
         level_tolerance=float(v['pass_end.level_tolerance']),
         base_frame=str(v['base_frame']) or 'base_link')
-    # A trial plan refuses a width the chosen turn cannot reach, now rather
-    # than at the next pass end.
-    plan_turn(TurnRequest(settings.kind, settings.width, rmin, settings.speed,
-                          'left' if side == 'alternate' else side))
+    # A trial plan refuses a width the chosen turn cannot reach within the
+    # limits, now rather than at the next pass end.
+    plan_turn(request(settings, 'left' if side == 'alternate' else side))
     return settings
+
+
+def request(settings: Settings, side: str) -> TurnRequest:
+    """Build the core's turn request for ``settings`` towards ``side``."""
+    s = settings
+    return TurnRequest(s.kind, s.width, s.rmin, s.speed, side, skip=s.skip,
+                       max_depth=s.max_depth, vehicle=s.vehicle, limits=s.limits)

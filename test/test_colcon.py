@@ -18,7 +18,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope='module')
 def installed(tmp_path_factory):
-    colcon = shutil.which('colcon')
+    beside = pathlib.Path(sys.executable).parent / 'colcon'
+    colcon = str(beside) if beside.exists() else shutil.which('colcon')
     assert colcon, 'colcon-core is a test dependency (requirements-dev.txt)'
     ws = tmp_path_factory.mktemp('ws')
     res = subprocess.run(

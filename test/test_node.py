@@ -36,7 +36,8 @@ def planner(ros):
     def start(**params):
         _counter[0] += 1
         ns = f'/t{_counter[0]}'
-        values = {'turn.speed': FAST, 'turn.side': 'left', 'stream.control_rate': 50.0,
+        values = {'turn.type': 'u', 'turn.speed': FAST, 'turn.side': 'left',
+                  'stream.control_rate': 50.0,
                   'vehicle.max_steering_rate': 5.0, 'pass_end.min_interval': 0.2}
         values.update(params)
         overrides = [Parameter(k, value=v) for k, v in values.items()]
@@ -232,12 +233,30 @@ def test_good_parameter_change_applies_from_the_next_turn(planner):
     assert _pose_xy(path.poses[-1]) == pytest.approx((0.0, 20.0), abs=1e-9)
 
 
-def test_steering_limit_refuses_a_turn_that_would_break_it(planner):
-    node, probe = planner(**{'vehicle.max_steering_rate': 0.2})
+def test_a_limit_the_turn_would_break_is_refused_with_the_binding_limit(planner):
+    node, probe = planner()
+    result = node.set_parameters([Parameter('vehicle.max_steering_rate', value=0.2)])[0]
+    assert not result.successful and 'steering rate' in result.reason
+    # 'auto' plans within the same limit instead.
+    result = node.set_parameters_atomically([
+        Parameter('turn.type', value='auto'), Parameter('vehicle.max_steering_rate', value=0.2)])
+    assert result.successful
     probe.send_pass_end()
-    rejected = probe.wait_for_event('rejected')
-    assert rejected and 'max_steering_rate' in rejected[0]['reason']
-    assert probe.messages('reference') == []
+    traj = probe.wait_for(lambda: probe.messages('steering/trajectory'))[-1]
+    assert max(abs(v) for p in traj.points for v in p.velocities) <= 0.2
+
+
+def test_auto_turns_bridge_the_gap_between_the_paper_turns(planner):
+    node, probe = planner(**{'turn.type': 'auto', 'turn.width': 8.0,
+                             'vehicle.max_steering_rate': 1.0, 'turn.speed': 2.0})
+    probe.send_pass_end(2.0, 1.0, -0.4)
+    planned = probe.wait_for_event('planned')
+    assert planned and planned[0]['turn'].startswith('auto:')
+    path = probe.wait_for(lambda: probe.messages('turn_path'))[-1]
+    ex, ey, _ = Pose2D(2.0, 1.0, -0.4).apply(0.0, 8.0, math.pi)
+    assert _pose_xy(path.poses[-1]) == pytest.approx((float(ex), float(ey)), abs=1e-9)
+    traj = probe.wait_for(lambda: probe.messages('steering/trajectory'))[-1]
+    assert max(abs(v) for p in traj.points for v in p.velocities) <= 1.0
 
 
 def test_flood_of_pass_ends_is_survived_without_nan(planner):

@@ -29,7 +29,13 @@ def start_planner(cmd, namespace, env=None):
     args = cmd + ['--ros-args', '--params-file', str(PARAMS), '-r', f'__ns:={namespace}',
                   '-p', 'turn.speed:=8.0']
     return subprocess.Popen(args, env=env or os.environ.copy(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                            stderr=subprocess.STDOUT, text=True, preexec_fn=_default_sigint)
+
+
+def _default_sigint():
+    # A shell starts background jobs with SIGINT ignored, and Python keeps an
+    # ignored SIGINT ignored: give the planner the Ctrl-C a terminal would.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def stop(proc):
@@ -64,7 +70,7 @@ def test_subprocess_planner_answers_and_exits_cleanly_on_ctrl_c(ros):
     finally:
         rc, out = stop(proc)
     assert rc == 0, out
-    assert 'ready: model II, u turns of 16 m' in out
+    assert 'ready: model II, auto turns of 16 m' in out
     assert 'Traceback' not in out
 
 
@@ -85,7 +91,8 @@ def test_without_ackermann_msgs_the_planner_says_so_once_and_works(ros):
 
 def test_invalid_parameter_file_value_exits_2_with_the_reason(tmp_path):
     bad = tmp_path / 'bad.yaml'
-    bad.write_text(PARAMS.read_text().replace('width: 16.0', 'width: 8.0'))
+    bad.write_text(PARAMS.read_text().replace('width: 16.0', 'width: 8.0')
+                   .replace('type: "auto"', 'type: "u"'))
     res = subprocess.run([sys.executable, '-m', 'headland_turns.node', '--ros-args',
                           '--params-file', str(bad), '-r', '__ns:=/bad'],
                          capture_output=True, text=True, timeout=60)
