@@ -33,9 +33,11 @@ run: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q test
 
-## bench: timing and memory figures, measured side by side
+## bench: timing figures, measured side by side (never asserted in tests)
 bench: $(STAMP)
 	$(PY) bench/bench_core.py
+	$(PY) bench/bench_auto.py
+	$(PY) bench/bench_node.py
 
 clean:
 	rm -rf $(VENV) build install log out
