@@ -3,6 +3,8 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# The interpreter that builds the venv, looked up before PATH gains the venv.
+SYSTEM_PYTHON := $(shell command -v python3)
 
 # DDS discovery stays on this machine; logs stay in the tree; ament_index
 # finds the message packages installed into the venv.
@@ -18,7 +20,7 @@ export MPLBACKEND := Agg
 venv: $(STAMP)
 
 $(STAMP): requirements.txt requirements-dev.txt
-	python3 -m venv $(VENV)
+	$(SYSTEM_PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -r requirements-dev.txt
 	touch $@
 
