@@ -65,19 +65,19 @@ class PlannerNode(Node):
         self._last_event = 'idle'
         self._next_side = 'left'
 
-        self._path_pub = self.create_publisher(Path, 'turn_path', LATCHED)
-        self._marker_pub = self.create_publisher(MarkerArray, 'turn_markers', LATCHED)
-        self._traj_pub = self.create_publisher(JointTrajectory, 'steering/trajectory', LATCHED)
-        self._wheel_pubs = {w: self._stream_publisher(Float64, f'steering/{_WHEEL_TOPIC[w]}')
+        self._path_pub = self._publisher(Path, 'turn_path', LATCHED)
+        self._marker_pub = self._publisher(MarkerArray, 'turn_markers', LATCHED)
+        self._traj_pub = self._publisher(JointTrajectory, 'steering/trajectory', LATCHED)
+        self._wheel_pubs = {w: self._publisher(Float64, f'steering/{_WHEEL_TOPIC[w]}', STREAM)
                             for w in self._settings.vehicle.steered_wheels}
-        self._cmd_pub = self._stream_publisher(Float64MultiArray, 'steering/commands')
-        self._ref_pub = self._stream_publisher(TwistStamped, 'reference')
-        self._status_pub = self.create_publisher(String, 'turn_status', EVENTS)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._cmd_pub = self._publisher(Float64MultiArray, 'steering/commands', STREAM)
+        self._ref_pub = self._publisher(TwistStamped, 'reference', STREAM)
+        self._status_pub = self._publisher(String, 'turn_status', EVENTS)
+        self._diag_pub = self._publisher(DiagnosticArray, '/diagnostics', STREAM)
         self._ack_pub = None
         if messages.AckermannDriveStamped is not None:
-            self._ack_pub = self._stream_publisher(messages.AckermannDriveStamped,
-                                                   'ackermann_cmd')
+            self._ack_pub = self._publisher(messages.AckermannDriveStamped, 'ackermann_cmd',
+                                            STREAM)
         else:
             self.get_logger().info('ackermann_msgs is not installed: ackermann_cmd is not '
                                    'published (the other topics are)')
@@ -88,13 +88,13 @@ class PlannerNode(Node):
             f'{self._settings.width:g} m at {self._settings.speed:g} m/s, '
             f'{self._settings.control_rate:g} Hz')
 
-    def _stream_publisher(self, msg_type, topic):
-        # No QoS event handlers on the control-rate topics: the executor
-        # walks every handler at every wake-up, which at 100 Hz cost more CPU
-        # than the setpoints themselves.  A reliable, volatile publisher is
-        # compatible with every subscriber QoS but a latched one anyway.
+    def _publisher(self, msg_type, topic, qos):
+        # Every publisher here is reliable, and the latched ones transient-local:
+        # no subscriber QoS can be incompatible with them, so the default QoS
+        # event handlers could never fire.  Without them the executor has far
+        # fewer entities to walk at every wake-up (3 % of a core at 100 Hz).
         quiet = PublisherEventCallbacks(use_default_callbacks=False)
-        return self.create_publisher(msg_type, topic, STREAM, event_callbacks=quiet)
+        return self.create_publisher(msg_type, topic, qos, event_callbacks=quiet)
 
     # -- parameters -------------------------------------------------------
 

@@ -15,7 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Path
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64, Float64MultiArray, String
@@ -56,13 +56,21 @@ class RosFixture:
         self.executor = SingleThreadedExecutor(context=self.context)
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._nodes = []
+        self._stopping = False
+        self.errors = []
         self._thread.start()
 
     def _spin(self):
-        try:
-            self.executor.spin()
-        except Exception:  # noqa: BLE001 - the executor stops at shutdown
-            pass
+        # spin_once in a loop, not spin(): a callback racing a node's removal
+        # raises in the executor, and spin() would then end for good, leaving
+        # every later test without callbacks.
+        while self.context.ok() and not self._stopping:
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except (ExternalShutdownException, ShutdownException):
+                break
+            except Exception as exc:  # noqa: BLE001 - keep serving the other nodes
+                self.errors.append(repr(exc))
 
     def add(self, node):
         """Spin ``node`` in the background executor."""
@@ -78,6 +86,8 @@ class RosFixture:
 
     def close(self):
         """Destroy every node and shut the context down."""
+        self._stopping = True
+        self._thread.join(timeout=5)
         for node in list(self._nodes):
             self.remove(node)
         self.executor.shutdown()
