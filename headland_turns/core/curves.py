@@ -69,7 +69,7 @@ class Segment:
 
     def mirrored(self) -> 'Segment':
         """Return the same segment turning the other way (curvature negated)."""
-        return Segment(self.length, -self.k1, -self.k2)
+        return _derived(self.length, -self.k1, -self.k2)
 
     def reversed(self) -> 'Segment':
         """
@@ -78,7 +78,7 @@ class Segment:
         Reflecting a path across a line and driving it backwards leaves each
         curvature sign unchanged but swaps the segment's start and end.
         """
-        return Segment(self.length, self.k2, self.k1)
+        return _derived(self.length, self.k2, self.k1)
 
     def kappa(self, s):
         """Curvature at arc length ``s`` from the segment start, 1/m (eq. 3)."""
@@ -157,6 +157,15 @@ class Segment:
         u = s[..., None, None] * (offsets / panels)
         values = np.exp(1j * self.heading(u)) @ GAUSS_WEIGHTS
         return values.sum(axis=-1) * (0.5 * s / panels)
+
+
+def _derived(length, k1, k2) -> Segment:
+    """Build a segment from an already validated one's numbers, skipping the checks."""
+    seg = object.__new__(Segment)
+    object.__setattr__(seg, 'length', length)
+    object.__setattr__(seg, 'k1', k1)
+    object.__setattr__(seg, 'k2', k2)
+    return seg
 
 
 def _arc_displacement(s, k, theta0):

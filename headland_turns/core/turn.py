@@ -66,8 +66,9 @@ class Turn:
             raise ValueError('a turn needs at least one segment of positive length')
         object.__setattr__(self, 'segments', segments)
         n = len(segments) // 2 if self.symmetric else len(segments)
-        if self.symmetric and (len(segments) % 2 or segments[n:] != tuple(
-                seg.reversed() for seg in reversed(segments[:n]))):
+        if self.symmetric and (len(segments) % 2 or not all(
+                b.length == a.length and b.k1 == a.k2 and b.k2 == a.k1
+                for a, b in zip(reversed(segments[:n]), segments[n:]))):
             raise ValueError('a symmetric turn needs its second half to mirror its first')
         # Plain floats while chaining: numpy element access would cost more
         # than the quadrature itself on turns of a handful of segments.
