@@ -1,0 +1,144 @@
+"""
+Following a planned turn by where the machine is, not by the clock.
+
+A stream indexed by time alone drifts as soon as the tractor's speed differs
+from the plan.  Here the setpoint follows the machine's measured pose instead:
+
+- ``project`` finds the machine's arc-length progress s along the turn.  It
+  searches only a window ahead of the last progress and never goes back, so
+  it cannot jump back along the path or skip across to another part of a
+  loop (the two halves of a tight Omega-turn pass within W of each other).
+- ``commanded_curvature`` adds to the feedforward curvature kappa(s) of the
+  plan a bounded feedback from the lateral and heading errors.  Linearised,
+  the errors then obey e'' + (2 zeta / L) e' + e / L^2 = 0 in arc length, so
+  an offset decays over the distance L (``FeedbackGains.lookahead``) whatever
+  the speed.
+
+Curvature is the one input that model I and model II share, so the wheel
+angles and rates follow from it by eqs. 15-18 (``steering``); the rates use
+the measured speed: d delta/dt = d delta/d kappa * v_measured * dkappa/ds.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from headland_turns.core.validation import require_finite, require_non_negative, require_positive
+
+#: Spacing of the coarse search along the window, m.
+SEARCH_RESOLUTION = 0.05
+
+
+@dataclass(frozen=True)
+class Progress:
+    """
+    Where the machine is relative to the planned turn.
+
+    ``s`` is the arc length of the nearest path point, ``lateral_error`` the
+    signed distance to it (m, positive with the machine left of the path,
+    REP-103), ``heading_error`` the machine's heading minus the path's (rad,
+    wrapped to [-pi, pi)), ``kappa`` and ``dkappa_ds`` the plan there.
+    """
+
+    s: float
+    lateral_error: float
+    heading_error: float
+    kappa: float
+    dkappa_ds: float
+
+    @property
+    def distance(self) -> float:
+        """Return the distance from the path, m."""
+        return abs(self.lateral_error)
+
+
+def project(turn, x: float, y: float, heading: float, s_prev: float,
+            max_advance: float) -> Progress:
+    """
+    Project the machine's pose (turn frame) onto ``turn`` near ``s_prev``.
+
+    Only [s_prev, s_prev + max_advance] is searched: progress never goes back
+    and never skips more than ``max_advance`` metres ahead, so that a loop
+    passing close to an earlier part of the turn cannot capture it.  The
+    nearest point is found on a grid and refined by a bounded scalar search.
+    """
+    for name, value in (('x', x), ('y', y), ('heading', heading), ('s_prev', s_prev)):
+        require_finite(f'machine {name}', value)
+    require_non_negative('max_advance', max_advance)
+    lo = min(max(s_prev, 0.0), turn.length)
+    hi = min(lo + max_advance, turn.length)
+    n = max(3, math.ceil((hi - lo) / SEARCH_RESOLUTION) + 1)
+    grid = np.linspace(lo, hi, n)
+    smp = turn.at_s(grid)
+    i = int(np.argmin((smp.x - x) ** 2 + (smp.y - y) ** 2))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, n - 1)]
+    s = float(grid[i])
+    if b > a:
+        res = minimize_scalar(lambda u: _distance2(turn, u, x, y), bounds=(a, b),
+                              method='bounded', options={'xatol': 1e-10})
+        if res.fun <= _distance2(turn, s, x, y):
+            s = float(res.x)
+    p = turn.at_s(np.array([s]))
+    px, py, ph = float(p.x[0]), float(p.y[0]), float(p.heading[0])
+    lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
+    heading_error = (heading - ph + math.pi) % (2.0 * math.pi) - math.pi
+    return Progress(s, lateral, heading_error, float(p.kappa[0]), float(p.dkappa_ds[0]))
+
+
+def _distance2(turn, s, x, y):
+    p = turn.at_s(np.array([s]))
+    return float((p.x[0] - x) ** 2 + (p.y[0] - y) ** 2)
+
+
+@dataclass(frozen=True)
+class FeedbackGains:
+    """
+    The feedback on curvature: how fast offsets decay and how hard it may steer.
+
+    ``lookahead`` (m) is the distance over which a lateral offset decays,
+    ``damping`` the damping ratio, ``max_correction`` (1/m) the largest
+    curvature the feedback may add to the plan's.
+    """
+
+    lookahead: float = 3.0
+    damping: float = 0.9
+    max_correction: float = 0.1
+
+    def __post_init__(self):
+        require_positive('feedback lookahead', self.lookahead)
+        require_positive('feedback damping', self.damping)
+        require_non_negative('feedback max_correction', self.max_correction)
+
+
+def feedforward(turn, s: float, preview: float) -> tuple:
+    """
+    Return the plan's (kappa, dkappa/ds) ``preview`` metres ahead of progress ``s``.
+
+    A steering actuator with a first-order lag tau applies the curvature it
+    was commanded about tau seconds late; commanding the curvature v * tau
+    ahead of the machine cancels that to first order.
+    """
+    require_non_negative('preview distance', preview)
+    p = turn.at_s(np.array([min(s + preview, turn.length)]))
+    return float(p.kappa[0]), float(p.dkappa_ds[0])
+
+
+def commanded_curvature(progress: Progress, gains: FeedbackGains, kappa_max: float,
+                        kappa_ff: float | None = None) -> float:
+    """
+    Return the feedforward curvature plus a bounded feedback, 1/m.
+
+    ``kappa_ff`` is the plan's curvature to follow (default: at the machine's
+    progress; see ``feedforward``).  The feedback
+    -(e / L^2 + 2 zeta sin(e_theta) / L) is clipped to ``max_correction``, and
+    the sum to ``kappa_max`` so that the machine's curvature limit holds.
+    """
+    require_positive('kappa_max', kappa_max)
+    kappa_ff = progress.kappa if kappa_ff is None else kappa_ff
+    L = gains.lookahead
+    correction = -(progress.lateral_error / L ** 2
+                   + 2.0 * gains.damping * math.sin(progress.heading_error) / L)
+    correction = max(-gains.max_correction, min(gains.max_correction, correction))
+    return max(-kappa_max, min(kappa_max, kappa_ff + correction))
