@@ -19,7 +19,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import SetParametersResult
 from std_msgs.msg import Float64, Float64MultiArray, Header, String
 from trajectory_msgs.msg import JointTrajectory
@@ -29,6 +29,7 @@ from headland_turns import messages
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
+from headland_turns.core.tracking import commanded_curvature, feedforward, project
 from headland_turns.parameters import declare_all, request, Settings, settings_from
 
 #: Latched: RViz and late subscribers get the latest turn.
@@ -39,15 +40,26 @@ EVENTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+#: Progress may advance at most this far between two setpoints, m: far more
+#: than a tractor drives in one control period, far less than the distance
+#: along the path between the two halves of a tight Omega loop.
+SEARCH_WINDOW = 2.0
+#: Progress this close to the end completes an odometry-indexed turn, m.
+END_TOLERANCE = 1e-3
+
+
 @dataclass
 class _ActiveTurn:
-    """A turn being streamed: what was planned and when it started (node clock)."""
+    """A turn being streamed: what was planned, where, and when it started (node clock)."""
 
     turn: object
     settings: Settings
     frame_id: str
     start_ns: int
     number: int
+    pass_end: Pose2D
+    s: float = 0.0
+    kappa: float = 0.0
 
 
 class PlannerNode(Node):
@@ -82,6 +94,8 @@ class PlannerNode(Node):
             self.get_logger().info('ackermann_msgs is not installed: ackermann_cmd is not '
                                    'published (the other topics are)')
         self.create_subscription(PoseStamped, 'pass_end', self._on_pass_end, 10)
+        self._odom = None
+        self.create_subscription(Odometry, 'odom', self._on_odom, 10)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
@@ -141,7 +155,7 @@ class PlannerNode(Node):
             self.get_logger().info(f'turn {replaced.number} replaced by turn {self._turns} '
                                    'after a new pass end')
             self._event('replaced', turn_number=replaced.number, by=self._turns)
-        self._start(turn, settings, header.frame_id, now_ns)
+        self._start(turn, settings, header.frame_id, now_ns, pass_end)
         self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing))
         self._publish_trajectory(turn, settings, header)
 
@@ -163,6 +177,14 @@ class PlannerNode(Node):
             raise ValueError(f'pose z must be finite, got {p.z!r}')
         side = s.side if s.side != 'alternate' else self._next_side
         turn = plan_turn(request(s, side))
+        if s.follow:
+            # Refuse to start blind: the machine must be seen, and on the path.
+            x, y, yaw, _ = self._odom_pose(msg.header.frame_id, now_ns, s)
+            lx, ly, lh = pass_end.to_local(x, y, yaw)
+            start = project(turn, float(lx), float(ly), float(lh), 0.0, SEARCH_WINDOW)
+            if start.distance > s.max_offset:
+                raise ValueError(f'odometry puts the machine {start.distance:.3f} m from the '
+                                 f'turn\'s start, over follow.max_offset {s.max_offset:g} m')
         if s.side == 'alternate':
             self._next_side = 'right' if side == 'left' else 'left'
         return turn, pass_end, s
@@ -193,10 +215,10 @@ class PlannerNode(Node):
         return (wheel_angles(s.vehicle, kappa)[:, idx],
                 wheel_rates(s.vehicle, kappa, dkappa_dt)[:, idx])
 
-    def _start(self, turn, settings, frame_id, now_ns):
+    def _start(self, turn, settings, frame_id, now_ns, pass_end):
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        self._active = _ActiveTurn(turn, settings, frame_id, now_ns, self._turns)
+        self._active = _ActiveTurn(turn, settings, frame_id, now_ns, self._turns, pass_end)
         self._timer = self.create_timer(1.0 / settings.control_rate, self._tick)
         self._event('started', turn_number=self._turns, start_time=now_ns * 1e-9,
                     start_stamp={'sec': now_ns // 10**9, 'nanosec': now_ns % 10**9})
@@ -207,34 +229,97 @@ class PlannerNode(Node):
         if active is None:
             return
         now = self.get_clock().now()
+        header = self._stream_header(now)
+        if active.settings.follow:
+            self._tick_odometry(active, now.nanoseconds, header)
+            return
         t = max(0.0, (now.nanoseconds - active.start_ns) * 1e-9)
         turn, s = active.turn, active.settings
-        header = self._stream_header(now)
         if t >= turn.duration:
-            self._publish_setpoint(s, header, 0.0, 0.0)
-            self._timer.cancel()
-            self._active = None
-            self._event('completed', turn_number=active.number, duration=turn.duration)
+            self._complete(active, header)
             return
         smp = turn.at_t([t])
         self._publish_setpoint(s, header, float(smp.kappa[0]),
                                float(smp.dkappa_ds[0]) * turn.speed)
 
+    def _tick_odometry(self, active, now_ns, header):
+        """Stream the setpoint for where odometry says the machine is."""
+        turn, s = active.turn, active.settings
+        try:
+            x, y, yaw, v = self._odom_pose(active.frame_id, now_ns, s)
+        except ValueError as exc:
+            self._abort(active, header, str(exc))
+            return
+        lx, ly, lh = active.pass_end.to_local(x, y, yaw)
+        prog = project(turn, float(lx), float(ly), float(lh), active.s, SEARCH_WINDOW)
+        if prog.distance > s.max_offset:
+            self._abort(active, header, f'the machine is {prog.distance:.3f} m from the path, '
+                                        f'over follow.max_offset {s.max_offset:g} m')
+            return
+        active.s = prog.s
+        if prog.s >= turn.length - END_TOLERANCE:
+            self._complete(active, header)
+            return
+        v = max(v, 0.0)
+        kappa_ff, dkappa_ff = feedforward(turn, prog.s, v * s.steering_lag)
+        active.kappa = commanded_curvature(prog, s.gains, s.kappa_max, kappa_ff)
+        self._publish_setpoint(s, header, active.kappa, dkappa_ff * v)
+
+    def _complete(self, active, header):
+        self._publish_setpoint(active.settings, header, 0.0, 0.0)
+        self._timer.cancel()
+        self._active = None
+        self._event('completed', turn_number=active.number, duration=active.turn.duration)
+
+    def _abort(self, active, header, reason):
+        """Command a stop, holding the last steering angles, and say why."""
+        self._publish_setpoint(active.settings, header, active.kappa, 0.0, speed=0.0)
+        self._timer.cancel()
+        self._active = None
+        self.get_logger().error(f'turn {active.number} aborted: {reason}')
+        self._event('aborted', turn_number=active.number, reason=reason, progress=active.s)
+
+    # -- odometry ---------------------------------------------------------
+
+    def _on_odom(self, msg: Odometry):
+        self._odom = (msg, self.get_clock().now().nanoseconds)
+
+    def _odom_pose(self, frame_id, now_ns, s):
+        """Return (x, y, yaw, speed) from fresh odometry in ``frame_id``, or raise ValueError."""
+        if self._odom is None:
+            raise ValueError('no odometry received on odom (follow.odometry is on)')
+        msg, received_ns = self._odom
+        stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        age = (now_ns - (stamp_ns or received_ns)) * 1e-9
+        if abs(age) > s.odom_timeout:
+            raise ValueError(f'odometry is {age:.3f} s old, over follow.odom_timeout '
+                             f'{s.odom_timeout:g} s')
+        if msg.header.frame_id != frame_id:
+            raise ValueError(f'odometry is in frame {msg.header.frame_id!r}, the turn in '
+                             f'{frame_id!r}; they must be the same fixed frame')
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w, s.level_tolerance)
+        speed = msg.twist.twist.linear.x
+        if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(speed)):
+            raise ValueError('odometry position and speed must be finite')
+        return p.x, p.y, yaw, speed
+
     def _stream_header(self, now):
         return Header(stamp=now.to_msg(), frame_id=self._settings.base_frame)
 
-    def _publish_setpoint(self, s, header, kappa, dkappa_dt):
+    def _publish_setpoint(self, s, header, kappa, dkappa_dt, speed=None):
+        speed = s.speed if speed is None else speed
         angles, rates = self._wheel_columns(s, [kappa], [dkappa_dt])
         for wheel, value in zip(s.vehicle.steered_wheels, angles[0]):
             self._wheel_pubs[wheel].publish(messages.float64(value))
         self._cmd_pub.publish(messages.commands(angles[0]))
-        self._ref_pub.publish(messages.reference(header, s.speed, kappa))
+        self._ref_pub.publish(messages.reference(header, speed, kappa))
         if self._ack_pub is not None:
             # The bicycle-model angle at the front axle's centre.
             a = s.vehicle.ltf
             steer = math.atan(a * kappa)
             self._ack_pub.publish(messages.ackermann(
-                header, steer, a * dkappa_dt / (1.0 + (a * kappa) ** 2), s.speed))
+                header, steer, a * dkappa_dt / (1.0 + (a * kappa) ** 2), speed))
 
     def _event(self, event, **fields):
         self._last_event = event

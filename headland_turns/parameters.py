@@ -15,9 +15,10 @@ import math
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from headland_turns.core.frames import LEVEL_TOLERANCE
-from headland_turns.core.limits import SteeringLimits
+from headland_turns.core.limits import curvature_bounds, SteeringLimits
 from headland_turns.core.plan import plan_turn, SIDES, TURN_KINDS, TurnRequest
 from headland_turns.core.steering import Vehicle
+from headland_turns.core.tracking import FeedbackGains
 from headland_turns.core.validation import require_choice, require_positive
 
 _JOINTS = ['front_left_steering_joint', 'front_right_steering_joint',
@@ -50,6 +51,18 @@ PARAMETERS = (
     ('pass_end.level_tolerance', LEVEL_TOLERANCE,
      'largest roll or pitch of a pass-end pose, rad', (0.0, 1.5)),
     ('base_frame', 'base_link', 'frame_id of the streamed setpoints', None),
+    ('vehicle.steering_lag', 0.0,
+     'first-order time constant of the steering actuator, s (odometry following previews '
+     'the plan by speed * lag)', (0.0, 5.0)),
+    ('follow.odometry', False,
+     'index the setpoints by the progress measured on odom, not by time', None),
+    ('follow.odom_timeout', 0.5, 'odometry older than this stops the turn, s', (0.001, 60.0)),
+    ('follow.max_offset', 1.0, 'farther than this from the path stops the turn, m',
+     (0.001, 100.0)),
+    ('follow.lookahead', 3.0, 'distance over which the feedback removes an offset, m',
+     (0.1, 100.0)),
+    ('follow.damping', 0.9, 'damping ratio of the feedback', (0.05, 10.0)),
+    ('follow.max_correction', 0.1, 'largest curvature the feedback adds, 1/m', (0.0, 10.0)),
 )
 
 
@@ -72,6 +85,12 @@ class Settings:
     min_interval: float
     level_tolerance: float
     base_frame: str
+    steering_lag: float
+    follow: bool
+    odom_timeout: float
+    max_offset: float
+    gains: FeedbackGains
+    kappa_max: float
 
 
 def _descriptor(name, description, bounds):
@@ -103,9 +122,10 @@ def settings_from(values: dict) -> Settings:
         raise ValueError(f'vehicle.joint_names must name {steered} steering joints '
                          f'(or 4, of which model I uses the first two), got {list(joints)!r}')
     side = require_choice('turn.side', v['turn.side'], SIDES + ('alternate',))
+    limits = SteeringLimits(v['vehicle.max_steering_angle'], v['vehicle.max_steering_rate'])
     settings = Settings(
         vehicle=vehicle, rmin=rmin,
-        limits=SteeringLimits(v['vehicle.max_steering_angle'], v['vehicle.max_steering_rate']),
+        limits=limits,
         joint_names=joints[:steered],
         kind=require_choice('turn.type', v['turn.type'], TURN_KINDS),
         width=require_positive('turn.width', v['turn.width']),
@@ -117,7 +137,14 @@ def settings_from(values: dict) -> Settings:
         path_spacing=require_positive('stream.path_spacing', v['stream.path_spacing']),
         min_interval=float(v['pass_end.min_interval']),
         level_tolerance=float(v['pass_end.level_tolerance']),
-        base_frame=str(v['base_frame']) or 'base_link')
+        base_frame=str(v['base_frame']) or 'base_link',
+        steering_lag=float(v['vehicle.steering_lag']),
+        follow=bool(v['follow.odometry']),
+        odom_timeout=require_positive('follow.odom_timeout', v['follow.odom_timeout']),
+        max_offset=require_positive('follow.max_offset', v['follow.max_offset']),
+        gains=FeedbackGains(v['follow.lookahead'], v['follow.damping'],
+                            v['follow.max_correction']),
+        kappa_max=curvature_bounds(rmin, v['turn.speed'], vehicle, limits).kappa_max)
     # A trial plan refuses a width the chosen turn cannot reach within the
     # limits, now rather than at the next pass end.
     plan_turn(request(settings, 'left' if side == 'alternate' else side))

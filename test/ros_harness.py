@@ -13,7 +13,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 import rclpy
 from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -105,6 +105,7 @@ class Probe(Node):
         for topic, (msg_type, qos) in TOPICS.items():
             self.create_subscription(msg_type, topic, self._recorder(topic), qos)
         self.pass_end_pub = self.create_publisher(PoseStamped, 'pass_end', 10)
+        self.odom_pub = self.create_publisher(Odometry, 'odom', 10)
 
     def _recorder(self, topic):
         def record(msg):
@@ -164,6 +165,19 @@ class Probe(Node):
         o.x, o.y, o.z, o.w = q
         self.pass_end_pub.publish(msg)
         return msg
+
+
+def odometry(x, y, yaw, speed, frame_id, stamp) -> Odometry:
+    """Build an Odometry message of the reference point at (x, y, yaw), moving at ``speed``."""
+    msg = Odometry()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    msg.child_frame_id = 'base_link'
+    msg.pose.pose.position.x, msg.pose.pose.position.y = float(x), float(y)
+    msg.pose.pose.orientation.z = math.sin(yaw / 2)
+    msg.pose.pose.orientation.w = math.cos(yaw / 2)
+    msg.twist.twist.linear.x = float(speed)
+    return msg
 
 
 def stamp_seconds(stamp) -> float:

@@ -41,6 +41,13 @@ class Pose2D:
         return (self.x + c * x - s * y, self.y + s * x + c * y,
                 np.asarray(heading, dtype=float) + self.yaw)
 
+    def to_local(self, x, y, heading):
+        """Map points and headings of this pose's frame into the turn frame (inverse of apply)."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        dx = np.asarray(x, dtype=float) - self.x
+        dy = np.asarray(y, dtype=float) - self.y
+        return c * dx + s * dy, -s * dx + c * dy, np.asarray(heading, dtype=float) - self.yaw
+
 
 def yaw_from_quaternion(qx, qy, qz, qw, level_tolerance: float = LEVEL_TOLERANCE) -> float:
     """
