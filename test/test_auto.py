@@ -461,3 +461,13 @@ def test_cli_depth_refusal_names_the_depth_and_a_minimum_speed_fits_it(capsys):
     assert main(args + ['--min-speed', '0.5']) == 0
     out = capsys.readouterr().out
     assert 'slowed down to 1.04' in out and 'auto fits the headland depth up to 1.04' in out
+
+
+@pytest.mark.parametrize('width, speed, min_speed', [
+    (101.66872307692307, 0.01, None),  # kappa = 2/W lands an ulp below the width
+    (130.0, 2.0 * math.pi / 3.0, 0.001),
+])
+def test_semicircle_bracket_holds_when_transitions_are_short(width, speed, min_speed):
+    turn = plan_turn(TurnRequest('auto', width, 3.25, speed, 'left',
+                                 limits=SteeringLimits(0.6, 50.0), min_speed=min_speed))
+    assert turn.end_pose[1] == pytest.approx(width, abs=1e-9)

@@ -232,7 +232,12 @@ def semicircle(bounds: CurvatureBounds, width: float) -> Half | None:
     if width < w(kp_s):
         return None
     lo = min(2.0 / width, kp_s)
-    kp = kp_s if lo == kp_s else _solve(w, lo, kp_s, width)
+    # At kp = 2/W the width is >= W only in exact arithmetic: when the
+    # transitions are short it can land an ulp below, and then lo is the root.
+    if lo == kp_s or w(lo) <= width:
+        kp = lo
+    else:
+        kp = _solve(w, lo, kp_s, width)
     return _half('semicircle', semicircle_segments(bounds, kp), {'kappa_peak': kp})
 
 
