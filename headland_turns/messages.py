@@ -66,7 +66,9 @@ def marker_array(turn, pass_end: Pose2D, header, spacing: float) -> MarkerArray:
     # Blue on straights, red at full curvature: where the steering works hardest.
     line.colors = [ColorRGBA(r=float(abs(k) / kmax), g=0.2, b=float(1 - abs(k) / kmax), a=1.0)
                    for k in smp.kappa]
-    markers = [line]
+    # DELETEALL first, so that the previous turn's labels do not linger.
+    clear = Marker(header=header, ns='turn_points', id=0, action=Marker.DELETEALL)
+    markers = [clear, line]
     for i, name in enumerate(sorted(turn.points, key=turn.points.get)):
         px, py, _ = turn.point(name)
         wx, wy, _ = pass_end.apply(px, py, 0.0)

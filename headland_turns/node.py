@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import math
 
 import rclpy
+import rclpy.time
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -157,13 +158,21 @@ class PlannerNode(Node):
             self._event('replaced', turn_number=replaced.number, by=self._turns)
         self._start(turn, settings, header.frame_id, now_ns, pass_end)
         self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing))
-        self._publish_trajectory(turn, settings, header)
+        # Stamped with the stream's start, so a joint_trajectory_controller
+        # and the streamed setpoints agree on when the turn began.
+        start = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg())
+        self._publish_trajectory(turn, settings, start)
 
     def _plan(self, msg, now_ns):
         """Validate a pass-end message and plan its turn; ValueError says what was wrong."""
         s = self._settings
+        if now_ns == 0:
+            raise ValueError('the node clock has not started (use_sim_time is on and no /clock '
+                             'has arrived yet); a turn needs a clock to stream against')
         interval = s.min_interval * 1e9
-        if self._last_pass_end_ns is not None and now_ns - self._last_pass_end_ns < interval:
+        # A negative gap means the clock jumped back (a simulation reset): accept.
+        if (self._last_pass_end_ns is not None
+                and 0 <= now_ns - self._last_pass_end_ns < interval):
             gap = (now_ns - self._last_pass_end_ns) * 1e-9
             raise ValueError(f'pass_end came {gap:.3f} s after the last accepted one; at most '
                              f'one per {s.min_interval:g} s (parameter pass_end.min_interval)')
@@ -229,11 +238,14 @@ class PlannerNode(Node):
         if active is None:
             return
         now = self.get_clock().now()
-        header = self._stream_header(now)
+        header = Header(stamp=now.to_msg(), frame_id=active.settings.base_frame)
         if active.settings.follow:
             self._tick_odometry(active, now.nanoseconds, header)
             return
-        t = max(0.0, (now.nanoseconds - active.start_ns) * 1e-9)
+        if now.nanoseconds < active.start_ns:
+            self._abort(active, header, 'the clock jumped back before the turn\'s start')
+            return
+        t = (now.nanoseconds - active.start_ns) * 1e-9
         turn, s = active.turn, active.settings
         if t >= turn.duration:
             self._complete(active, header)
@@ -304,9 +316,6 @@ class PlannerNode(Node):
             raise ValueError('odometry position and speed must be finite')
         return p.x, p.y, yaw, speed
 
-    def _stream_header(self, now):
-        return Header(stamp=now.to_msg(), frame_id=self._settings.base_frame)
-
     def _publish_setpoint(self, s, header, kappa, dkappa_dt, speed=None):
         speed = s.speed if speed is None else speed
         angles, rates = self._wheel_columns(s, [kappa], [dkappa_dt])
@@ -344,18 +353,18 @@ _WHEEL_TOPIC = {'fl': 'front_left', 'fr': 'front_right', 'rl': 'rear_left', 'rr'
 def main(args=None):
     """Run the planner until Ctrl-C or shutdown; exit 2 on invalid parameters."""
     rclpy.init(args=args)
-    node = None
     try:
         node = PlannerNode()
+    except (ValueError, ParameterException) as exc:
+        print(f'headland_turns planner: invalid parameters: {exc}', flush=True)
+        rclpy.try_shutdown()
+        return 2
+    try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ValueError, ParameterException) as exc:
-        print(f'headland_turns planner: invalid parameters: {exc}', flush=True)
-        return 2
     finally:
-        if node is not None:
-            node.destroy_node()
+        node.destroy_node()
         rclpy.try_shutdown()
     return 0
 

@@ -115,12 +115,16 @@ def settings_from(values: dict) -> Settings:
     vehicle = Vehicle(v['vehicle.model'], v['vehicle.ltf'], v['vehicle.ltr'],
                       v['vehicle.btf'], v['vehicle.btr'])
     rmin = require_positive('vehicle.rmin', v['vehicle.rmin'])
-    vehicle.check_curvature(1.0 / rmin)
-    joints = tuple(v['vehicle.joint_names'])
+    joints = tuple(v['vehicle.joint_names'] or ())
     steered = len(vehicle.steered_wheels)
-    if len(joints) not in (steered, 4) or not all(isinstance(j, str) and j for j in joints):
-        raise ValueError(f'vehicle.joint_names must name {steered} steering joints '
-                         f'(or 4, of which model I uses the first two), got {list(joints)!r}')
+    if (len(joints) not in (steered, 4) or len(set(joints)) != len(joints)
+            or not all(isinstance(j, str) and j.strip() for j in joints)):
+        allowed = ('4 distinct names' if steered == 4
+                   else '2 or 4 distinct names (model I uses the first two)')
+        raise ValueError(f'vehicle.joint_names must give the steering joints in the order fl, '
+                         f'fr, rl, rr: {allowed}, got {list(joints)!r}')
+    if not str(v['base_frame']).strip():
+        raise ValueError('base_frame must name the frame of the setpoints, e.g. base_link')
     side = require_choice('turn.side', v['turn.side'], SIDES + ('alternate',))
     limits = SteeringLimits(v['vehicle.max_steering_angle'], v['vehicle.max_steering_rate'])
     settings = Settings(
@@ -137,7 +141,7 @@ def settings_from(values: dict) -> Settings:
         path_spacing=require_positive('stream.path_spacing', v['stream.path_spacing']),
         min_interval=float(v['pass_end.min_interval']),
         level_tolerance=float(v['pass_end.level_tolerance']),
-        base_frame=str(v['base_frame']) or 'base_link',
+        base_frame=str(v['base_frame']),
         steering_lag=float(v['vehicle.steering_lag']),
         follow=bool(v['follow.odometry']),
         odom_timeout=require_positive('follow.odom_timeout', v['follow.odom_timeout']),
@@ -147,8 +151,29 @@ def settings_from(values: dict) -> Settings:
         kappa_max=curvature_bounds(rmin, v['turn.speed'], vehicle, limits).kappa_max)
     # A trial plan refuses a width the chosen turn cannot reach within the
     # limits, now rather than at the next pass end.
-    plan_turn(request(settings, 'left' if side == 'alternate' else side))
+    turn = plan_turn(request(settings, 'left' if side == 'alternate' else side))
+    _check_message_sizes(turn, settings)
     return settings
+
+
+#: Largest turn_path and steering/trajectory a turn may produce: beyond these
+#: building the messages would stall the node's only executor for seconds.
+MAX_PATH_POSES = 100_000
+MAX_TRAJECTORY_POINTS = 200_000
+
+
+def _check_message_sizes(turn, s):
+    poses = turn.length / s.path_spacing
+    if poses > MAX_PATH_POSES:
+        raise ValueError(f'turn_path would have {poses:,.0f} poses (length {turn.length:.6g} m '
+                         f'/ stream.path_spacing {s.path_spacing:g} m), over {MAX_PATH_POSES:,}; '
+                         f'raise stream.path_spacing')
+    points = turn.duration * s.control_rate
+    if points > MAX_TRAJECTORY_POINTS:
+        raise ValueError(f'steering/trajectory would have {points:,.0f} points (duration '
+                         f'{turn.duration:.6g} s * stream.control_rate {s.control_rate:g} Hz), '
+                         f'over {MAX_TRAJECTORY_POINTS:,}; lower the control rate or raise '
+                         f'the speed')
 
 
 def request(settings: Settings, side: str) -> TurnRequest:

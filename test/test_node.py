@@ -131,10 +131,18 @@ def test_trajectory_and_markers_are_published_once_per_turn(planner):
     assert last.time_from_start.sec + last.time_from_start.nanosec * 1e-9 == pytest.approx(
         turn.duration, abs=1e-6)
     assert max(abs(p.velocities[0]) for p in traj.points) > 0.0
+    started = probe.wait_for_event('started')[0]['start_stamp']
+    assert (traj.header.stamp.sec, traj.header.stamp.nanosec) == (started['sec'],
+                                                                  started['nanosec'])
     markers = probe.wait_for(lambda: probe.messages('turn_markers'))[-1].markers
+    assert markers[0].action == markers[0].DELETEALL
     labels = {m.text for m in markers if m.text}
     assert {'P0', 'P1', 'P2', 'H', 'E'} <= labels
-    assert len(markers[0].colors) == len(markers[0].points)
+    (line,) = [m for m in markers if m.type == m.LINE_STRIP]
+    assert len(line.colors) == len(line.points) > 100
+    assert probe.wait_for_event('completed', timeout=15)
+    assert len(probe.messages('steering/trajectory')) == 1
+    assert len(probe.messages('turn_markers')) == 1
 
 
 def test_model_i_publishes_no_rear_topics(planner):
@@ -206,15 +214,21 @@ def test_non_unit_quaternion_is_normalised(planner):
 
 
 @pytest.mark.parametrize('name, value, reason', [
-    ('turn.width', -1.0, ''),
+    # Refused by the descriptors' ranges and types (rclpy) ...
+    ('turn.width', -1.0, 'out of range'),
+    ('vehicle.rmin', 0.0, 'out of range'),
+    ('turn.speed', float('nan'), 'out of range'),
+    ('stream.control_rate', 0.0, 'out of range'),
+    ('turn.width', 'wide', 'Wrong parameter type'),
+    # ... and by the node's own validation.
     ('turn.width', 8.0, '11.9338'),
-    ('vehicle.rmin', 0.0, ''),
-    ('turn.speed', float('nan'), ''),
     ('turn.type', 'zigzag', 'turn.type'),
     ('turn.side', 'up', 'turn.side'),
-    ('turn.width', 'wide', ''),
-    ('stream.control_rate', 0.0, ''),
     ('vehicle.model', 'I', 'restart'),
+    ('vehicle.joint_names', ['a', 'a', 'b', 'c'], 'distinct'),
+    ('vehicle.joint_names', ['a', 'b', 'c'], 'distinct names'),
+    ('base_frame', ' ', 'base_frame'),
+    ('turn.skip', 1000, 'poses'),
 ])
 def test_bad_parameter_is_refused_with_a_reason(planner, name, value, reason):
     node, probe = planner()
@@ -275,11 +289,22 @@ def test_flood_of_pass_ends_is_survived_without_nan(planner):
     assert any(e['event'] == 'rejected' and 'min_interval' in e['reason'] for e in events)
     values = [v for m in probe.messages('steering/commands') for v in m.data]
     assert values and all(math.isfinite(v) for v in values)
+    poses = [c for m in probe.messages('turn_path') for p in m.poses
+             for c in (p.pose.position.x, p.pose.position.y)]
+    assert poses and all(math.isfinite(c) for c in poses)
     # Still alive and answering.
     probe.clear()
     time.sleep(0.3)
     probe.send_pass_end(3.0, 3.0, 0.0)
     assert probe.wait_for(lambda: probe.messages('turn_path'))
+
+
+def test_no_turn_before_the_simulated_clock_starts(planner):
+    node, probe = planner(use_sim_time=True)
+    probe.send_pass_end()
+    rejected = probe.wait_for_event('rejected')
+    assert rejected and 'clock has not started' in rejected[0]['reason']
+    assert probe.messages('reference') == []
 
 
 def test_diagnostics_are_published(planner):
