@@ -86,7 +86,10 @@ def main():
     print()
     ratio = np.median(alg) / np.median(om)
     precision = err_alg / max(err_ours, np.finfo(float).eps * float(ref))
-    print(f'Omega planning vs Algorithm 1: {ratio:,.0f} x faster (target >= 100 x)')
+    print(f'theta solve vs Algorithm 1:   {np.median(alg) / np.median(solve):,.0f} x faster '
+          '(the same job: theta for Wset)')
+    print(f'Omega planning vs Algorithm 1: {ratio:,.0f} x faster (target >= 100 x; planning '
+          'also builds the turn, which Algorithm 1 does not)')
     print(f'precision vs Algorithm 1:      {precision:.2e} x more precise (target >= 1e6 x)'
           + ('  [error at or below one ulp; ulp used]' if err_ours == 0 else ''))
     print(f'planning median: U {np.median(u) * 1e3:.3f} ms, Omega {np.median(om) * 1e3:.3f} ms '
