@@ -24,12 +24,11 @@ $(STAMP): requirements.txt requirements-dev.txt
 	$(PY) -m pip install --quiet -r requirements-dev.txt
 	touch $@
 
-## run: plan and plot the paper's U-turn and Omega-turn into out/
+## run: the field demo: the planner and a simulated tractor work 6 passes in sim time,
+##      print the closing error per turn and draw out/field_demo.png
+##      (options: make run ARGS="--lag 0.1 --model I"; see --help)
 run: $(STAMP)
-	mkdir -p out
-	$(PY) -m headland_turns plan --turn u --width 16 --plot out/u_turn.png --csv out/u_turn.csv
-	$(PY) -m headland_turns plan --turn omega --width 2 --plot out/omega_turn.png --csv out/omega_turn.csv
-	$(PY) -m headland_turns algorithm1 --theta-init 15.5 --dtheta 0.025 --width 2
+	$(PY) -m headland_turns.field_demo --out out/field_demo.png $(ARGS)
 
 ## test: the whole test suite (unit, property, node through real topics, colcon)
 test: $(STAMP)

@@ -28,6 +28,7 @@ setup(
     entry_points={
         'console_scripts': [
             'planner = headland_turns.node:main',
+            'field_sim = headland_turns.field_sim:main',
         ],
     },
 )

@@ -1,0 +1,65 @@
+"""
+Launch the planner and the field simulator together (ROS 2 Jazzy launch_ros API).
+
+    ros2 launch headland_turns field_demo.launch.py
+    ros2 launch headland_turns field_demo.launch.py use_sim_time:=false \
+        actuator_lag:=0.1 namespace:=tractor1
+
+With ``use_sim_time:=true`` (the default) the simulator publishes ``/clock``
+and steps in lockstep with the planner, which follows it; with ``false`` both
+run on the wall clock.  The simulator reads the planner's parameter file too,
+for the vehicle and the control rate.  ``python -m headland_turns.field_demo``
+(``make run``) does the same without launch and prints the closing errors.
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
+
+
+def generate_launch_description():
+    """Describe the planner and the simulator, their parameter files, namespace and clock."""
+    config = os.path.join(get_package_share_directory('headland_turns'), 'config')
+    namespace = LaunchConfiguration('namespace')
+    params_file = LaunchConfiguration('params_file')
+    sim_time = ParameterValue(LaunchConfiguration('use_sim_time'), value_type=bool)
+    return LaunchDescription([
+        DeclareLaunchArgument('namespace', default_value='field_demo',
+                              description='namespace of both nodes and their topics'),
+        DeclareLaunchArgument('params_file',
+                              default_value=os.path.join(config, 'planner.yaml'),
+                              description='planner parameter file (vehicle, turn, stream)'),
+        DeclareLaunchArgument('sim_params_file',
+                              default_value=os.path.join(config, 'field_sim.yaml'),
+                              description='simulator parameter file (sim, actuator, field)'),
+        DeclareLaunchArgument('use_sim_time', default_value='true',
+                              description='the simulator owns the time and publishes /clock'),
+        DeclareLaunchArgument('actuator_lag', default_value='0.0',
+                              description='steering actuator time constant, s (0: ideal)'),
+        Node(
+            package='headland_turns',
+            executable='planner',
+            name='headland_planner',
+            namespace=namespace,
+            parameters=[params_file, {'use_sim_time': sim_time}],
+            output='screen',
+            emulate_tty=True,
+        ),
+        Node(
+            package='headland_turns',
+            executable='field_sim',
+            name='field_sim',
+            namespace=namespace,
+            parameters=[params_file, LaunchConfiguration('sim_params_file'),
+                        {'sim.publish_clock': sim_time,
+                         'actuator.time_constant': ParameterValue(
+                             LaunchConfiguration('actuator_lag'), value_type=float)}],
+            output='screen',
+            emulate_tty=True,
+        ),
+    ])

@@ -1,0 +1,172 @@
+"""
+Closed loop: the planner's stream drives the simulated tractor onto each next pass.
+
+Both nodes run in sim time, in lockstep (the simulator waits for each
+setpoint before integrating on), so the result does not depend on the
+machine's load.  Every field has three passes: a turn to the left, then one
+to the right.  With an ideal actuator the closing error is what the 50 Hz
+zero-order hold costs (about 0.04 mm); a first-order steering lag makes it
+grow, quadratically in the time constant.
+"""
+
+import itertools
+import json
+import math
+import threading
+import time
+
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import String
+
+from headland_turns.field_sim import FieldSim, LATCHED_EVENTS
+from headland_turns.node import PlannerNode
+from ros_harness import RosFixture
+
+pytestmark = pytest.mark.ros
+
+#: (turn type, working width): the paper's U- and Omega-turns at the paper's
+#: widths, and the auto planner in the gap neither of them reaches.
+TURNS = (('u', 16.0), ('omega', 2.0), ('auto', 8.0))
+MODELS = ('I', 'II')
+LAG = 0.1  # s, first-order time constant of every steering actuator
+PERIOD = 0.02  # s, the planner's stream period (stream.control_rate 50 Hz)
+
+
+class StatusRecorder(Node):
+    """Collect the simulator's sim_status events."""
+
+    def __init__(self, context, namespace):
+        super().__init__('status_recorder', namespace=namespace, context=context)
+        self.lock = threading.Lock()
+        self.events = []
+        self.create_subscription(String, 'sim_status', self._record, LATCHED_EVENTS)
+
+    def _record(self, msg):
+        with self.lock:
+            self.events.append(json.loads(msg.data))
+
+    def wait_for_end(self, timeout):
+        """Wait for field_done or failed; return every event so far."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self.lock:
+                if any(e['event'] in ('field_done', 'failed') for e in self.events):
+                    break
+            time.sleep(0.02)
+        with self.lock:
+            return list(self.events)
+
+
+_counter = itertools.count()
+
+
+def drive_field(ros, planner=None, sim=None, extra_nodes=(), timeout=60.0, linger=0.0):
+    """
+    Work a field with a planner and a simulator in sim time; return (events, nodes).
+
+    ``planner`` and ``sim`` are parameter overrides (name -> value) on top of
+    a short field: three passes of 4 m, alternate sides.  ``extra_nodes``
+    are factories (context, namespace) of more nodes to spin alongside, which
+    get ``linger`` seconds after the end for the last messages.
+    """
+    ns = f'/field{next(_counter)}'
+    planner_params = {'use_sim_time': True, 'turn.side': 'alternate'}
+    planner_params.update(planner or {})
+    sim_params = {'field.passes': 3, 'field.pass_length': 4.0, 'sim.publish_clock': True}
+    sim_params.update(sim or {})
+    if 'vehicle.model' in planner_params:
+        sim_params.setdefault('vehicle.model', planner_params['vehicle.model'])
+    nodes = [
+        PlannerNode(context=ros.context, namespace=ns, parameter_overrides=[
+            Parameter(k, value=v) for k, v in planner_params.items()]),
+        FieldSim(context=ros.context, namespace=ns, parameter_overrides=[
+            Parameter(k, value=v) for k, v in sim_params.items()]),
+        StatusRecorder(ros.context, ns),
+    ] + [make(ros.context, ns) for make in extra_nodes]
+    for node in nodes:
+        ros.add(node)
+    try:
+        events = nodes[2].wait_for_end(timeout)
+        time.sleep(linger)
+        return events, nodes
+    finally:
+        for node in nodes:
+            ros.remove(node)
+
+
+def turns_of(events):
+    """Return the per-turn results among ``events``, after checking the field ended well."""
+    failed = [e for e in events if e['event'] == 'failed']
+    assert not failed, failed
+    assert events and events[-1]['event'] == 'field_done', events[-3:]
+    return [e for e in events if e['event'] == 'turn']
+
+
+@pytest.fixture(scope='module')
+def ros():
+    fixture = RosFixture()
+    yield fixture
+    fixture.close()
+
+
+@pytest.fixture(scope='module')
+def field(ros):
+    """Drive a field per (turn, width, model, lag) once per module; return its turns."""
+    cache = {}
+
+    def get(kind, width, model, lag=0.0):
+        key = (kind, width, model, lag)
+        if key not in cache:
+            events, _ = drive_field(
+                ros, planner={'turn.type': kind, 'turn.width': width, 'vehicle.model': model},
+                sim={'actuator.time_constant': lag})
+            cache[key] = turns_of(events)
+        return cache[key]
+
+    return get
+
+
+def _setpoints_of(duration):
+    """Return how many setpoints the planner streams for a turn: one per period, and a zero."""
+    n = 0
+    while (n * round(PERIOD * 1e9)) * 1e-9 < duration:
+        n += 1
+    return n + 1
+
+
+@pytest.mark.parametrize('model', MODELS)
+@pytest.mark.parametrize('kind, width', TURNS)
+def test_ideal_actuator_reaches_each_next_pass_within_5_cm_and_half_a_degree(
+        field, kind, width, model):
+    turns = field(kind, width, model)
+    assert [t['side'] for t in turns] == ['left', 'right']
+    for t in turns:
+        assert t['turn'] == kind or (kind == 'auto' and t['turn'].startswith('auto:'))
+        assert t['width'] == pytest.approx(width, abs=1e-9)
+        assert abs(t['lateral_error']) < 0.05, t
+        assert abs(math.degrees(t['heading_error'])) < 0.5, t
+        # Lockstep: every setpoint of the stream was applied, each for one period,
+        # none was waited out.
+        assert t['missed_setpoints'] == 0
+        assert t['setpoints'] == _setpoints_of(t['duration'])
+        assert t['max_setpoint_gap'] == pytest.approx(PERIOD, abs=1e-9)
+
+
+@pytest.mark.parametrize('model', MODELS)
+@pytest.mark.parametrize('kind, width', TURNS)
+def test_a_steering_lag_makes_the_closing_error_grow(field, kind, width, model):
+    ideal = field(kind, width, model)
+    lagged = field(kind, width, model, LAG)
+    worst_ideal = max(abs(t['lateral_error']) for t in ideal)
+    worst_lagged = max(abs(t['lateral_error']) for t in lagged)
+    # Measured: ~0.04 mm ideal, 10-13 mm with a 0.1 s lag (about 250 times).
+    assert worst_lagged > 10.0 * worst_ideal
+    assert worst_lagged > 1e-3
+    # The lagging tractor swings out: it ends outside the planned turn, every time.
+    for t in lagged:
+        outside = -1.0 if t['side'] == 'left' else 1.0
+        assert t['lateral_error'] * outside > 0.0
+    # And it arrives late, by about the lag twice (in, and back out of, the turn).
+    assert min(t['time_error'] for t in lagged) > max(t['time_error'] for t in ideal)

@@ -1,0 +1,437 @@
+"""
+The field simulator: its kinematic model, the node through real topics, and the demo.
+
+The model (``core.kinematic_model``) is checked against the steering equations
+and exact solutions; the node against what it publishes and what the planner
+receives; the runner (``make run``) as users run it, as processes.
+"""
+
+import ast
+import math
+import os
+import pathlib
+import re
+import subprocess
+import sys
+import threading
+
+from geometry_msgs.msg import PoseStamped
+from hypothesis import given, settings, strategies as st
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+import yaml
+
+from headland_turns import field_demo
+from headland_turns.core.kinematic_model import (
+    Actuator, arc, closing_error, curvature_from_wheels, crossing, SimState, step,
+    wheel_curvatures, wrap_angle)
+from headland_turns.core.steering import Vehicle, wheel_angles
+from headland_turns.field_sim import FieldSim, PARAMETERS
+from ros_harness import RosFixture
+from test_closed_loop import drive_field, turns_of
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+V = 2.0 * math.pi / 3.0
+FAST = 8.0  # m/s: a 16 m U-turn in about 3 s
+
+
+# -- the kinematic model ------------------------------------------------------
+
+@pytest.mark.parametrize('model', ['I', 'II'])
+def test_every_steered_wheel_names_the_curvature_its_angle_was_computed_from(model):
+    vehicle = Vehicle(model)
+    for kappa in np.linspace(-1 / 3.25, 1 / 3.25, 41):
+        angles = wheel_angles(vehicle, kappa)[0]
+        estimates = wheel_curvatures(vehicle, angles)
+        assert len(estimates) == len(vehicle.steered_wheels)
+        assert estimates == pytest.approx([kappa] * len(estimates), abs=1e-14)
+        assert curvature_from_wheels(vehicle, angles) == pytest.approx(kappa, abs=1e-14)
+
+
+def test_model_i_ignores_the_rear_wheels_and_model_ii_averages_all_four():
+    angles = tuple(wheel_angles(Vehicle('I'), 0.2)[0][:2]) + (0.3, 0.3)
+    assert curvature_from_wheels(Vehicle('I'), angles) == pytest.approx(0.2, abs=1e-14)
+    k2 = wheel_curvatures(Vehicle('II'), angles)
+    assert k2[:2] == pytest.approx((0.2, 0.2), abs=1e-14) and k2[2] < 0 and k2[3] < 0
+    assert curvature_from_wheels(Vehicle('II'), angles) == pytest.approx(sum(k2) / 4)
+
+
+@pytest.mark.parametrize('angles, reason', [
+    ((math.pi / 2, 0.0, 0.0, 0.0), '90 deg'),
+    ((0.0, math.radians(40.0), 0.0, 0.0), 'inside its own track'),
+    ((float('nan'), 0.0, 0.0, 0.0), 'finite'),
+])
+def test_a_wheel_angle_beyond_the_geometry_is_refused(angles, reason):
+    with pytest.raises(ValueError, match=reason):
+        curvature_from_wheels(Vehicle('I'), angles)
+
+
+def test_actuator_responses_exact_cases():
+    assert Actuator().ideal and Actuator().respond(0.0, 0.4, 1e-3) == 0.4
+    lag = Actuator(0.2)
+    assert lag.respond(0.0, 1.0, 0.2) == pytest.approx(1.0 - math.exp(-1.0), abs=1e-15)
+    rate = Actuator(0.0, 0.5)
+    assert rate.respond(0.0, 0.3, 0.2) == pytest.approx(0.1, abs=1e-15)
+    assert rate.respond(0.0, 0.3, 1.0) == 0.3
+    both = Actuator(0.1, 0.5)   # rate-limited while the error exceeds 0.05 rad
+    assert both.respond(0.0, 0.25, 0.4) == pytest.approx(0.2, abs=1e-15)
+    expected = 0.25 - 0.05 * math.exp(-1.0)   # 0.4 s at the limit, then one tau of lag
+    assert both.respond(0.0, 0.25, 0.5) == pytest.approx(expected, abs=1e-15)
+
+
+@settings(max_examples=200, deadline=None)
+@given(angle=st.floats(-0.6, 0.6), command=st.floats(-0.6, 0.6), t1=st.floats(0.0, 0.5),
+       t2=st.floats(0.0, 0.5), tau=st.sampled_from([0.0, 0.05, 0.3]),
+       rate=st.sampled_from([None, 0.2, 2.0]))
+def test_actuator_response_is_exact_so_steps_compose(angle, command, t1, t2, tau, rate):
+    act = Actuator(tau, rate)
+    once = act.respond(angle, command, t1 + t2)
+    twice = act.respond(act.respond(angle, command, t1), command, t2)
+    assert once == pytest.approx(twice, abs=1e-12)
+    if rate is not None:
+        assert abs(once - angle) <= rate * (t1 + t2) + 1e-12
+    # Never past the command.
+    assert min(angle, command) - 1e-15 <= once <= max(angle, command) + 1e-15
+
+
+def test_actuator_matches_a_fine_integration_of_its_equation():
+    act = Actuator(0.15, 0.8)
+    delta, dt = 0.0, 1e-6
+    for i in range(1, 400001):
+        delta += dt * max(-0.8, min(0.8, (0.5 - delta) / 0.15))
+        if i % 100000 == 0:
+            assert act.respond(0.0, 0.5, i * dt) == pytest.approx(delta, abs=2e-6)
+
+
+@pytest.mark.parametrize('kwargs, reason', [
+    (dict(time_constant=-0.1), '>= 0'),
+    (dict(time_constant=float('nan')), 'finite'),
+    (dict(max_rate=0.0), '> 0'),
+    (dict(max_rate=float('inf')), 'finite'),
+])
+def test_bad_actuator_is_refused(kwargs, reason):
+    with pytest.raises(ValueError, match=reason):
+        Actuator(**kwargs)
+
+
+def test_exact_arcs_close_a_circle_and_drive_a_line():
+    vehicle = Vehicle('II')
+    command = tuple(wheel_angles(vehicle, 1 / 3.25)[0])
+    s = SimState(1.0, 2.0, 0.3)
+    n = 1000
+    for _ in range(n):
+        s = step(vehicle, Actuator(), s, command, V, 2 * math.pi * 3.25 / V / n)
+    assert (s.x, s.y) == pytest.approx((1.0, 2.0), abs=1e-9)
+    assert s.yaw == pytest.approx(0.3 + 2 * math.pi, abs=1e-12)
+    assert s.angles == command
+    assert arc(0.0, 0.0, 0.5, 0.0, 10.0) == pytest.approx(
+        (10 * math.cos(0.5), 10 * math.sin(0.5), 0.5), abs=1e-14)
+
+
+def test_a_lagging_step_agrees_with_fine_substeps():
+    vehicle = Vehicle('II')
+    act = Actuator(0.1)
+    command = tuple(wheel_angles(vehicle, 0.25)[0])
+    coarse = fine = SimState(0.0, 0.0, 0.0)
+    for _ in range(20):
+        coarse = step(vehicle, act, coarse, command, V, 0.005)
+        for _ in range(50):
+            fine = step(vehicle, act, fine, command, V, 0.0001)
+    assert (coarse.x, coarse.y, coarse.yaw) == pytest.approx((fine.x, fine.y, fine.yaw),
+                                                             abs=1e-9)
+    assert coarse.angles == pytest.approx(fine.angles, abs=1e-13)
+    # A lag turns less than the command in the same time.
+    ideal = SimState()
+    for _ in range(20):
+        ideal = step(vehicle, Actuator(), ideal, command, V, 0.005)
+    assert 0.0 < coarse.yaw < ideal.yaw
+
+
+def test_step_refuses_a_short_command():
+    with pytest.raises(ValueError, match='4 wheel angles'):
+        step(Vehicle('I'), Actuator(), SimState(), (0.0, 0.0), V, 0.005)
+
+
+def test_closing_error_in_the_next_pass_frame_and_the_start_line_crossing():
+    start = (0.0, 16.0, math.pi)   # a next pass driven along -x
+    err = closing_error(start, 0.5, 16.1, math.pi + 0.01)
+    assert err.along == pytest.approx(-0.5) and err.lateral == pytest.approx(-0.1)
+    assert err.heading == pytest.approx(0.01)
+    before = SimState(0.1, 16.2, -math.pi)
+    after = SimState(-0.3, 16.0, -math.pi + 0.02)
+    f, hit = crossing(start, before, after)
+    assert f == pytest.approx(0.25) and hit.along == pytest.approx(0.0, abs=1e-15)
+    assert hit.lateral == pytest.approx(-0.15) and hit.heading == pytest.approx(0.005)
+    assert crossing(start, after, before) is None
+    assert wrap_angle(-math.pi) == math.pi and wrap_angle(3 * math.pi + 0.1) == pytest.approx(
+        -math.pi + 0.1)
+
+
+# -- the node -------------------------------------------------------------------
+
+@pytest.fixture(scope='module')
+def ros():
+    fixture = RosFixture()
+    yield fixture
+    fixture.close()
+
+
+class Recorder(Node):
+    """Record odom, sim_pose, /clock and the pass ends the planner receives."""
+
+    def __init__(self, context, namespace):
+        super().__init__('recorder', namespace=namespace, context=context)
+        self.lock = threading.Lock()
+        self.got = {'odom': [], 'sim_pose': [], '/clock': [], 'pass_end': []}
+        qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
+        for topic, msg_type in (('odom', Odometry), ('sim_pose', PoseStamped),
+                                ('/clock', Clock), ('pass_end', PoseStamped)):
+            self.create_subscription(msg_type, topic, self._keep(topic), qos)
+
+    def _keep(self, topic):
+        def keep(msg):
+            with self.lock:
+                self.got[topic].append(msg)
+        return keep
+
+
+def _ns(stamp):
+    return stamp.sec * 10**9 + stamp.nanosec
+
+
+def _yaw(q):
+    return math.atan2(2 * q.w * q.z, 1 - 2 * q.z ** 2)
+
+
+def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(ros):
+    recorders = []
+
+    def recorder(context, ns):
+        recorders.append(Recorder(context, ns))
+        return recorders[-1]
+
+    events, nodes = drive_field(ros, planner={'turn.type': 'u', 'turn.width': 16.0},
+                                sim={'sim.wait_for_observer': True}, extra_nodes=[recorder],
+                                linger=0.5)
+    turns = turns_of(events)
+    assert [e['event'] for e in events] == ['ready', 'pass_end', 'turn', 'pass_end', 'turn',
+                                            'pass_end', 'field_done']
+    rec = recorders[0]
+    with rec.lock:
+        got = {k: list(v) for k, v in rec.got.items()}
+    # The planner got one pass end per turn, the poses the simulator reports.
+    assert len(got['pass_end']) == 2
+    for msg, turn in zip(got['pass_end'], turns):
+        assert msg.header.frame_id == 'odom'
+        x, y, yaw = turn['pass_end']
+        assert (msg.pose.position.x, msg.pose.position.y) == pytest.approx((x, y), abs=1e-12)
+        assert wrap_angle(_yaw(msg.pose.orientation) - yaw) == pytest.approx(0.0, abs=1e-12)
+    # Each pass is 4 m long, measured from where the tractor met the next pass's line.
+    ends = [e['pose'] for e in events if e['event'] == 'pass_end']
+    assert ends[0][:2] == pytest.approx([4.0, 0.0], abs=1e-9)
+    for turn, end in zip(turns, ends[1:]):
+        sx, sy, syaw = turn['next_pass_start']
+        err = closing_error((sx, sy, syaw), *end)
+        assert err.along == pytest.approx(4.0, abs=1e-6)
+        assert err.lateral == pytest.approx(turn['lateral_error'], abs=1e-6)
+    # Sim time: 12 m of passes and two turns, each crossed 'time_error' late.
+    done = events[-1]
+    expected = 12.0 / V + sum(t['duration'] + t['time_error'] for t in turns)
+    assert done['sim_time'] == pytest.approx(expected, abs=1e-6)
+    assert done['sim_time'] > done['wall_time'], 'sim time must run faster than real time'
+    # odom and sim_pose: the same poses, stamped with /clock, at 50 Hz of sim time
+    # and, in a turn, at every control period too (a planner may follow odom).
+    odom, poses, clock = got['odom'], got['sim_pose'], got['/clock']
+    expected = done['sim_time'] * 50 + sum(t['setpoints'] for t in turns)
+    assert len(odom) == len(poses) == pytest.approx(expected, rel=0.02)
+    stamps = [_ns(m.header.stamp) for m in odom]
+    assert stamps == sorted(stamps) and stamps == [_ns(m.header.stamp) for m in poses]
+    clocks = [_ns(m.clock) for m in clock]
+    assert clocks == sorted(clocks) and clocks[0] == 0
+    assert clocks[-1] == round(done['sim_time'] * 1e9) and stamps[-1] <= clocks[-1]
+    for o, p in zip(odom, poses):
+        assert o.header.frame_id == p.header.frame_id == 'odom'
+        assert o.child_frame_id == 'base_link'
+        assert o.pose.pose == p.pose
+        assert o.twist.twist.linear.x == pytest.approx(V)
+        assert abs(o.twist.twist.angular.z) <= V / 3.25 * (1 + 1e-9)
+    # The U-turn reaches 1/Rmin at a single point (P1), between two samples.
+    assert max(abs(o.twist.twist.angular.z) for o in odom) == pytest.approx(V / 3.25, rel=1e-4)
+
+
+def test_the_real_time_factor_paces_sim_time(ros):
+    events, _ = drive_field(
+        ros, planner={'turn.type': 'u', 'turn.speed': FAST, 'vehicle.max_steering_rate': 5.0},
+        sim={'field.passes': 2, 'field.speed': FAST, 'sim.real_time_factor': 2.0})
+    (turn,) = turns_of(events)
+    done = events[-1]
+    assert done['wall_time'] >= 0.95 * done['sim_time'] / 2.0
+    assert abs(turn['lateral_error']) < 0.05
+
+
+def test_in_wall_time_the_tractor_follows_the_stream_too(ros):
+    events, _ = drive_field(
+        ros, planner={'use_sim_time': False, 'turn.type': 'u', 'turn.speed': FAST,
+                      'vehicle.max_steering_rate': 5.0},
+        sim={'field.passes': 2, 'field.speed': FAST, 'sim.publish_clock': False})
+    (turn,) = turns_of(events)
+    assert events[0]['clock'] == 'wall'
+    # Not lockstep: setpoints arrive a little late and not at the step times.
+    # Loose bounds, far inside what a tractor ignoring the stream would show (16 m).
+    assert abs(turn['lateral_error']) < 0.25
+    assert abs(math.degrees(turn['heading_error'])) < 3.0
+    assert turn['setpoints'] > 100 and turn['max_setpoint_gap'] > 0.0
+
+
+def test_a_pass_end_the_planner_rejects_fails_the_field_with_its_reason(ros):
+    events, _ = drive_field(ros, planner={'turn.type': 'u', 'pass_end.min_interval': 1000.0})
+    assert events[-1]['event'] == 'failed'
+    assert 'rejected pass end 2' in events[-1]['reason']
+    assert 'min_interval' in events[-1]['reason']
+    assert len([e for e in events if e['event'] == 'turn']) == 1
+
+
+def test_parameters_are_validated_at_start_and_at_run_time(ros):
+    with pytest.raises(ValueError, match='steering model'):
+        FieldSim(context=ros.context, namespace='/bad',
+                 parameter_overrides=[Parameter('vehicle.model', value='III')])
+    with pytest.raises(ValueError, match='field.frame_id'):
+        FieldSim(context=ros.context, namespace='/bad',
+                 parameter_overrides=[Parameter('field.frame_id', value=' ')])
+    sim = ros.add(FieldSim(context=ros.context, namespace='/params'))
+    try:
+        assert sim.set_parameters([Parameter('actuator.time_constant', value=0.2)])[0].successful
+        result = sim.set_parameters([Parameter('field.passes', value=3)])[0]
+        assert not result.successful and 'restart' in result.reason
+        result = sim.set_parameters([Parameter('actuator.time_constant', value=-1.0)])[0]
+        assert not result.successful
+        assert sim.get_parameter('actuator.time_constant').value == 0.2
+    finally:
+        ros.remove(sim)
+
+
+def test_invalid_parameters_exit_2_with_the_reason():
+    res = subprocess.run([sys.executable, '-m', 'headland_turns.field_sim', '--ros-args',
+                          '-p', 'vehicle.model:=III', '-r', '__ns:=/bad'],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2
+    assert 'invalid parameters' in res.stdout and 'steering model' in res.stdout
+
+
+# -- the runner (make run) ---------------------------------------------------
+
+def _demo(tmp_path, *args):
+    cmd = [sys.executable, '-m', 'headland_turns.field_demo', '--out',
+           str(tmp_path / 'field.png'), '--namespace', f'/demo{os.getpid()}'] + list(args)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    # From elsewhere than the source tree, as an installed runner would be.
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=150, cwd=tmp_path,
+                          env=env)
+
+
+def test_the_demo_works_a_field_prints_its_table_and_draws_it(tmp_path):
+    res = _demo(tmp_path, '--passes', '3', '--pass-length', '6')
+    assert res.returncode == 0, res.stdout + res.stderr
+    out = res.stdout
+    assert re.search(r'turn 1/2: auto:\S+ to the left', out)
+    assert re.search(r'turn 2/2: auto:\S+ to the right', out)
+    rows = re.findall(r'^\s+(\d)\s+(auto:\S+)\s+(left|right)\s+16\.00\s+[\d.]+\s+'
+                      r'([-+][\d.]+)\s+([-+][\d.]+)$', out, re.M)
+    assert [r[0] for r in rows] == ['1', '2']
+    worst = re.search(r'^worst closing error: ([\d.]+) m, ([\d.]+) deg$', out, re.M)
+    assert worst, out
+    assert float(worst.group(1)) < 0.05 and float(worst.group(2)) < 0.5
+    assert float(worst.group(1)) * 1e3 == pytest.approx(max(abs(float(r[3])) for r in rows),
+                                                        abs=1e-3)
+    png = (tmp_path / 'field.png').read_bytes()
+    assert png[:8] == b'\x89PNG\r\n\x1a\n' and len(png) > 20000
+    assert (tmp_path / 'field_demo_planner.log').read_text().count('ready: model II') == 1
+    assert 'Traceback' not in out + res.stderr
+
+
+def test_the_demo_fails_with_the_planners_reason(tmp_path):
+    res = _demo(tmp_path, '--turn', 'u', '--width', '8', '--timeout', '60')
+    assert res.returncode == 1
+    assert 'the planner exited with status 2' in res.stderr
+    assert '11.9338' in res.stderr
+
+
+def test_demo_options_become_typed_parameters():
+    args = field_demo.parse_args(['--width', '8', '--passes', '4', '--model', 'I',
+                                  '--lag', '0', '--real-time'])
+    planner, sim = field_demo.commands(args, ROOT / 'config')
+    assert 'turn.width:=8.0' in planner and 'use_sim_time:=false' in planner
+    assert 'field.passes:=4' in sim and 'actuator.time_constant:=0.0' in sim
+    assert 'vehicle.model:=I' in planner and 'vehicle.model:=I' in sim
+    assert 'sim.publish_clock:=false' in sim
+    # The simulator reads the planner's file first, for the vehicle and the control rate.
+    files = [sim[i + 1] for i, a in enumerate(sim) if a == '--params-file']
+    assert [pathlib.Path(f).name for f in files] == ['planner.yaml', 'field_sim.yaml']
+    with pytest.raises(SystemExit):
+        field_demo.parse_args(['--pass-length', 'nan'])
+
+
+def test_the_table_and_the_worst_line():
+    results = [{'turn_number': 1, 'turn': 'u', 'side': 'left', 'width': 16.0,
+                'duration': 11.69, 'lateral_error': -4.2e-5, 'heading_error': 1e-7},
+               {'turn_number': 2, 'turn': 'u', 'side': 'right', 'width': 16.0,
+                'duration': 11.69, 'lateral_error': 0.0123, 'heading_error': -0.002}]
+    table = field_demo.format_table(results).splitlines()
+    assert table[0].split() == ['turn', 'type', 'side', 'width', 'duration', 'lateral',
+                                'heading']
+    assert table[3].split() == ['2', 'u', 'right', '16.00', '11.69', '+12.300', '-0.11459']
+    assert field_demo.worst_line(results) == 'worst closing error: 0.012300 m, 0.11459 deg'
+
+
+# -- packaging -----------------------------------------------------------------
+
+def test_the_field_sim_parameter_file_names_only_declared_parameters():
+    declared = {name for name, *_ in PARAMETERS}
+
+    def flatten(tree, prefix=''):
+        for key, value in tree.items():
+            if isinstance(value, dict):
+                yield from flatten(value, f'{prefix}{key}.')
+            else:
+                yield prefix + key
+
+    sim_file = yaml.safe_load((ROOT / 'config' / 'field_sim.yaml').read_text())
+    names = set(flatten(sim_file['/**']['ros__parameters']))
+    assert names and names <= declared
+    # What the simulator takes from the planner's file: the vehicle and the rate.
+    planner = set(flatten(yaml.safe_load((ROOT / 'config' / 'planner.yaml').read_text())
+                          ['/**']['ros__parameters']))
+    assert {'vehicle.model', 'vehicle.ltf', 'vehicle.ltr', 'vehicle.btf', 'vehicle.btr',
+            'stream.control_rate'} <= planner & declared
+
+
+def test_setup_installs_the_field_sim_script():
+    tree = ast.parse((ROOT / 'setup.py').read_text())
+    scripts = [ast.literal_eval(k.value)['console_scripts'] for n in ast.walk(tree)
+               if isinstance(n, ast.Call) for k in n.keywords if k.arg == 'entry_points']
+    assert 'field_sim = headland_turns.field_sim:main' in scripts[0]
+
+
+def test_the_launch_file_starts_the_planner_and_the_simulator_on_one_clock():
+    path = ROOT / 'launch' / 'field_demo.launch.py'
+    source = path.read_text(encoding='utf-8')
+    tree = ast.parse(source)
+    compile(source, str(path), 'exec')
+    assert any(isinstance(n, ast.FunctionDef) and n.name == 'generate_launch_description'
+               for n in tree.body)
+    nodes = [n for n in ast.walk(tree) if isinstance(n, ast.Call)
+             and getattr(n.func, 'id', None) == 'Node']
+    kwargs = [{k.arg: k.value for k in n.keywords} for n in nodes]
+    assert [ast.literal_eval(k['executable']) for k in kwargs] == ['planner', 'field_sim']
+    assert all(ast.literal_eval(k['package']) == 'headland_turns' for k in kwargs)
+    planner_params, sim_params = (ast.unparse(k['parameters']) for k in kwargs)
+    assert "'use_sim_time': sim_time" in planner_params
+    assert "'sim.publish_clock': sim_time" in sim_params
+    assert sim_params.startswith('[params_file, ')
+    assert "os.path.join(config, 'planner.yaml')" in source
+    assert "os.path.join(config, 'field_sim.yaml')" in source
