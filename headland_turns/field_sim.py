@@ -51,7 +51,7 @@ from std_msgs.msg import Float64, String
 
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.kinematic_model import (
-    Actuator, crossing, curvature_from_wheels, SimState, step, wrap_angle)
+    Actuator, closing_error, crossing, curvature_from_wheels, SimState, step, wrap_angle)
 from headland_turns.core.steering import Vehicle, WHEELS
 from headland_turns.core.validation import require_positive
 
@@ -90,6 +90,12 @@ PARAMETERS = (
     ('field.start_yaw', 0.0, 'direction of the first pass, rad', None),
     ('field.frame_id', 'odom', 'fixed frame of odom, sim_pose and pass_end', None),
     ('base_frame', 'base_link', 'child_frame_id of odom', None),
+    ('disturbance.speed_scale', 1.0, 'the tractor drives at this times the commanded speed '
+     '(load, slope, an operator\'s throttle)', (0.1, 3.0)),
+    ('disturbance.slip', 0.0, 'fraction of the wheels\' curvature lost to sideways slip',
+     (0.0, 0.5)),
+    ('disturbance.start_offset', 0.0, 'lateral offset of the tractor from the pass end it '
+     'reports, to the left, m', (-5.0, 5.0)),
 )
 
 _DECLARED = frozenset(name for name, *_ in PARAMETERS)
@@ -130,6 +136,9 @@ class SimSettings:
     start: Pose2D
     frame_id: str
     base_frame: str
+    speed_scale: float = 1.0
+    slip: float = 0.0
+    start_offset: float = 0.0
 
 
 def _period_ns(rate: float) -> int:
@@ -167,7 +176,10 @@ def settings_from(values: dict) -> SimSettings:
         speed=require_positive('field.speed', v['field.speed']),
         start=Pose2D(v['field.start_x'], v['field.start_y'], v['field.start_yaw']),
         frame_id=frame_id,
-        base_frame=str(v['base_frame']) or 'base_link')
+        base_frame=str(v['base_frame']) or 'base_link',
+        speed_scale=require_positive('disturbance.speed_scale', v['disturbance.speed_scale']),
+        slip=float(v['disturbance.slip']),
+        start_offset=float(v['disturbance.start_offset']))
 
 
 def _descriptor(name, description, bounds):
@@ -203,6 +215,7 @@ class _Turn:
     missed: int = 0
     crossed: dict | None = None
     off_schedule: bool = False
+    stream_end_error: object = None     # ClosingError when the planner's stream ended
 
     @property
     def origin_ns(self) -> int:
@@ -425,6 +438,9 @@ class FieldSim(Node):
         if not turn.stream_done:
             turn.stream_done = True
             turn.stream_end_odometer = self._odometer
+            if turn.start is not None:
+                s = self._state
+                turn.stream_end_error = closing_error(turn.start, s.x, s.y, s.yaw)
             self._command = (0.0, 0.0, 0.0, 0.0)
             self._speed = self._cfg.speed
 
@@ -588,15 +604,20 @@ class FieldSim(Node):
         if self._phase != 'pass':
             return 10**15
         remaining = self._pass_end_at - self._odometer
-        return max(1, round(remaining / self._speed * 1e9)) if remaining > 0.0 else 0
+        return max(1, round(remaining / self._actual_speed() * 1e9)) if remaining > 0.0 else 0
+
+    def _actual_speed(self):
+        """Return the speed the tractor really drives: the commanded one, disturbed."""
+        return self._speed * self._cfg.speed_scale
 
     def _integrate(self, dt_ns):
         cfg = self._cfg
         before, t0 = self._state, self._t_ns
         dt = dt_ns * 1e-9
-        self._state = step(cfg.vehicle, cfg.actuator, before, self._command, self._speed, dt)
-        self._kappa = curvature_from_wheels(cfg.vehicle, self._state.angles)
-        self._odometer += self._speed * dt
+        v = self._actual_speed()
+        self._state = step(cfg.vehicle, cfg.actuator, before, self._command, v, dt, cfg.slip)
+        self._kappa = (1.0 - cfg.slip) * curvature_from_wheels(cfg.vehicle, self._state.angles)
+        self._odometer += v * dt
         self._t_ns = t0 + dt_ns
         turn = self._turn
         if turn is not None and turn.start is not None and turn.crossed is None:
@@ -605,7 +626,7 @@ class FieldSim(Node):
                 f, error = hit
                 turn.crossed = {'lateral': error.lateral, 'heading': error.heading,
                                 'time_ns': t0 + f * dt_ns,
-                                'odometer': self._odometer - (1.0 - f) * self._speed * dt}
+                                'odometer': self._odometer - (1.0 - f) * v * dt}
 
     def _after_step(self):
         self._publish_pose()
@@ -618,7 +639,10 @@ class FieldSim(Node):
         elif turn.crossed is not None:
             self._finish_turn()
         elif self._odometer > turn.stream_end_odometer + max(self._cfg.pass_length, 10.0):
-            self._fail(f'turn {turn.number} never reached the start line of the next pass')
+            miss = turn.stream_end_error
+            self._fail(f'turn {turn.number} never reached the start line of the next pass',
+                       miss={'along': miss.along, 'lateral': miss.lateral,
+                             'heading': miss.heading} if miss else None)
 
     # -- pass ends and turns ---------------------------------------------
 
@@ -636,6 +660,10 @@ class FieldSim(Node):
                            pass_end_ns=self._t_ns, asked_wall=time.monotonic())
         self._phase = 'await_turn'
         msg = _pose_message(cfg.frame_id, self._t_ns, s)
+        if cfg.start_offset:
+            # The tractor is not quite where the pass end it reports says.
+            self._state = SimState(s.x - cfg.start_offset * math.sin(s.yaw),
+                                   s.y + cfg.start_offset * math.cos(s.yaw), s.yaw, s.angles)
         if not cfg.publish_clock:
             self._pass_end_pub.publish(msg)
             return
@@ -696,12 +724,12 @@ class FieldSim(Node):
         if self._step_timer is not None:
             self._step_timer.cancel()
 
-    def _fail(self, reason):
+    def _fail(self, reason, **fields):
         if self._phase in ('failed', 'done'):
             return
         self._phase = 'failed'
         self.get_logger().error(reason)
-        self._status('failed', reason=reason)
+        self._status('failed', reason=reason, **fields)
         if self._step_timer is not None:
             self._step_timer.cancel()
 
@@ -727,8 +755,8 @@ class FieldSim(Node):
         odom.header = pose.header
         odom.child_frame_id = cfg.base_frame
         odom.pose.pose = pose.pose
-        odom.twist.twist.linear.x = self._speed
-        odom.twist.twist.angular.z = self._speed * self._kappa
+        odom.twist.twist.linear.x = self._actual_speed()
+        odom.twist.twist.angular.z = self._actual_speed() * self._kappa
         self._odom_pub.publish(odom)
         self._pose_pub.publish(pose)
 

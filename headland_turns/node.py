@@ -61,6 +61,7 @@ class _ActiveTurn:
     pass_end: Pose2D
     s: float = 0.0
     kappa: float = 0.0
+    error_integral: float = 0.0
 
 
 class PlannerNode(Node):
@@ -268,13 +269,19 @@ class PlannerNode(Node):
             self._abort(active, header, f'the machine is {prog.distance:.3f} m from the path, '
                                         f'over follow.max_offset {s.max_offset:g} m')
             return
+        active.error_integral += prog.lateral_error * (prog.s - active.s)
         active.s = prog.s
         if prog.s >= turn.length - END_TOLERANCE:
             self._complete(active, header)
             return
         v = max(v, 0.0)
-        kappa_ff, dkappa_ff = feedforward(turn, prog.s, v * s.steering_lag)
-        active.kappa = commanded_curvature(prog, s.gains, s.kappa_max, kappa_ff)
+        # Preview the plan by where the machine will be while this setpoint
+        # acts: the odometry's age, the actuator's lag, and half a control
+        # period (the setpoint is held until the next one).
+        lead = self._odom_age(now_ns) + s.steering_lag + 0.5 / s.control_rate
+        kappa_ff, dkappa_ff = feedforward(turn, prog.s, v * lead)
+        active.kappa = commanded_curvature(prog, s.gains, s.kappa_max, kappa_ff,
+                                           active.error_integral)
         self._publish_setpoint(s, header, active.kappa, dkappa_ff * v)
 
     def _complete(self, active, header):
@@ -295,6 +302,11 @@ class PlannerNode(Node):
 
     def _on_odom(self, msg: Odometry):
         self._odom = (msg, self.get_clock().now().nanoseconds)
+
+    def _odom_age(self, now_ns):
+        msg, received_ns = self._odom
+        stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        return max(0.0, (now_ns - (stamp_ns or received_ns)) * 1e-9)
 
     def _odom_pose(self, frame_id, now_ns, s):
         """Return (x, y, yaw, speed) from fresh odometry in ``frame_id``, or raise ValueError."""

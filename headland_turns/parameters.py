@@ -63,6 +63,9 @@ PARAMETERS = (
      (0.1, 100.0)),
     ('follow.damping', 0.9, 'damping ratio of the feedback', (0.05, 10.0)),
     ('follow.max_correction', 0.1, 'largest curvature the feedback adds, 1/m', (0.0, 10.0)),
+    ('follow.integral', 0.0,
+     'gain on the lateral error integrated over distance, 1/m^3 (removes the offset slip '
+     'leaves)', (0.0, 10.0)),
 )
 
 
@@ -147,7 +150,7 @@ def settings_from(values: dict) -> Settings:
         odom_timeout=require_positive('follow.odom_timeout', v['follow.odom_timeout']),
         max_offset=require_positive('follow.max_offset', v['follow.max_offset']),
         gains=FeedbackGains(v['follow.lookahead'], v['follow.damping'],
-                            v['follow.max_correction']),
+                            v['follow.max_correction'], v['follow.integral']),
         kappa_max=curvature_bounds(rmin, v['turn.speed'], vehicle, limits).kappa_max)
     # A trial plan refuses a width the chosen turn cannot reach within the
     # limits, now rather than at the next pass end.

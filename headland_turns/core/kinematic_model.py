@@ -131,14 +131,18 @@ def _respond_all(vehicle, actuator, angles, command, t):
 
 
 def step(vehicle: Vehicle, actuator: Actuator, state: SimState, command, speed: float,
-         dt: float) -> SimState:
+         dt: float, slip: float = 0.0) -> SimState:
     """
     Integrate ``dt`` seconds at ``speed`` with the wheel ``command`` held; return the state.
 
     ``command`` holds the four commanded wheel angles in WHEELS order (0 for
-    unsteered wheels).  Exact when the actual angles are constant over the
-    step; otherwise RK4, error O(dt^5) per step away from the rate limit's kink.
+    unsteered wheels).  ``slip`` is the fraction of the wheels' curvature the
+    machine loses by sliding sideways (an understeering tyre model: the path
+    curvature is (1 - slip) times the wheels').  Exact when the actual angles
+    are constant over the step; otherwise RK4, error O(dt^5) per step away
+    from the rate limit's kink.
     """
+    grip = 1.0 - require_non_negative('slip', slip)
     dt = require_non_negative('time step', dt)
     v = require_finite('speed', speed)
     command = tuple(float(c) for c in command)
@@ -146,11 +150,11 @@ def step(vehicle: Vehicle, actuator: Actuator, state: SimState, command, speed: 
         raise ValueError(f'command must hold 4 wheel angles (fl, fr, rl, rr), got {command!r}')
     end = _respond_all(vehicle, actuator, state.angles, command, dt)
     if end == state.angles or actuator.ideal:
-        kappa = curvature_from_wheels(vehicle, end)
+        kappa = grip * curvature_from_wheels(vehicle, end)
         x, y, yaw = arc(state.x, state.y, state.yaw, kappa, v * dt)
         return SimState(x, y, yaw, end)
     mid = _respond_all(vehicle, actuator, state.angles, command, 0.5 * dt)
-    k0, k1, k2 = (curvature_from_wheels(vehicle, a) for a in (state.angles, mid, end))
+    k0, k1, k2 = (grip * curvature_from_wheels(vehicle, a) for a in (state.angles, mid, end))
     # RK4 on (x, y, yaw) with stage headings p1..p4; yaw' depends on time only,
     # so its own update is Simpson's rule.
     h, p1 = dt, state.yaw

@@ -99,17 +99,22 @@ class FeedbackGains:
 
     ``lookahead`` (m) is the distance over which a lateral offset decays,
     ``damping`` the damping ratio, ``max_correction`` (1/m) the largest
-    curvature the feedback may add to the plan's.
+    curvature the feedback may add to the plan's.  ``integral`` (1/m^3)
+    weighs the lateral error integrated over the distance driven: without it
+    a machine that understeers (tyre slip) keeps a steady offset of
+    slip * kappa * lookahead^2; with it that offset decays too.
     """
 
     lookahead: float = 3.0
     damping: float = 0.9
     max_correction: float = 0.1
+    integral: float = 0.0
 
     def __post_init__(self):
         require_positive('feedback lookahead', self.lookahead)
         require_positive('feedback damping', self.damping)
         require_non_negative('feedback max_correction', self.max_correction)
+        require_non_negative('feedback integral gain', self.integral)
 
 
 def feedforward(turn, s: float, preview: float) -> tuple:
@@ -126,19 +131,22 @@ def feedforward(turn, s: float, preview: float) -> tuple:
 
 
 def commanded_curvature(progress: Progress, gains: FeedbackGains, kappa_max: float,
-                        kappa_ff: float | None = None) -> float:
+                        kappa_ff: float | None = None, error_integral: float = 0.0) -> float:
     """
     Return the feedforward curvature plus a bounded feedback, 1/m.
 
     ``kappa_ff`` is the plan's curvature to follow (default: at the machine's
-    progress; see ``feedforward``).  The feedback
+    progress; see ``feedforward``); ``error_integral`` is the lateral error
+    integrated over the distance driven, m^2 (its term is clipped as well).  The feedback
     -(e / L^2 + 2 zeta sin(e_theta) / L) is clipped to ``max_correction``, and
     the sum to ``kappa_max`` so that the machine's curvature limit holds.
     """
     require_positive('kappa_max', kappa_max)
     kappa_ff = progress.kappa if kappa_ff is None else kappa_ff
     L = gains.lookahead
+    integral = max(-gains.max_correction,
+                   min(gains.max_correction, gains.integral * error_integral))
     correction = -(progress.lateral_error / L ** 2
-                   + 2.0 * gains.damping * math.sin(progress.heading_error) / L)
+                   + 2.0 * gains.damping * math.sin(progress.heading_error) / L + integral)
     correction = max(-gains.max_correction, min(gains.max_correction, correction))
     return max(-kappa_max, min(kappa_max, kappa_ff + correction))

@@ -1,0 +1,74 @@
+"""
+Closed loop with a machine that does not drive the plan: time- vs odometry-indexed.
+
+The simulated tractor drives at 70 % or 130 % of the planned speed, and every
+steering actuator lags the command by 0.2 s.  The time-indexed stream then
+turns the heading by 0.7 or 1.3 times what the turn needs and misses the next
+pass by metres (or never reaches its start line); the odometry-indexed
+stream (follow.odometry, with vehicle.steering_lag set to the lag) reaches it
+within 10 cm and 1 deg.  Sim time and lockstep make the numbers deterministic.
+"""
+
+import math
+
+import pytest
+
+from ros_harness import RosFixture
+from test_closed_loop import drive_field
+
+pytestmark = pytest.mark.ros
+
+LAG = 0.2
+
+
+@pytest.fixture(scope='module')
+def ros():
+    fixture = RosFixture()
+    yield fixture
+    fixture.close()
+
+
+def _miss(ros, kind, width, model, scale, follow):
+    """Return (|lateral| m, |heading| rad) where the turn meets or gives up on the next pass."""
+    planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
+               'follow.odometry': follow, 'vehicle.steering_lag': LAG if follow else 0.0,
+               'follow.max_offset': 3.0}
+    if model == 'I':
+        planner['vehicle.joint_names'] = ['front_left_steering_joint',
+                                          'front_right_steering_joint']
+    sim = {'disturbance.speed_scale': scale, 'actuator.time_constant': LAG, 'field.passes': 2}
+    events, _ = drive_field(ros, planner=planner, sim=sim)
+    turns = [e for e in events if e['event'] == 'turn']
+    if turns:
+        return abs(turns[0]['lateral_error']), abs(turns[0]['heading_error'])
+    (failed,) = [e for e in events if e['event'] == 'failed']
+    assert 'never reached the start line' in failed['reason'], failed
+    return abs(failed['miss']['lateral']), abs(failed['miss']['heading'])
+
+
+@pytest.mark.parametrize('model', ['I', 'II'])
+@pytest.mark.parametrize('kind, width', [('u', 16.0), ('omega', 2.0), ('auto', 8.0)])
+@pytest.mark.parametrize('scale', [0.7, 1.3])
+def test_odometry_indexed_reaches_the_next_pass_where_time_indexed_misses(
+        ros, kind, width, model, scale):
+    lat_time, head_time = _miss(ros, kind, width, model, scale, follow=False)
+    lat_odom, head_odom = _miss(ros, kind, width, model, scale, follow=True)
+    print(f'{kind} {model} x{scale}: time-indexed {lat_time * 1e3:.1f} mm '
+          f'{math.degrees(head_time):.3f} deg; odometry-indexed {lat_odom * 1e3:.1f} mm '
+          f'{math.degrees(head_odom):.3f} deg')
+    assert lat_odom < 0.10 and head_odom < math.radians(1.0)
+    # "Much more": at least five times the odometry-indexed miss, and 20 cm or 5 deg.
+    assert lat_time > 5 * lat_odom or head_time > 5 * head_odom
+    assert lat_time > 0.2 or head_time > math.radians(5.0)
+
+
+@pytest.mark.parametrize('kind, width', [('u', 16.0), ('auto', 8.0)])
+def test_odometry_indexed_absorbs_a_start_offset(ros, kind, width):
+    planner = {'turn.type': kind, 'turn.width': width, 'follow.odometry': True,
+               'vehicle.steering_lag': LAG, 'follow.max_offset': 3.0}
+    sim = {'disturbance.speed_scale': 1.3, 'actuator.time_constant': LAG,
+           'disturbance.start_offset': 0.3, 'field.passes': 2}
+    events, _ = drive_field(ros, planner=planner, sim=sim)
+    (turn,) = [e for e in events if e['event'] == 'turn']
+    assert abs(turn['lateral_error']) < 0.10
+    assert abs(turn['heading_error']) < math.radians(1.0)
