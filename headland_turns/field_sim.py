@@ -35,17 +35,13 @@ import json
 import math
 import time
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import (
-    FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, String
 
@@ -54,6 +50,8 @@ from headland_turns.core.kinematic_model import (
     Actuator, closing_error, crossing, curvature_from_wheels, SimState, step, wrap_angle)
 from headland_turns.core.steering import Vehicle, WHEELS
 from headland_turns.core.validation import require_positive
+from headland_turns.entry import spin_node
+from headland_turns.parameters import declare_all
 
 #: (name, default, description, (min, max) or None).  Lengths in m, angles in rad.
 PARAMETERS = (
@@ -182,16 +180,6 @@ def settings_from(values: dict) -> SimSettings:
         start_offset=float(v['disturbance.start_offset']))
 
 
-def _descriptor(name, description, bounds):
-    d = ParameterDescriptor(name=name, description=description)
-    if isinstance(bounds, tuple) and isinstance(bounds[0], int):
-        d.integer_range = [IntegerRange(from_value=bounds[0], to_value=bounds[1], step=1)]
-    elif bounds is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(bounds[0]),
-                                                     to_value=float(bounds[1]), step=0.0)]
-    return d
-
-
 @dataclass
 class _Turn:
     """One turn as the simulator drives it, from its pass end to the next pass."""
@@ -248,8 +236,7 @@ class FieldSim(Node):
 
     def __init__(self, **kwargs):
         super().__init__('field_sim', **kwargs)
-        for name, default, description, bounds in PARAMETERS:
-            self.declare_parameter(name, default, _descriptor(name, description, bounds))
+        declare_all(self, PARAMETERS)
         self._cfg = settings_from(self._values())
         self.add_on_set_parameters_callback(self._on_set_parameters)
         cfg = self._cfg
@@ -763,21 +750,7 @@ class FieldSim(Node):
 
 def main(args=None):
     """Run the simulator until Ctrl-C or shutdown; exit 2 on invalid parameters."""
-    rclpy.init(args=args)
-    try:
-        node = FieldSim()
-    except (ValueError, ParameterException) as exc:
-        print(f'headland_turns field_sim: invalid parameters: {exc}', flush=True)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(FieldSim, 'field_sim', args)
 
 
 if __name__ == '__main__':

@@ -13,8 +13,6 @@ import math
 import rclpy
 import rclpy.time
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -27,6 +25,7 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from headland_turns import messages
+from headland_turns.entry import spin_node
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
@@ -364,21 +363,7 @@ _WHEEL_TOPIC = {'fl': 'front_left', 'fr': 'front_right', 'rl': 'rear_left', 'rr'
 
 def main(args=None):
     """Run the planner until Ctrl-C or shutdown; exit 2 on invalid parameters."""
-    rclpy.init(args=args)
-    try:
-        node = PlannerNode()
-    except (ValueError, ParameterException) as exc:
-        print(f'headland_turns planner: invalid parameters: {exc}', flush=True)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(PlannerNode, 'planner', args)
 
 
 if __name__ == '__main__':

@@ -96,7 +96,8 @@ class Settings:
     kappa_max: float
 
 
-def _descriptor(name, description, bounds):
+def descriptor(name, description, bounds) -> ParameterDescriptor:
+    """Build the descriptor of one parameter: its description and its range, if any."""
     d = ParameterDescriptor(name=name, description=description)
     if isinstance(bounds, tuple) and isinstance(bounds[0], int):
         d.integer_range = [IntegerRange(from_value=bounds[0], to_value=bounds[1], step=1)]
@@ -106,10 +107,10 @@ def _descriptor(name, description, bounds):
     return d
 
 
-def declare_all(node):
-    """Declare every parameter of PARAMETERS on ``node``, with its descriptor."""
-    for name, default, description, bounds in PARAMETERS:
-        node.declare_parameter(name, default, _descriptor(name, description, bounds))
+def declare_all(node, parameters=PARAMETERS):
+    """Declare every (name, default, description, range) of ``parameters`` on ``node``."""
+    for name, default, description, bounds in parameters:
+        node.declare_parameter(name, default, descriptor(name, description, bounds))
 
 
 def settings_from(values: dict) -> Settings:

@@ -6,6 +6,7 @@ Test harness for the planner node through real topics (rclpy + rmw_fastrtps).
 the time it arrived, and can publish pass-end poses.
 """
 
+import itertools
 import json
 import math
 import threading
@@ -165,6 +166,41 @@ class Probe(Node):
         o.x, o.y, o.z, o.w = q
         self.pass_end_pub.publish(msg)
         return msg
+
+
+class PlannerStarter:
+    """
+    Start planners in fresh namespaces for tests, each with a Probe; remove them after.
+
+    ``defaults`` are the parameter overrides every planner gets; a test adds
+    its own on top.
+    """
+
+    def __init__(self, ros, prefix, defaults):
+        self.ros, self.prefix, self.defaults = ros, prefix, dict(defaults)
+        self.made = []
+
+    def __call__(self, **params):
+        """Start one planner with ``params``; return (node, probe), matched on pass_end."""
+        from headland_turns.node import PlannerNode
+        from rclpy.parameter import Parameter
+        ns = f'/{self.prefix}{next(_namespaces)}'
+        values = dict(self.defaults, **params)
+        node = self.ros.add(PlannerNode(context=self.ros.context, namespace=ns,
+                                        parameter_overrides=[Parameter(k, value=v)
+                                                             for k, v in values.items()]))
+        probe = self.ros.add(Probe(self.ros.context, namespace=ns))
+        self.made.extend([node, probe])
+        assert probe.wait_for_subscriber()
+        return node, probe
+
+    def close(self):
+        """Remove every node started."""
+        for node in self.made:
+            self.ros.remove(node)
+
+
+_namespaces = itertools.count(1)
 
 
 def odometry(x, y, yaw, speed, frame_id, stamp) -> Odometry:

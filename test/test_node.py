@@ -10,8 +10,7 @@ from rclpy.parameter import Parameter
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
-from headland_turns.node import PlannerNode
-from ros_harness import Probe, RosFixture, stamp_seconds
+from ros_harness import PlannerStarter, RosFixture, stamp_seconds
 
 pytestmark = pytest.mark.ros
 
@@ -25,32 +24,14 @@ def ros():
     fixture.close()
 
 
-_counter = [0]
-
-
 @pytest.fixture
 def planner(ros):
-    """Start a planner in a fresh namespace with test overrides; yield (node, probe)."""
-    made = []
-
-    def start(**params):
-        _counter[0] += 1
-        ns = f'/t{_counter[0]}'
-        values = {'turn.type': 'u', 'turn.speed': FAST, 'turn.side': 'left',
-                  'stream.control_rate': 50.0,
-                  'vehicle.max_steering_rate': 5.0, 'pass_end.min_interval': 0.2}
-        values.update(params)
-        overrides = [Parameter(k, value=v) for k, v in values.items()]
-        node = ros.add(PlannerNode(context=ros.context, namespace=ns,
-                                   parameter_overrides=overrides))
-        probe = ros.add(Probe(ros.context, namespace=ns))
-        assert probe.wait_for_subscriber()
-        made.extend([node, probe])
-        return node, probe
-
-    yield start
-    for node in made:
-        ros.remove(node)
+    """Start planners in fresh namespaces with the test defaults and overrides."""
+    starter = PlannerStarter(ros, 't', {
+        'turn.type': 'u', 'turn.speed': FAST, 'turn.side': 'left', 'stream.control_rate': 50.0,
+        'vehicle.max_steering_rate': 5.0, 'pass_end.min_interval': 0.2})
+    yield starter
+    starter.close()
 
 
 def _pose_xy(pose):

@@ -5,12 +5,10 @@ import time
 
 import numpy as np
 import pytest
-from rclpy.parameter import Parameter
 
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
-from headland_turns.node import PlannerNode
-from ros_harness import odometry, Probe, RosFixture
+from ros_harness import odometry, PlannerStarter, RosFixture
 
 pytestmark = pytest.mark.ros
 
@@ -25,31 +23,21 @@ def ros():
     fixture.close()
 
 
-_counter = [0]
-
-
 @pytest.fixture
 def planner(ros):
-    made = []
+    """Start odometry-following planners; each call returns (node, probe)."""
+    starter = PlannerStarter(ros, 'odo', {
+        'turn.type': 'u', 'turn.speed': SPEED, 'turn.side': 'left',
+        'vehicle.max_steering_rate': 5.0, 'follow.odometry': True,
+        'follow.odom_timeout': 0.5, 'follow.max_offset': 0.5})
 
     def start(**params):
-        _counter[0] += 1
-        ns = f'/odo{_counter[0]}'
-        values = {'turn.type': 'u', 'turn.speed': SPEED, 'turn.side': 'left',
-                  'vehicle.max_steering_rate': 5.0, 'follow.odometry': True,
-                  'follow.odom_timeout': 0.5, 'follow.max_offset': 0.5}
-        values.update(params)
-        node = ros.add(PlannerNode(context=ros.context, namespace=ns, parameter_overrides=[
-            Parameter(k, value=v) for k, v in values.items()]))
-        probe = ros.add(Probe(ros.context, namespace=ns))
-        assert probe.wait_for_subscriber()
+        node, probe = starter(**params)
         probe.wait_for(lambda: probe.odom_pub.get_subscription_count() > 0)
-        made.extend([node, probe])
         return node, probe
 
     yield start
-    for node in made:
-        ros.remove(node)
+    starter.close()
 
 
 def _turn():
@@ -69,6 +57,13 @@ def _send_odom_at(probe, turn, s, speed, offset=0.0, frame_id='map', age=0.0):
 
 def _pass_end(probe):
     probe.send_pass_end(PASS_END.x, PASS_END.y, PASS_END.yaw)
+
+
+def _start_following(probe, turn):
+    """Show the machine at the turn's start, then send the pass end."""
+    _send_odom_at(probe, turn, 0.0, SPEED)
+    time.sleep(0.1)
+    _pass_end(probe)
 
 
 @pytest.mark.parametrize('how, reason', [
@@ -95,9 +90,7 @@ def test_refuses_to_start_without_fresh_odometry_on_the_path(planner, how, reaso
 def test_setpoints_follow_the_measured_progress_and_complete_at_the_end(planner):
     node, probe = planner()
     turn = _turn()
-    _send_odom_at(probe, turn, 0.0, SPEED)
-    time.sleep(0.1)
-    _pass_end(probe)
+    _start_following(probe, turn)
     assert probe.wait_for_event('started')
     # The machine drives at half the planned speed: the clock would finish
     # the turn at its duration, the odometry-indexed stream must not.
@@ -122,9 +115,7 @@ def test_setpoints_follow_the_measured_progress_and_complete_at_the_end(planner)
 def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
     node, probe = planner()
     turn = _turn()
-    _send_odom_at(probe, turn, 0.0, SPEED)
-    time.sleep(0.1)
-    _pass_end(probe)
+    _start_following(probe, turn)
     t0 = time.monotonic()
     while time.monotonic() - t0 < 1.0:  # into the first transition, then silence
         _send_odom_at(probe, turn, SPEED * (time.monotonic() - t0), SPEED)
@@ -145,9 +136,7 @@ def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
 def test_leaving_the_path_aborts(planner):
     node, probe = planner()
     turn = _turn()
-    _send_odom_at(probe, turn, 0.0, SPEED)
-    time.sleep(0.1)
-    _pass_end(probe)
+    _start_following(probe, turn)
     assert probe.wait_for_event('started')
     for i in range(20):
         _send_odom_at(probe, turn, 0.2 + 0.05 * i, SPEED, offset=0.05 * i)
