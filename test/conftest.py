@@ -8,6 +8,8 @@ import os
 import pathlib
 import sys
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -24,3 +26,12 @@ if str(ROOT) not in sys.path:
 from ackermann_support import ensure_ackermann_msgs  # noqa: E402
 
 ACKERMANN = ensure_ackermann_msgs()
+
+
+@pytest.fixture(scope='module')
+def ros():
+    """Give a test module one rclpy context with a background executor."""
+    from ros_harness import RosFixture
+    fixture = RosFixture()
+    yield fixture
+    fixture.close()

@@ -22,7 +22,6 @@ from std_msgs.msg import String
 
 from headland_turns.field_sim import FieldSim, LATCHED_EVENTS
 from headland_turns.node import PlannerNode
-from ros_harness import RosFixture
 
 pytestmark = pytest.mark.ros
 
@@ -102,13 +101,6 @@ def turns_of(events):
     assert not failed, failed
     assert events and events[-1]['event'] == 'field_done', events[-3:]
     return [e for e in events if e['event'] == 'turn']
-
-
-@pytest.fixture(scope='module')
-def ros():
-    fixture = RosFixture()
-    yield fixture
-    fixture.close()
 
 
 @pytest.fixture(scope='module')

@@ -32,7 +32,6 @@ from headland_turns.core.kinematic_model import (
     wheel_curvatures, wrap_angle)
 from headland_turns.core.steering import Vehicle, wheel_angles
 from headland_turns.field_sim import FieldSim, PARAMETERS
-from ros_harness import RosFixture
 from test_closed_loop import drive_field, turns_of
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -173,13 +172,6 @@ def test_closing_error_in_the_next_pass_frame_and_the_start_line_crossing():
 
 
 # -- the node -------------------------------------------------------------------
-
-@pytest.fixture(scope='module')
-def ros():
-    fixture = RosFixture()
-    yield fixture
-    fixture.close()
-
 
 class Recorder(Node):
     """Record odom, sim_pose, /clock and the pass ends the planner receives."""

@@ -13,19 +13,11 @@ import math
 
 import pytest
 
-from ros_harness import RosFixture
 from test_closed_loop import drive_field
 
 pytestmark = pytest.mark.ros
 
 LAG = 0.2
-
-
-@pytest.fixture(scope='module')
-def ros():
-    fixture = RosFixture()
-    yield fixture
-    fixture.close()
 
 
 def _miss(ros, kind, width, model, scale, follow):

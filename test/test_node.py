@@ -10,18 +10,11 @@ from rclpy.parameter import Parameter
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
-from ros_harness import PlannerStarter, RosFixture, stamp_seconds
+from ros_harness import PlannerStarter, stamp_seconds
 
 pytestmark = pytest.mark.ros
 
 FAST = 8.0  # m/s: a 16 m U-turn takes about 3 s
-
-
-@pytest.fixture(scope='module')
-def ros():
-    fixture = RosFixture()
-    yield fixture
-    fixture.close()
 
 
 @pytest.fixture

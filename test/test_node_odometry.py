@@ -8,19 +8,12 @@ import pytest
 
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
-from ros_harness import odometry, PlannerStarter, RosFixture
+from ros_harness import odometry, PlannerStarter
 
 pytestmark = pytest.mark.ros
 
 SPEED = 4.0
 PASS_END = Pose2D(10.0, -3.0, 0.6)
-
-
-@pytest.fixture(scope='module')
-def ros():
-    fixture = RosFixture()
-    yield fixture
-    fixture.close()
 
 
 @pytest.fixture

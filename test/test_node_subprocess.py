@@ -9,19 +9,12 @@ import time
 
 import pytest
 
-from ros_harness import Probe, RosFixture
+from ros_harness import Probe
 
 pytestmark = pytest.mark.ros
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PARAMS = ROOT / 'config' / 'planner.yaml'
-
-
-@pytest.fixture(scope='module')
-def ros():
-    fixture = RosFixture()
-    yield fixture
-    fixture.close()
 
 
 def start_planner(cmd, namespace, env=None):
