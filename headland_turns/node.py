@@ -29,7 +29,8 @@ from headland_turns.entry import spin_node
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
-from headland_turns.core.tracking import commanded_curvature, feedforward, project
+from headland_turns.core.tracking import (
+    commanded_curvature, feedforward, lag_compensated, project)
 from headland_turns.parameters import declare_all, request, Settings, settings_from
 
 #: Latched: RViz and late subscribers get the latest turn.
@@ -275,9 +276,9 @@ class PlannerNode(Node):
             return
         v = max(v, 0.0)
         # Preview the plan by where the machine will be while this setpoint
-        # acts: the odometry's age, the actuator's lag, and half a control
-        # period (the setpoint is held until the next one).
-        lead = self._odom_age(now_ns) + s.steering_lag + 0.5 / s.control_rate
+        # acts: the odometry's age and half a control period (the setpoint is
+        # held until the next one).  The actuator's lag is inverted at the wheels.
+        lead = self._odom_age(now_ns) + 0.5 / s.control_rate
         kappa_ff, dkappa_ff = feedforward(turn, prog.s, v * lead)
         active.kappa = commanded_curvature(prog, s.gains, s.kappa_max, kappa_ff,
                                            active.error_integral)
@@ -330,16 +331,20 @@ class PlannerNode(Node):
     def _publish_setpoint(self, s, header, kappa, dkappa_dt, speed=None):
         speed = s.speed if speed is None else speed
         angles, rates = self._wheel_columns(s, [kappa], [dkappa_dt])
-        for wheel, value in zip(s.vehicle.steered_wheels, angles[0]):
+        # The wheels get what their lagging actuators need to be at the plan;
+        # reference stays the motion wanted of the body.
+        commands = lag_compensated(angles[0], rates[0], s.steering_lag, s.limits.max_angle)
+        for wheel, value in zip(s.vehicle.steered_wheels, commands):
             self._wheel_pubs[wheel].publish(messages.float64(value))
-        self._cmd_pub.publish(messages.commands(angles[0]))
+        self._cmd_pub.publish(messages.commands(commands))
         self._ref_pub.publish(messages.reference(header, speed, kappa))
         if self._ack_pub is not None:
             # The bicycle-model angle at the front axle's centre.
             a = s.vehicle.ltf
-            steer = math.atan(a * kappa)
-            self._ack_pub.publish(messages.ackermann(
-                header, steer, a * dkappa_dt / (1.0 + (a * kappa) ** 2), speed))
+            steer_rate = a * dkappa_dt / (1.0 + (a * kappa) ** 2)
+            steer = float(lag_compensated(math.atan(a * kappa), steer_rate, s.steering_lag,
+                                          s.limits.max_angle))
+            self._ack_pub.publish(messages.ackermann(header, steer, steer_rate, speed))
 
     def _event(self, event, **fields):
         self._last_event = event

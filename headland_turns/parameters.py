@@ -52,8 +52,8 @@ PARAMETERS = (
      'largest roll or pitch of a pass-end pose, rad', (0.0, 1.5)),
     ('base_frame', 'base_link', 'frame_id of the streamed setpoints', None),
     ('vehicle.steering_lag', 0.0,
-     'first-order time constant of the steering actuator, s (odometry following previews '
-     'the plan by speed * lag)', (0.0, 5.0)),
+     'first-order time constant of the steering actuator, s: the streamed wheel angles '
+     'become angle + lag * rate, which makes such an actuator follow the plan', (0.0, 5.0)),
     ('follow.odometry', False,
      'index the setpoints by the progress measured on odom, not by time', None),
     ('follow.odom_timeout', 0.5, 'odometry older than this stops the turn, s', (0.001, 60.0)),

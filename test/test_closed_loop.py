@@ -105,15 +105,15 @@ def turns_of(events):
 
 @pytest.fixture(scope='module')
 def field(ros):
-    """Drive a field per (turn, width, model, lag) once per module; return its turns."""
+    """Drive a field per (turn, width, model, lag, lag told to the planner) once; its turns."""
     cache = {}
 
-    def get(kind, width, model, lag=0.0):
-        key = (kind, width, model, lag)
+    def get(kind, width, model, lag=0.0, compensate=False):
+        key = (kind, width, model, lag, compensate)
         if key not in cache:
-            events, _ = drive_field(
-                ros, planner={'turn.type': kind, 'turn.width': width, 'vehicle.model': model},
-                sim={'actuator.time_constant': lag})
+            planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
+                       'vehicle.steering_lag': lag if compensate else 0.0}
+            events, _ = drive_field(ros, planner=planner, sim={'actuator.time_constant': lag})
             cache[key] = turns_of(events)
         return cache[key]
 
@@ -162,3 +162,23 @@ def test_a_steering_lag_makes_the_closing_error_grow(field, kind, width, model):
         assert t['lateral_error'] * outside > 0.0
     # And it arrives late, by about the lag twice (in, and back out of, the turn).
     assert min(t['time_error'] for t in lagged) > max(t['time_error'] for t in ideal)
+
+
+@pytest.mark.parametrize('model', MODELS)
+@pytest.mark.parametrize('kind, width', TURNS)
+def test_a_planner_told_the_lag_streams_its_inverse_and_the_error_is_gone(
+        field, kind, width, model):
+    ideal = field(kind, width, model)
+    lagged = field(kind, width, model, LAG)
+    compensated = field(kind, width, model, LAG, compensate=True)
+    worst = {name: max(abs(t['lateral_error']) for t in turns)
+             for name, turns in (('ideal', ideal), ('lagged', lagged),
+                                 ('compensated', compensated))}
+    print(f'{kind} {model}: worst lateral error, mm: ' + ', '.join(
+        f'{name} {value * 1e3:.4f}' for name, value in worst.items()))
+    # angle + lag * rate is the lag's exact inverse: what is left is the 50 Hz
+    # hold's error (measured: 0.02-0.13 mm, against 10-13 mm uncompensated).
+    assert worst['compensated'] < 0.02 * worst['lagged']
+    assert worst['compensated'] < 0.5e-3
+    for t in compensated:
+        assert abs(math.degrees(t['heading_error'])) < 0.01

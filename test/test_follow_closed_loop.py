@@ -5,8 +5,9 @@ The simulated tractor drives at 70 % or 130 % of the planned speed, and every
 steering actuator lags the command by 0.2 s.  The time-indexed stream then
 turns the heading by 0.7 or 1.3 times what the turn needs and misses the next
 pass by metres (or never reaches its start line); the odometry-indexed
-stream (follow.odometry, with vehicle.steering_lag set to the lag) reaches it
-within 10 cm and 1 deg.  Sim time and lockstep make the numbers deterministic.
+stream (follow.odometry, with vehicle.steering_lag set to the lag, which the
+node inverts at the wheels) reaches it within 10 cm and 1 deg, in fact within
+a millimetre.  Sim time and lockstep make the numbers deterministic.
 """
 
 import math
@@ -49,6 +50,9 @@ def test_odometry_indexed_reaches_the_next_pass_where_time_indexed_misses(
           f'{math.degrees(head_time):.3f} deg; odometry-indexed {lat_odom * 1e3:.1f} mm '
           f'{math.degrees(head_odom):.3f} deg')
     assert lat_odom < 0.10 and head_odom < math.radians(1.0)
+    # With the lag inverted at the wheels the miss is far inside that
+    # (measured: at most 0.03 mm and 0.001 deg).
+    assert lat_odom < 1e-3 and head_odom < math.radians(0.01)
     # "Much more": at least five times the odometry-indexed miss, and 20 cm or 5 deg.
     assert lat_time > 5 * lat_odom or head_time > 5 * head_odom
     assert lat_time > 0.2 or head_time > math.radians(5.0)

@@ -6,8 +6,10 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
+from headland_turns.core.kinematic_model import Actuator
 from headland_turns.core.plan import plan_turn, TurnRequest
-from headland_turns.core.tracking import commanded_curvature, FeedbackGains, feedforward, project
+from headland_turns.core.tracking import (commanded_curvature, FeedbackGains, feedforward,
+                                          lag_compensated, project)
 
 KINDS = st.sampled_from([('u', 16.0), ('omega', 2.0), ('auto', 8.0), ('auto', 0.5)])
 
@@ -56,8 +58,10 @@ def _drive(turn, speed_scale, offset, gains, dt=0.01, lag=0.0):
     while s < turn.length - 1e-6 and t < 3 * turn.duration:
         prog = project(turn, x, y, th, s, 2.0)
         s = prog.s
-        kappa_ff, _ = feedforward(turn, s, v * lag)
+        kappa_ff, dkappa_ff = feedforward(turn, s, 0.0)
         cmd = commanded_curvature(prog, gains, 1.0 / 3.25, kappa_ff)
+        # Curvature lags like the wheels here, so the same inverse applies.
+        cmd = float(lag_compensated(cmd, v * dkappa_ff, lag))
         kappa_applied += (cmd - kappa_applied) * (1.0 if lag == 0 else min(1.0, dt / lag))
         ds = v * dt
         half = 0.5 * kappa_applied * ds
@@ -95,3 +99,36 @@ def test_feedback_is_bounded_and_curvature_clipped():
 def test_gains_are_validated(kwargs):
     with pytest.raises(ValueError):
         FeedbackGains(**kwargs)
+
+
+@settings(max_examples=30, deadline=None)
+@given(tau=st.floats(0.02, 0.5), omega=st.floats(0.5, 5.0), amp=st.floats(0.05, 0.5),
+       bias=st.floats(-0.3, 0.3))
+def test_lag_compensation_makes_a_first_order_actuator_follow_the_plan(tau, omega, amp, bias):
+    # The plan delta(t) = bias + amp sin(omega t), commanded every dt through
+    # the simulator's exact first-order actuator, starting on the plan.
+    dt = 1e-3
+    actuator = Actuator(time_constant=tau)
+    t = np.arange(0.0, 2.0, dt)
+    mid = t + 0.5 * dt   # a held command acts, on average, half a step later
+    plan = bias + amp * np.sin(omega * t)
+    commands = lag_compensated(bias + amp * np.sin(omega * mid),
+                               amp * omega * np.cos(omega * mid), tau)
+    angle, worst, worst_plain = bias, 0.0, 0.0
+    plain = bias
+    for k in range(len(t) - 1):
+        angle = actuator.respond(angle, float(commands[k]), dt)
+        plain = actuator.respond(plain, float(bias + amp * np.sin(omega * mid[k])), dt)
+        worst = max(worst, abs(angle - plan[k + 1]))
+        worst_plain = max(worst_plain, abs(plain - plan[k + 1]))
+    assert worst < 1e-5 * (1.0 + amp * omega ** 2)
+    assert worst < 0.01 * worst_plain
+
+
+def test_lag_compensation_is_the_plan_without_a_lag_and_clipped_to_the_wheels_range():
+    angles, rates = np.array([0.1, -0.2, 0.55]), np.array([0.5, -1.0, 1.0])
+    assert np.array_equal(lag_compensated(angles, rates, 0.0), angles)
+    assert lag_compensated(angles, rates, 0.2) == pytest.approx([0.2, -0.4, 0.75])
+    assert lag_compensated(angles, rates, 0.2, max_angle=0.6) == pytest.approx([0.2, -0.4, 0.6])
+    with pytest.raises(ValueError, match='time constant'):
+        lag_compensated(angles, rates, -0.1)

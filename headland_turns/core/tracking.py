@@ -17,6 +17,12 @@ from the plan.  Here the setpoint follows the machine's measured pose instead:
 Curvature is the one input that model I and model II share, so the wheel
 angles and rates follow from it by eqs. 15-18 (``steering``); the rates use
 the measured speed: d delta/dt = d delta/d kappa * v_measured * dkappa/ds.
+
+- ``lag_compensated`` turns those wheel angles into the commands of a steering
+  actuator with a first-order lag: u = delta + tau d delta/dt, the lag's exact
+  inverse.  It needs the steering rate to be continuous, which is what the
+  paper's transition curves give; with it the lag costs micrometres, not
+  centimetres, whether the stream is indexed by time or by odometry.
 """
 
 from dataclasses import dataclass
@@ -121,9 +127,9 @@ def feedforward(turn, s: float, preview: float) -> tuple:
     """
     Return the plan's (kappa, dkappa/ds) ``preview`` metres ahead of progress ``s``.
 
-    A steering actuator with a first-order lag tau applies the curvature it
-    was commanded about tau seconds late; commanding the curvature v * tau
-    ahead of the machine cancels that to first order.
+    A setpoint acts a little after the pose it was computed from (the
+    odometry's age, and the hold until the next control tick): previewing by
+    the distance driven meanwhile cancels that delay.
     """
     require_non_negative('preview distance', preview)
     p = turn.at_s(np.array([min(s + preview, turn.length)]))
@@ -150,3 +156,21 @@ def commanded_curvature(progress: Progress, gains: FeedbackGains, kappa_max: flo
                    + 2.0 * gains.damping * math.sin(progress.heading_error) / L + integral)
     correction = max(-gains.max_correction, min(gains.max_correction, correction))
     return max(-kappa_max, min(kappa_max, kappa_ff + correction))
+
+
+def lag_compensated(angles, rates, time_constant: float, max_angle: float | None = None):
+    """
+    Return the wheel commands under which a lagging actuator follows ``angles``, rad.
+
+    An actuator with tau d delta/dt + delta = u, given u = delta_plan + tau
+    d delta_plan/dt, follows delta_plan exactly once its initial error has
+    decayed.  ``angles`` (rad) and ``rates`` (rad/s) are the plan's, of any
+    shape alike; ``time_constant`` is tau (s, 0: the plan unchanged);
+    ``max_angle`` (rad) clips the commands to the wheels' range.
+    """
+    tau = require_non_negative('steering time constant', time_constant)
+    commands = np.asarray(angles, dtype=float) + tau * np.asarray(rates, dtype=float)
+    if max_angle is not None:
+        limit = require_positive('max wheel angle', max_angle)
+        commands = np.clip(commands, -limit, limit)
+    return commands
