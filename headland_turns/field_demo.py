@@ -11,6 +11,15 @@ error where the next pass starts) and ``worst closing error: <m> m, <deg> deg``,
 writes a top view of the field (planned turns and the driven track) as a PNG,
 stops both processes with Ctrl-C (SIGINT) and exits 0, or 1 if anything
 failed.  The processes' logs go beside the PNG.  Options override the files.
+
+``--compare`` works the field twice, one run after the other (the simulator
+owns the global ``/clock``, so two fields cannot share a domain at once):
+with the time-indexed stream and with the odometry-indexed one
+(``follow.odometry``), under the same disturbances (``--speed-scale``,
+``--lag``, ``--slip``, ``--start-offset``; ``--compensate`` tells both planners
+the lag), and draws both side by side.  A
+time-indexed turn that never reaches the next pass is a result there, not a
+failure; the odometry-indexed run must work the whole field.
 """
 
 import argparse
@@ -22,6 +31,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass, field
 
 import matplotlib
 
@@ -63,6 +73,21 @@ def parse_args(argv=None):
     p.add_argument('--model', choices=('I', 'II'), help='steering model of planner and tractor')
     p.add_argument('--lag', type=float, help='steering actuator time constant, s (0: ideal)')
     p.add_argument('--max-rate', type=float, help='steering actuator rate limit, rad/s')
+    p.add_argument('--speed-scale', type=float,
+                   help='the tractor drives at this times the commanded speed (default 1)')
+    p.add_argument('--slip', type=float,
+                   help='fraction of the wheels\' curvature lost to sideways slip (default 0)')
+    p.add_argument('--start-offset', type=float,
+                   help='the tractor is this far left of the pass end it reports, m')
+    p.add_argument('--compensate', action='store_true',
+                   help='tell the planner the actuator lag (vehicle.steering_lag := --lag): '
+                   'it streams the lag\'s inverse')
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument('--follow', action='store_true',
+                      help='odometry-indexed setpoints (follow.odometry) instead of time')
+    mode.add_argument('--compare', action='store_true',
+                      help='work the field twice, time- and odometry-indexed, and draw both '
+                      'side by side (for example with --speed-scale 0.7 --lag 0.2)')
     p.add_argument('--real-time', action='store_true',
                    help='use the wall clock instead of sim time (takes the simulated time)')
     p.add_argument('--rtf', type=float, help='sim time: at most this many times real time')
@@ -71,10 +96,15 @@ def parse_args(argv=None):
     p.add_argument('--namespace', default='/field_demo', help='namespace of both nodes')
     p.add_argument('--timeout', type=float, default=120.0, help='give up after this many s')
     args = p.parse_args(argv)
-    for name in ('passes', 'pass_length', 'width', 'lag', 'max_rate', 'rtf', 'timeout'):
+    for name in ('passes', 'pass_length', 'width', 'lag', 'max_rate', 'rtf', 'timeout',
+                 'speed_scale', 'slip'):
         value = getattr(args, name)
         if value is not None and not (math.isfinite(value) and value >= 0):
             p.error(f'--{name.replace("_", "-")} must be a finite number >= 0, got {value!r}')
+    if args.speed_scale == 0.0:
+        p.error('--speed-scale must be > 0: a tractor that does not move never turns')
+    if args.start_offset is not None and not math.isfinite(args.start_offset):
+        p.error(f'--start-offset must be a finite number, got {args.start_offset!r}')
     return args
 
 
@@ -83,8 +113,14 @@ def _float(value) -> str:
     return repr(float(value))
 
 
-def commands(args, config: pathlib.Path) -> tuple:
-    """Return the planner's and the simulator's command lines."""
+def commands(args, config: pathlib.Path, follow: bool | None = None) -> tuple:
+    """
+    Return the planner's and the simulator's command lines.
+
+    ``follow`` (default ``args.follow``) turns on the odometry-indexed stream;
+    ``args.compensate`` tells the planner the actuator's lag.
+    """
+    follow = args.follow if follow is None else follow
     sim_time = 'false' if args.real_time else 'true'
     planner = [sys.executable, '-m', 'headland_turns.node', '--ros-args',
                '--params-file', str(config / 'planner.yaml'), '-r', f'__ns:={args.namespace}',
@@ -100,9 +136,16 @@ def commands(args, config: pathlib.Path) -> tuple:
         planner += ['-p', f'turn.type:={args.turn}']
     if args.width is not None:
         planner += ['-p', f'turn.width:={_float(args.width)}']
+    if follow:
+        planner += ['-p', 'follow.odometry:=true']
+    if args.compensate:
+        planner += ['-p', f'vehicle.steering_lag:={_float(args.lag or 0.0)}']
     for name, value in (('field.passes', args.passes), ('field.pass_length', args.pass_length),
                         ('actuator.time_constant', args.lag),
                         ('actuator.max_rate', args.max_rate),
+                        ('disturbance.speed_scale', args.speed_scale),
+                        ('disturbance.slip', args.slip),
+                        ('disturbance.start_offset', args.start_offset),
                         ('sim.real_time_factor', args.rtf)):
         if value is not None:
             text = str(int(value)) if name == 'field.passes' else _float(value)
@@ -162,6 +205,39 @@ def tail(path: pathlib.Path, lines=15) -> str:
         return ''
 
 
+@dataclass
+class FieldRun:
+    """
+    One working of the field: its turns, the driven track, and how it ended.
+
+    ``results`` are the simulator's ``turn`` events (closing errors).
+    ``missed`` is its ``failed`` event when a turn never reached the start line
+    of the next pass (the error then is where the planner's stream ended).
+    ``failure`` says why the run itself broke (a process exited, a timeout, the
+    planner refused), and is None when the simulator got to an end.
+    """
+
+    mode: str
+    results: list = field(default_factory=list)
+    missed: dict | None = None
+    failure: str | None = None
+    track: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    paths: list = field(default_factory=list)
+    ready: dict | None = None
+    done: dict | None = None
+    wall: float = 0.0
+    codes: tuple = ()
+
+    def closing(self) -> list:
+        """Return (turn number, lateral m, heading rad, reached) per turn, the missed one last."""
+        rows = [(r['turn_number'], r['lateral_error'], r['heading_error'], True)
+                for r in self.results]
+        miss = (self.missed or {}).get('miss')
+        if miss:
+            rows.append((self.missed['turn_number'], miss['lateral'], miss['heading'], False))
+        return rows
+
+
 def format_table(results) -> str:
     """Build the per-turn table: type, side, width, duration, lateral and heading error."""
     head = (f'{"turn":>4}  {"type":<16} {"side":<5} {"width":>7} {"duration":>9} '
@@ -175,6 +251,19 @@ def format_table(results) -> str:
     return '\n'.join(lines)
 
 
+def missed_line(missed) -> str:
+    """Return the line for a turn that never reached the next pass ('' for none)."""
+    if not missed or 'turn_number' not in missed:
+        return ''
+    line = (f'{missed["turn_number"]:>4}  {missed["turn"]:<16} {missed["side"]:<5} '
+            f'{missed["width"]:>7.2f} {missed["duration"]:>9.2f}  never reached the next pass')
+    miss = missed.get('miss')
+    if miss:
+        line += (f'; where the stream ended: {miss["lateral"]:+.3f} m off its line, '
+                 f'{math.degrees(miss["heading"]):+.2f} deg')
+    return line
+
+
 def worst(results) -> tuple:
     """Return the largest |lateral error| (m) and |heading error| (deg) over the turns."""
     lateral = max((abs(r['lateral_error']) for r in results), default=0.0)
@@ -182,24 +271,26 @@ def worst(results) -> tuple:
     return lateral, math.degrees(heading)
 
 
-def worst_line(results) -> str:
+def worst_line(results, missed=None) -> str:
     """Return the summary line, ``worst closing error: <m> m, <deg> deg``."""
+    if missed and 'turn_number' in missed:
+        return f'worst closing error: none, turn {missed["turn_number"]} missed the next pass'
     lateral, heading = worst(results)
     return f'worst closing error: {lateral:.6f} m, {heading:.5f} deg'
 
 
-def plot_field(path, track, turn_paths, results, title):
-    """Write the top view: driven track, planned turns, pass ends and next-pass starts."""
-    fig = plt.figure(figsize=(11, 7.5), constrained_layout=True)
-    grid = fig.add_gridspec(2, 2, height_ratios=[2.2, 1])
-    ax = fig.add_subplot(grid[0, :])
-    for i, xy in enumerate(turn_paths):
+def _draw_field(ax, run, title):
+    """Draw one run's top view: planned turns, driven track, pass ends, next-pass starts."""
+    for i, xy in enumerate(run.paths):
         ax.plot(xy[:, 0], xy[:, 1], '-', color='tab:orange', lw=4, alpha=0.45,
                 label='planned turns (turn_path)' if i == 0 else None)
+    track = run.track
     if len(track):
         ax.plot(track[:, 0], track[:, 1], 'k-', lw=1.0, label='driven track (sim_pose)')
         ax.plot(track[0, 0], track[0, 1], 'o', color='tab:green', ms=7, label='start')
-    for i, r in enumerate(results):
+    ends = run.results + ([run.missed] if run.missed and run.missed.get('next_pass_start')
+                          else [])
+    for i, r in enumerate(ends):
         px, py, _ = r['pass_end']
         sx, sy, _ = r['next_pass_start']
         ax.plot(px, py, 's', color='tab:blue', ms=5, label='pass end' if i == 0 else None)
@@ -209,20 +300,82 @@ def plot_field(path, track, turn_paths, results, title):
                     xytext=(6, -12), fontsize=9, color='tab:blue')
     ax.set(aspect='equal', xlabel='x [m] (odom)', ylabel='y [m] (odom)', title=title)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc='upper center', ncols=5, bbox_to_anchor=(0.5, -0.12))
-    numbers = [r['turn_number'] for r in results]
-    lat = fig.add_subplot(grid[1, 0])
-    lat.bar(numbers, [r['lateral_error'] * 1e3 for r in results], color='tab:purple')
-    lat.set(xlabel='turn', ylabel='lateral error [mm]', title='closing error: lateral')
-    head = fig.add_subplot(grid[1, 1])
-    head.bar(numbers, [math.degrees(r['heading_error']) for r in results], color='tab:cyan')
-    head.set(xlabel='turn', ylabel='heading error [deg]', title='closing error: heading')
-    for a in (lat, head):
-        a.axhline(0.0, color='k', lw=0.6)
-        a.set_xticks(numbers)
-        a.grid(True, axis='y', alpha=0.3)
+
+
+def _draw_errors(lat, head, runs):
+    """
+    Bar the closing errors per turn, a bar per run; a hatched bar never reached the pass.
+
+    One run: signed errors.  Several: their sizes on a log scale, because the
+    modes differ by orders of magnitude.
+    """
+    several = len(runs) > 1
+    width = 0.8 / len(runs)
+    colours = ('tab:purple', 'tab:cyan') if not several else ('tab:red', 'tab:green')
+    numbers = sorted({row[0] for run in runs for row in run.closing()})
+    for k, run in enumerate(runs):
+        rows = run.closing()
+        x = np.array([row[0] for row in rows]) + (k - (len(runs) - 1) / 2) * width
+        for ax, values, colour in ((lat, [row[1] * 1e3 for row in rows], colours[0]),
+                                   (head, [math.degrees(row[2]) for row in rows],
+                                    colours[1])):
+            if several:
+                values, colour = np.abs(values), ('tab:red', 'tab:green')[k]
+            bars = ax.bar(x, values, width=width, color=colour,
+                          label=run.mode if several else None)
+            for bar, row in zip(bars, rows):
+                if not row[3]:
+                    bar.set_hatch('//')
+                    bar.set_edgecolor('k')
+    for ax, what, unit in ((lat, 'lateral', 'mm'), (head, 'heading', 'deg')):
+        ax.set(xlabel='turn', title=f'closing error: {what}',
+               ylabel=f'|{what} error| [{unit}]' if several else f'{what} error [{unit}]')
+        if several:
+            ax.set_yscale('log')
+            low, high = ax.get_ylim()
+            ax.set_ylim(low, high * 100.0)   # headroom for the legend
+            ax.legend(fontsize=8, loc='upper right', ncols=2)
+        else:
+            ax.axhline(0.0, color='k', lw=0.6)
+        ax.set_xticks(numbers)
+        ax.grid(True, axis='y', alpha=0.3)
+
+
+def plot_field(path, runs, title):
+    """Write the top view of each run side by side, and their closing errors below."""
+    several = len(runs) > 1
+    fig = plt.figure(figsize=(14 if several else 11, 8.5 if several else 7.5),
+                     layout='constrained')
+    grid = fig.add_gridspec(2, 2, height_ratios=[2.2, 1])
+    if several:
+        first = fig.add_subplot(grid[0, 0])
+        axes = [first, fig.add_subplot(grid[0, 1], sharex=first, sharey=first)]
+    else:
+        axes = [fig.add_subplot(grid[0, :])]
+    for ax, run in zip(axes, runs):
+        _draw_field(ax, run, run_title(run) if several else title)
+    if several:
+        fig.suptitle(title)
+    # The same handles in every view: one legend for all, above them.
+    fig.legend(*axes[0].get_legend_handles_labels(), fontsize=8, loc='outside lower center',
+               ncols=5)
+    _draw_errors(fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1]), runs)
     fig.savefig(path, dpi=90)
     plt.close(fig)
+
+
+def run_title(run) -> str:
+    """Return a run's one-line summary, for a plot title."""
+    if run.missed and 'turn_number' in run.missed:
+        return f'{run.mode}:\nturn {run.missed["turn_number"]} never reached the next pass'
+    lateral, heading = worst(run.results)
+    return (f'{run.mode}:\n{len(run.results)} turns, worst closing error '
+            f'{_mm(lateral)}, {heading:.2g} deg')
+
+
+def _mm(metres) -> str:
+    """Return a length for people: mm below a metre, else m."""
+    return f'{metres * 1e3:.3g} mm' if metres < 1.0 else f'{metres:.3g} m'
 
 
 class _Observer:
@@ -282,7 +435,11 @@ def progress(event, ready) -> str:
                         + ([f'rate limit {rate:g} rad/s'] if rate is not None else []))
         return (f'connected: model {event["model"]}, {event["passes"]} passes of '
                 f'{event["pass_length"]:g} m at {event["speed"]:.4g} m/s, '
-                f'{act or "ideal actuator"}, {event["clock"]} time')
+                f'{act or "ideal actuator"}, {event["clock"]} time'
+                + ''.join(f', {d}' for d in _disturbance_parts(event)))
+    if kind == 'failed' and 'turn_number' in event:
+        return (f'turn {event["turn_number"]}/{ready["passes"] - 1}: {event["turn"]} to the '
+                f'{event["side"]} never reached the next pass')
     if kind != 'turn':
         return ''
     line = (f'turn {event["turn_number"]}/{ready["passes"] - 1}: {event["turn"]} to the '
@@ -294,72 +451,126 @@ def progress(event, ready) -> str:
     return line
 
 
-def run(args) -> int:
-    """Run the demo; return the exit status."""
-    out = pathlib.Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
+def work_field(args, follow: bool, logs: tuple) -> FieldRun:
+    """Start the planner and the simulator, follow the field to its end, stop both."""
+    run = FieldRun('odometry-indexed' if follow else 'time-indexed')
     env = child_environment()
     for name in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_LOG_DIR', 'AMENT_PREFIX_PATH'):
         if name in env:
             os.environ[name] = env[name]   # this process's node too
-    planner_cmd, sim_cmd = commands(args, config_dir())
-    logs = out.parent / 'field_demo_planner.log', out.parent / 'field_demo_sim.log'
-    clock = 'wall time' if args.real_time else 'sim time'
-    print(f'field demo: starting the planner and the simulator ({clock}), '
-          f'namespace {args.namespace}', flush=True)
+    planner_cmd, sim_cmd = commands(args, config_dir(), follow)
     t0 = time.monotonic()
     observer = _Observer(args.namespace)
     procs = [start(planner_cmd, logs[0], env), start(sim_cmd, logs[1], env)]
-    failure = None
     seen = 0
-    ready = done = None
     try:
-        while done is None and failure is None:
+        while run.done is None and run.failure is None and run.missed is None:
             observer.spin(0.05)
             observer.follow_track()
             for event in observer.events[seen:]:
                 seen += 1
                 kind = event['event']
-                ready = event if kind == 'ready' else ready
-                done = event if kind == 'field_done' else done
-                if kind == 'failed':
-                    failure = f'the simulator failed: {event["reason"]}'
-                line = progress(event, ready)
+                run.ready = event if kind == 'ready' else run.ready
+                run.done = event if kind == 'field_done' else run.done
+                if kind == 'failed' and 'turn_number' in event:
+                    run.missed = event
+                elif kind == 'failed':
+                    run.failure = f'the simulator failed: {event["reason"]}'
+                line = progress(event, run.ready)
                 if line:
                     print(f'[{time.monotonic() - t0:5.1f} s] {line}', flush=True)
             for name, proc, log in zip(('planner', 'simulator'), procs, logs):
-                if proc.poll() is not None and failure is None and done is None:
-                    failure = f'the {name} exited with status {proc.returncode}:\n{tail(log)}'
-            if time.monotonic() - t0 > args.timeout and failure is None and done is None:
-                failure = f'no result within {args.timeout:g} s (see {logs[0]}, {logs[1]})'
-        if done is not None:
+                if proc.poll() is not None and run.failure is None and run.done is None:
+                    run.failure = f'the {name} exited with status {proc.returncode}:\n{tail(log)}'
+            if time.monotonic() - t0 > args.timeout and run.failure is None:
+                run.failure = f'no result within {args.timeout:g} s (see {logs[0]}, {logs[1]})'
+        if run.failure is None:
             # The last poses and paths are still in flight.
             end = time.monotonic() + 0.3
             while time.monotonic() < end:
                 observer.spin(0.05)
     finally:
-        codes = [stop(proc) for proc in procs]
+        run.codes = tuple(stop(proc) for proc in procs)
         observer.close()
-    if failure is not None:
-        print(f'field demo FAILED: {failure}', file=sys.stderr, flush=True)
-        return 1
-    results = [e for e in observer.events if e['event'] == 'turn']
-    wall = time.monotonic() - t0
-    print(flush=True)
-    print(format_table(results))
-    print(worst_line(results))
-    lateral, heading = worst(results)
-    kinds = sorted({r['turn'] for r in results})
-    title = (f'{done["passes"]} passes, {len(results)} turns ({", ".join(kinds)}), model '
-             f'{ready["model"]}: worst closing error {lateral * 1e3:.3g} mm, {heading:.2g} deg')
-    plot_field(out, np.array(observer.track).reshape(-1, 2), observer.paths, results, title)
-    print(f'{done["sim_time"]:.1f} s of field work simulated in {wall:.1f} s; '
+    run.results = [e for e in observer.events if e['event'] == 'turn']
+    run.track = np.array(observer.track).reshape(-1, 2)
+    run.paths = observer.paths
+    run.wall = time.monotonic() - t0
+    bad = [(log.name, code) for log, code in zip(logs, run.codes) if code != 0]
+    if bad and run.failure is None:
+        run.failure = f'a process did not exit cleanly: {bad}'
+    return run
+
+
+def report(run):
+    """Print a run's table, its missed turn if any, and its worst line."""
+    print(format_table(run.results))
+    if missed_line(run.missed):
+        print(missed_line(run.missed))
+    print(worst_line(run.results, run.missed), flush=True)
+
+
+def run(args) -> int:
+    """Run the demo; return the exit status."""
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    modes = (False, True) if args.compare else (args.follow,)
+    clock = 'wall time' if args.real_time else 'sim time'
+    runs = []
+    for follow in modes:
+        tag = '_odometry' if args.compare and follow else '_time' if args.compare else ''
+        logs = (out.parent / f'field_demo{tag}_planner.log',
+                out.parent / f'field_demo{tag}_sim.log')
+        mode = 'odometry-indexed' if follow else 'time-indexed'
+        print(f'field demo: starting the planner ({mode} stream) and the simulator '
+              f'({clock}), namespace {args.namespace}', flush=True)
+        runs.append(work_field(args, follow, logs))
+        if runs[-1].failure is not None:
+            print(f'field demo FAILED: {runs[-1].failure}', file=sys.stderr, flush=True)
+            return 1
+    for run_ in runs:
+        print(f'\n{run_.mode} stream:' if args.compare else '')
+        report(run_)
+    if args.compare:
+        title = (f'{runs[0].ready["passes"]} passes, model {runs[0].ready["model"]}, '
+                 f'{disturbances(runs[0].ready, args.compensate)}: time- vs '
+                 f'odometry-indexed setpoints')
+    else:
+        kinds = sorted({r['turn'] for r in runs[0].results})
+        title = (f'{runs[0].ready["passes"]} passes, {len(runs[0].results)} turns '
+                 f'({", ".join(kinds)}), model {runs[0].ready["model"]}, {runs[0].mode}: '
+                 + run_title(runs[0]).split('\n')[1])
+    plot_field(out, runs, title)
+    sim_time = sum(r.done['sim_time'] for r in runs if r.done)
+    print(f'{sim_time:.1f} s of field work simulated in {sum(r.wall for r in runs):.1f} s; '
           f'the field: {out}', flush=True)
-    bad = [(log.name, code) for log, code in zip(logs, codes) if code != 0]
-    if bad:
-        print(f'field demo FAILED: a process did not exit cleanly: {bad}', file=sys.stderr)
+    # Compared, the time-indexed stream may miss: that is what the comparison shows.
+    must_finish = runs[-1:] if args.compare else runs
+    if any(r.missed for r in must_finish):
+        print(f'field demo FAILED: {runs[-1].missed["reason"]}', file=sys.stderr, flush=True)
         return 1
     return 0
+
+
+def _disturbance_parts(ready) -> list:
+    """Return the simulator's disturbances of the plan, as phrases (speed, slip, offset)."""
+    d = ready.get('disturbance', {})
+    parts = []
+    if d.get('speed_scale', 1.0) != 1.0:
+        parts.append(f'{d["speed_scale"] * 100:g} % of the planned speed')
+    if d.get('slip'):
+        parts.append(f'{d["slip"] * 100:g} % slip')
+    if d.get('start_offset'):
+        parts.append(f'{d["start_offset"]:g} m start offset')
+    return parts
+
+
+def disturbances(ready, told=False) -> str:
+    """Return the actuator's lag (``told``: to the planner) and the disturbances as a phrase."""
+    lag = ready['actuator']['time_constant']
+    told = ' (told to the planner)' if told else ''
+    parts = ([f'{lag:g} s steering lag{told}'] if lag else []) + _disturbance_parts(ready)
+    return ', '.join(parts) or 'ideal machine'
 
 
 def main(argv=None) -> int:

@@ -487,6 +487,8 @@ class FieldSim(Node):
                      clock='sim' if cfg.publish_clock else 'wall',
                      actuator={'time_constant': cfg.actuator.time_constant,
                                'max_rate': cfg.actuator.max_rate},
+                     disturbance={'speed_scale': cfg.speed_scale, 'slip': cfg.slip,
+                                  'start_offset': cfg.start_offset},
                      control_rate=1e9 / cfg.control_period_ns, rate=1e9 / cfg.step_ns)
         self.get_logger().info('planner found: driving pass 1')
         if cfg.publish_clock:
@@ -629,7 +631,13 @@ class FieldSim(Node):
             miss = turn.stream_end_error
             self._fail(f'turn {turn.number} never reached the start line of the next pass',
                        miss={'along': miss.along, 'lateral': miss.lateral,
-                             'heading': miss.heading} if miss else None)
+                             'heading': miss.heading} if miss else None,
+                       turn_number=turn.number, turn=turn.planned['turn'],
+                       side=turn.planned['side'], width=abs(turn.planned['end_pose'][1]),
+                       duration=turn.planned['duration'], pass_end=[
+                           turn.pass_end.x, turn.pass_end.y, wrap_angle(turn.pass_end.yaw)],
+                       next_pass_start=[turn.start[0], turn.start[1],
+                                        wrap_angle(turn.start[2])] if turn.start else None)
 
     # -- pass ends and turns ---------------------------------------------
 

@@ -353,6 +353,43 @@ def test_the_demo_fails_with_the_planners_reason(tmp_path):
     assert '11.9338' in res.stderr
 
 
+def test_the_demo_compares_time_and_odometry_indexed_setpoints_side_by_side(tmp_path):
+    res = _demo(tmp_path, '--compare', '--passes', '2', '--pass-length', '6',
+                '--speed-scale', '0.7', '--lag', '0.2', '--compensate')
+    assert res.returncode == 0, res.stdout + res.stderr
+    out = res.stdout
+    time_part, odom_part = out.split('odometry-indexed stream:')
+    assert 'time-indexed stream:' in time_part
+    worst = [re.search(r'^worst closing error: ([\d.]+) m, ([\d.]+) deg$', part, re.M)
+             for part in (time_part, odom_part)]
+    assert all(worst), out
+    (time_lat, time_head), (odom_lat, odom_head) = (map(float, w.groups()) for w in worst)
+    # At 70 % of the planned speed the time-indexed turn comes up short by metres.
+    assert time_lat > 1.0 and time_head > 20.0
+    assert odom_lat < 1e-3 and odom_head < 0.01
+    assert '70 % of the planned speed' in out
+    png = (tmp_path / 'field.png').read_bytes()
+    assert png[:8] == b'\x89PNG\r\n\x1a\n' and len(png) > 20000
+    for mode in ('time', 'odometry'):
+        assert (tmp_path / f'field_demo_{mode}_planner.log').is_file()
+    planner_log = (tmp_path / 'field_demo_odometry_planner.log').read_text()
+    assert 'Traceback' not in out + res.stderr + planner_log
+
+
+def test_a_turn_that_never_reaches_the_next_pass_is_reported_not_hidden():
+    missed = {'event': 'failed', 'turn_number': 2, 'turn': 'u', 'side': 'right',
+              'width': 16.0, 'duration': 11.69, 'reason': 'turn 2 never reached ...',
+              'miss': {'along': -3.0, 'lateral': 1.25, 'heading': -0.5}}
+    line = field_demo.missed_line(missed)
+    assert line.split()[:5] == ['2', 'u', 'right', '16.00', '11.69']
+    assert 'never reached the next pass' in line and '+1.250 m' in line and '-28.65 deg' in line
+    assert field_demo.worst_line([], missed) == (
+        'worst closing error: none, turn 2 missed the next pass')
+    run = field_demo.FieldRun('time-indexed', missed=missed)
+    assert run.closing() == [(2, 1.25, -0.5, False)]
+    assert field_demo.missed_line(None) == ''
+
+
 def test_demo_options_become_typed_parameters():
     args = field_demo.parse_args(['--width', '8', '--passes', '4', '--model', 'I',
                                   '--lag', '0', '--real-time'])
@@ -366,6 +403,24 @@ def test_demo_options_become_typed_parameters():
     assert [pathlib.Path(f).name for f in files] == ['planner.yaml', 'field_sim.yaml']
     with pytest.raises(SystemExit):
         field_demo.parse_args(['--pass-length', 'nan'])
+    assert not any('follow.' in a or 'steering_lag' in a for a in planner)
+
+
+def test_follow_compensate_and_disturbances_reach_the_right_node():
+    args = field_demo.parse_args(['--follow', '--lag', '0.2', '--compensate',
+                                  '--speed-scale', '1.3', '--slip', '0.05',
+                                  '--start-offset', '-0.3'])
+    planner, sim = field_demo.commands(args, ROOT / 'config')
+    assert 'follow.odometry:=true' in planner and 'vehicle.steering_lag:=0.2' in planner
+    assert {'disturbance.speed_scale:=1.3', 'disturbance.slip:=0.05',
+            'disturbance.start_offset:=-0.3', 'actuator.time_constant:=0.2'} <= set(sim)
+    time_planner, _ = field_demo.commands(args, ROOT / 'config', follow=False)
+    assert 'follow.odometry:=true' not in time_planner
+    assert 'vehicle.steering_lag:=0.2' in time_planner
+    for bad in (['--compare', '--follow'], ['--speed-scale', '-1'], ['--speed-scale', '0'],
+                ['--start-offset', 'inf']):
+        with pytest.raises(SystemExit):
+            field_demo.parse_args(bad)
 
 
 def test_the_table_and_the_worst_line():
