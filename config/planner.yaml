@@ -14,6 +14,8 @@
       btr: 0.8                 # rear track width, m
       max_steering_angle: 0.6  # largest wheel angle, rad (34.4 deg)
       max_steering_rate: 1.0   # largest wheel angle rate, rad/s (57.3 deg/s)
+      steering_lag: 0.0        # first-order time constant of the steering actuators, s;
+                               # the streamed angles become angle + lag * rate (0: none)
       joint_names: ["front_left_steering_joint", "front_right_steering_joint",
                     "rear_left_steering_joint", "rear_right_steering_joint"]
     turn:

@@ -365,12 +365,15 @@ def plot_field(path, runs, title):
 
 
 def run_title(run) -> str:
-    """Return a run's one-line summary, for a plot title."""
+    """Return a run's two-line summary, for a plot title."""
+    return f'{run.mode}:\n{len(run.results)} turns, {_outcome(run)}'
+
+
+def _outcome(run) -> str:
     if run.missed and 'turn_number' in run.missed:
-        return f'{run.mode}:\nturn {run.missed["turn_number"]} never reached the next pass'
+        return f'turn {run.missed["turn_number"]} never reached the next pass'
     lateral, heading = worst(run.results)
-    return (f'{run.mode}:\n{len(run.results)} turns, worst closing error '
-            f'{_mm(lateral)}, {heading:.2g} deg')
+    return f'worst closing error {_mm(lateral)}, {heading:.2g} deg'
 
 
 def _mm(metres) -> str:
@@ -539,7 +542,7 @@ def run(args) -> int:
         kinds = sorted({r['turn'] for r in runs[0].results})
         title = (f'{runs[0].ready["passes"]} passes, {len(runs[0].results)} turns '
                  f'({", ".join(kinds)}), model {runs[0].ready["model"]}, {runs[0].mode}: '
-                 + run_title(runs[0]).split('\n')[1])
+                 f'{_outcome(runs[0])}')
     plot_field(out, runs, title)
     sim_time = sum(r.done['sim_time'] for r in runs if r.done)
     print(f'{sim_time:.1f} s of field work simulated in {sum(r.wall for r in runs):.1f} s; '

@@ -2,12 +2,12 @@
 Closed loop with a machine that does not drive the plan: time- vs odometry-indexed.
 
 The simulated tractor drives at 70 % or 130 % of the planned speed, and every
-steering actuator lags the command by 0.2 s.  The time-indexed stream then
-turns the heading by 0.7 or 1.3 times what the turn needs and misses the next
-pass by metres (or never reaches its start line); the odometry-indexed
-stream (follow.odometry, with vehicle.steering_lag set to the lag, which the
-node inverts at the wheels) reaches it within 10 cm and 1 deg, in fact within
-a millimetre.  Sim time and lockstep make the numbers deterministic.
+steering actuator lags the command by 0.2 s; both planners are told the lag
+(vehicle.steering_lag), so that what differs is the indexing alone.  The
+time-indexed stream then turns the heading by 0.7 or 1.3 times what the turn
+needs and misses the next pass by metres (or never reaches its start line);
+the odometry-indexed stream (follow.odometry) reaches it within 10 cm and
+1 deg, in fact within a millimetre.  Sim time and lockstep make the numbers deterministic.
 """
 
 import math
@@ -24,7 +24,7 @@ LAG = 0.2
 def _miss(ros, kind, width, model, scale, follow):
     """Return (|lateral| m, |heading| rad) where the turn meets or gives up on the next pass."""
     planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
-               'follow.odometry': follow, 'vehicle.steering_lag': LAG if follow else 0.0,
+               'follow.odometry': follow, 'vehicle.steering_lag': LAG,
                'follow.max_offset': 3.0}
     if model == 'I':
         planner['vehicle.joint_names'] = ['front_left_steering_joint',
@@ -47,8 +47,8 @@ def test_odometry_indexed_reaches_the_next_pass_where_time_indexed_misses(
     lat_time, head_time = _miss(ros, kind, width, model, scale, follow=False)
     lat_odom, head_odom = _miss(ros, kind, width, model, scale, follow=True)
     print(f'{kind} {model} x{scale}: time-indexed {lat_time * 1e3:.1f} mm '
-          f'{math.degrees(head_time):.3f} deg; odometry-indexed {lat_odom * 1e3:.1f} mm '
-          f'{math.degrees(head_odom):.3f} deg')
+          f'{math.degrees(head_time):.3f} deg; odometry-indexed {lat_odom * 1e3:.4f} mm '
+          f'{math.degrees(head_odom):.5f} deg')
     assert lat_odom < 0.10 and head_odom < math.radians(1.0)
     # With the lag inverted at the wheels the miss is far inside that
     # (measured: at most 0.03 mm and 0.001 deg).
