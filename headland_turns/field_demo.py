@@ -185,12 +185,19 @@ def start(cmd, log_path: pathlib.Path, env):
 
 
 def stop(proc, timeout=15.0) -> int:
-    """Stop ``proc`` with Ctrl-C (SIGINT), kill it if it hangs; return its exit status."""
+    """
+    Stop ``proc`` with Ctrl-C (SIGINT); return its exit status.
+
+    One that has not exited after ``timeout`` s is asked for its threads'
+    stacks (SIGUSR1, into its log) and killed: its status is then -9.
+    """
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
         try:
             proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGUSR1)
+            time.sleep(1.0)
             proc.kill()
             proc.wait()
     proc.log.close()
@@ -501,7 +508,8 @@ def work_field(args, follow: bool, logs: tuple) -> FieldRun:
     run.wall = time.monotonic() - t0
     bad = [(log.name, code) for log, code in zip(logs, run.codes) if code != 0]
     if bad and run.failure is None:
-        run.failure = f'a process did not exit cleanly: {bad}'
+        run.failure = (f'a process did not exit cleanly: {bad} (-9: it did not stop within '
+                       f'15 s of Ctrl-C; its threads\' stacks are at the end of its log)')
     return run
 
 
