@@ -31,9 +31,9 @@ def _default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def stop(proc):
-    """Stop the planner with Ctrl-C; return its exit status and output."""
-    proc.send_signal(signal.SIGINT)
+def stop(proc, signum=signal.SIGINT):
+    """Stop the planner with Ctrl-C (or ``signum``); return its exit status and output."""
+    proc.send_signal(signum)
     try:
         out, _ = proc.communicate(timeout=20)
     except subprocess.TimeoutExpired:
@@ -80,6 +80,20 @@ def test_without_ackermann_msgs_the_planner_says_so_once_and_works(ros):
         rc, out = stop(proc)
     assert rc == 0, out
     assert out.count('ackermann_msgs is not installed') == 1
+
+
+def test_sigterm_stops_the_planner_cleanly_and_sigusr1_shows_its_stacks(ros):
+    proc = start_planner([sys.executable, '-m', 'headland_turns.node'], '/term')
+    try:
+        answers_a_pass_end(ros, '/term')
+        proc.send_signal(signal.SIGUSR1)
+        time.sleep(0.5)
+        assert proc.poll() is None, 'SIGUSR1 must not stop the planner'
+    finally:
+        rc, out = stop(proc, signal.SIGTERM)
+    assert rc == 0, out
+    assert 'most recent call first' in out and 'spin_node' in out
+    assert 'Traceback' not in out
 
 
 def test_invalid_parameter_file_value_exits_2_with_the_reason(tmp_path):
