@@ -260,7 +260,7 @@ def format_table(results) -> str:
 
 def missed_line(missed) -> str:
     """Return the line for a turn that never reached the next pass ('' for none)."""
-    if not missed or 'turn_number' not in missed:
+    if not missed:
         return ''
     line = (f'{missed["turn_number"]:>4}  {missed["turn"]:<16} {missed["side"]:<5} '
             f'{missed["width"]:>7.2f} {missed["duration"]:>9.2f}  never reached the next pass')
@@ -280,7 +280,7 @@ def worst(results) -> tuple:
 
 def worst_line(results, missed=None) -> str:
     """Return the summary line, ``worst closing error: <m> m, <deg> deg``."""
-    if missed and 'turn_number' in missed:
+    if missed:
         return f'worst closing error: none, turn {missed["turn_number"]} missed the next pass'
     lateral, heading = worst(results)
     return f'worst closing error: {lateral:.6f} m, {heading:.5f} deg'
@@ -318,14 +318,14 @@ def _draw_errors(lat, head, runs):
     """
     several = len(runs) > 1
     width = 0.8 / len(runs)
-    colours = ('tab:purple', 'tab:cyan') if not several else ('tab:red', 'tab:green')
     numbers = sorted({row[0] for run in runs for row in run.closing()})
     for k, run in enumerate(runs):
         rows = run.closing()
         x = np.array([row[0] for row in rows]) + (k - (len(runs) - 1) / 2) * width
-        for ax, values, colour in ((lat, [row[1] * 1e3 for row in rows], colours[0]),
-                                   (head, [math.degrees(row[2]) for row in rows],
-                                    colours[1])):
+        # One run: a colour per panel; several: a colour per run.
+        panels = ((lat, [row[1] * 1e3 for row in rows], 'tab:purple'),
+                  (head, [math.degrees(row[2]) for row in rows], 'tab:cyan'))
+        for ax, values, colour in panels:
             if several:
                 values, colour = np.abs(values), ('tab:red', 'tab:green')[k]
             bars = ax.bar(x, values, width=width, color=colour,
@@ -377,7 +377,7 @@ def run_title(run) -> str:
 
 
 def _outcome(run) -> str:
-    if run.missed and 'turn_number' in run.missed:
+    if run.missed:
         return f'turn {run.missed["turn_number"]} never reached the next pass'
     lateral, heading = worst(run.results)
     return f'worst closing error {_mm(lateral)}, {heading:.2g} deg'
