@@ -7,7 +7,7 @@ planned turn into messages.  Every topic name is relative, so a namespace and
 remapping work.  See the README for the interface.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 
 import rclpy
@@ -30,7 +30,7 @@ from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
 from headland_turns.core.tracking import (
-    commanded_curvature, feedforward, lag_compensated, project)
+    commanded_curvature, feedforward, GripEstimate, lag_compensated, project, update_grip)
 from headland_turns.parameters import declare_all, request, Settings, settings_from
 
 #: Latched: RViz and late subscribers get the latest turn.
@@ -47,6 +47,8 @@ EVENTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
 SEARCH_WINDOW = 2.0
 #: Progress this close to the end completes an odometry-indexed turn, m.
 END_TOLERANCE = 1e-3
+#: Below this measured speed, m/s, yaw rate / speed says nothing about the grip.
+MIN_GRIP_SPEED = 0.1
 
 
 @dataclass
@@ -60,8 +62,9 @@ class _ActiveTurn:
     number: int
     pass_end: Pose2D
     s: float = 0.0
-    kappa: float = 0.0
-    error_integral: float = 0.0
+    kappa: float = 0.0          # the path curvature last commanded, 1/m
+    grip: GripEstimate = field(default_factory=GripEstimate)
+    kappa_wheels: float = 0.0   # the wheels' curvature last commanded, 1/m
 
 
 class PlannerNode(Node):
@@ -189,7 +192,7 @@ class PlannerNode(Node):
         turn = plan_turn(request(s, side))
         if s.follow:
             # Refuse to start blind: the machine must be seen, and on the path.
-            x, y, yaw, _ = self._odom_pose(msg.header.frame_id, now_ns, s)
+            x, y, yaw, _, _ = self._odom_pose(msg.header.frame_id, now_ns, s)
             lx, ly, lh = pass_end.to_local(x, y, yaw)
             start = project(turn, float(lx), float(ly), float(lh), 0.0, SEARCH_WINDOW)
             if start.distance > s.max_offset:
@@ -228,7 +231,8 @@ class PlannerNode(Node):
     def _start(self, turn, settings, frame_id, now_ns, pass_end):
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        self._active = _ActiveTurn(turn, settings, frame_id, now_ns, self._turns, pass_end)
+        self._active = _ActiveTurn(turn, settings, frame_id, now_ns, self._turns, pass_end,
+                                   grip=GripEstimate(settings.grip_distance))
         self._timer = self.create_timer(1.0 / settings.control_rate, self._tick)
         self._event('started', turn_number=self._turns, start_time=now_ns * 1e-9,
                     start_stamp={'sec': now_ns // 10**9, 'nanosec': now_ns % 10**9})
@@ -259,7 +263,7 @@ class PlannerNode(Node):
         """Stream the setpoint for where odometry says the machine is."""
         turn, s = active.turn, active.settings
         try:
-            x, y, yaw, v = self._odom_pose(active.frame_id, now_ns, s)
+            x, y, yaw, v, yaw_rate = self._odom_pose(active.frame_id, now_ns, s)
         except ValueError as exc:
             self._abort(active, header, str(exc))
             return
@@ -269,7 +273,11 @@ class PlannerNode(Node):
             self._abort(active, header, f'the machine is {prog.distance:.3f} m from the path, '
                                         f'over follow.max_offset {s.max_offset:g} m')
             return
-        active.error_integral += prog.lateral_error * (prog.s - active.s)
+        if s.estimate_grip and v > MIN_GRIP_SPEED:
+            # What the machine drove since the last tick, against the wheels'
+            # curvature then (the lag inverted, the wheels are where commanded).
+            active.grip = update_grip(active.grip, yaw_rate / v, active.kappa_wheels,
+                                      prog.s - active.s)
         active.s = prog.s
         if prog.s >= turn.length - END_TOLERANCE:
             self._complete(active, header)
@@ -280,19 +288,25 @@ class PlannerNode(Node):
         # held until the next one).  The actuator's lag is inverted at the wheels.
         lead = self._odom_age(now_ns) + 0.5 / s.control_rate
         kappa_ff, dkappa_ff = feedforward(turn, prog.s, v * lead)
-        active.kappa = commanded_curvature(prog, s.gains, s.kappa_max, kappa_ff,
-                                           active.error_integral)
-        self._publish_setpoint(s, header, active.kappa, dkappa_ff * v)
+        # A machine with grip g drives g times the wheels' curvature: steer
+        # the wheels to kappa / g, which their own limit caps at g * kappa_max.
+        grip = active.grip.value
+        active.kappa = commanded_curvature(prog, s.gains, s.kappa_max * grip, kappa_ff)
+        active.kappa_wheels = active.kappa / grip
+        self._publish_setpoint(s, header, active.kappa, dkappa_ff * v, grip=grip)
 
     def _complete(self, active, header):
         self._publish_setpoint(active.settings, header, 0.0, 0.0)
         self._timer.cancel()
         self._active = None
-        self._event('completed', turn_number=active.number, duration=active.turn.duration)
+        grip = {'grip': active.grip.value} if active.settings.estimate_grip else {}
+        self._event('completed', turn_number=active.number, duration=active.turn.duration,
+                    **grip)
 
     def _abort(self, active, header, reason):
         """Command a stop, holding the last steering angles, and say why."""
-        self._publish_setpoint(active.settings, header, active.kappa, 0.0, speed=0.0)
+        self._publish_setpoint(active.settings, header, active.kappa, 0.0, speed=0.0,
+                               grip=active.grip.value)
         self._timer.cancel()
         self._active = None
         self.get_logger().error(f'turn {active.number} aborted: {reason}')
@@ -309,7 +323,7 @@ class PlannerNode(Node):
         return max(0.0, (now_ns - (stamp_ns or received_ns)) * 1e-9)
 
     def _odom_pose(self, frame_id, now_ns, s):
-        """Return (x, y, yaw, speed) from fresh odometry in ``frame_id``, or raise ValueError."""
+        """Return (x, y, yaw, speed, yaw rate) from fresh odometry, or raise ValueError."""
         if self._odom is None:
             raise ValueError('no odometry received on odom (follow.odometry is on)')
         msg, received_ns = self._odom
@@ -323,14 +337,16 @@ class PlannerNode(Node):
                              f'{frame_id!r}; they must be the same fixed frame')
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
         yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w, s.level_tolerance)
-        speed = msg.twist.twist.linear.x
-        if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(speed)):
-            raise ValueError('odometry position and speed must be finite')
-        return p.x, p.y, yaw, speed
+        speed, yaw_rate = msg.twist.twist.linear.x, msg.twist.twist.angular.z
+        if not all(math.isfinite(c) for c in (p.x, p.y, speed, yaw_rate)):
+            raise ValueError('odometry position, speed and yaw rate must be finite')
+        return p.x, p.y, yaw, speed, yaw_rate
 
-    def _publish_setpoint(self, s, header, kappa, dkappa_dt, speed=None):
+    def _publish_setpoint(self, s, header, kappa, dkappa_dt, speed=None, grip=1.0):
+        """Publish the setpoint for path curvature ``kappa``; wheels steer to kappa / grip."""
         speed = s.speed if speed is None else speed
-        angles, rates = self._wheel_columns(s, [kappa], [dkappa_dt])
+        kappa_wheels, dkappa_wheels = kappa / grip, dkappa_dt / grip
+        angles, rates = self._wheel_columns(s, [kappa_wheels], [dkappa_wheels])
         # The wheels get what their lagging actuators need to be at the plan;
         # reference stays the motion wanted of the body.
         commands = lag_compensated(angles[0], rates[0], s.steering_lag, s.limits.max_angle)
@@ -340,9 +356,9 @@ class PlannerNode(Node):
         self._ref_pub.publish(messages.reference(header, speed, kappa))
         if self._ack_pub is not None:
             # The bicycle-model angle at the front axle's centre.
-            a = s.vehicle.ltf
-            steer_rate = a * dkappa_dt / (1.0 + (a * kappa) ** 2)
-            steer = float(lag_compensated(math.atan(a * kappa), steer_rate, s.steering_lag,
+            a, k = s.vehicle.ltf, kappa_wheels
+            steer_rate = a * dkappa_wheels / (1.0 + (a * k) ** 2)
+            steer = float(lag_compensated(math.atan(a * k), steer_rate, s.steering_lag,
                                           s.limits.max_angle))
             self._ack_pub.publish(messages.ackermann(header, steer, steer_rate, speed))
 

@@ -19,7 +19,7 @@ from headland_turns.core.limits import curvature_bounds, SteeringLimits
 from headland_turns.core.plan import plan_turn, SIDES, TURN_KINDS, TurnRequest
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.tracking import FeedbackGains
-from headland_turns.core.validation import require_choice, require_positive
+from headland_turns.core.validation import require_choice, require_finite, require_positive
 
 _JOINTS = ['front_left_steering_joint', 'front_right_steering_joint',
            'rear_left_steering_joint', 'rear_right_steering_joint']
@@ -63,9 +63,14 @@ PARAMETERS = (
      (0.1, 100.0)),
     ('follow.damping', 0.9, 'damping ratio of the feedback', (0.05, 10.0)),
     ('follow.max_correction', 0.1, 'largest curvature the feedback adds, 1/m', (0.0, 10.0)),
-    ('follow.integral', 0.0,
-     'gain on the lateral error integrated over distance, 1/m^3 (removes the offset slip '
-     'leaves)', (0.0, 10.0)),
+    ('follow.estimate_grip', False,
+     'measure how much of the wheels\' curvature the machine drives (odom yaw rate over '
+     'speed) and steer the wheels by it: for tyres that slip', None),
+    ('follow.grip_distance', 5.0, 'distance over which the grip estimate forgets, m',
+     (0.5, 1000.0)),
+    ('turn.curvature_margin', 0.0,
+     'plan turns no tighter than Rmin / (1 - margin), so that the feedback and the grip '
+     'estimate have curvature to spare', (0.0, 0.5)),
 )
 
 
@@ -93,6 +98,9 @@ class Settings:
     odom_timeout: float
     max_offset: float
     gains: FeedbackGains
+    estimate_grip: bool
+    grip_distance: float
+    curvature_margin: float
     kappa_max: float
 
 
@@ -151,13 +159,24 @@ def settings_from(values: dict) -> Settings:
         odom_timeout=require_positive('follow.odom_timeout', v['follow.odom_timeout']),
         max_offset=require_positive('follow.max_offset', v['follow.max_offset']),
         gains=FeedbackGains(v['follow.lookahead'], v['follow.damping'],
-                            v['follow.max_correction'], v['follow.integral']),
+                            v['follow.max_correction']),
+        estimate_grip=bool(v['follow.estimate_grip']),
+        grip_distance=require_positive('follow.grip_distance', v['follow.grip_distance']),
+        curvature_margin=_margin(v['turn.curvature_margin']),
         kappa_max=curvature_bounds(rmin, v['turn.speed'], vehicle, limits).kappa_max)
     # A trial plan refuses a width the chosen turn cannot reach within the
     # limits, now rather than at the next pass end.
     turn = plan_turn(request(settings, 'left' if side == 'alternate' else side))
     _check_message_sizes(turn, settings)
     return settings
+
+
+def _margin(value) -> float:
+    margin = require_finite('turn.curvature_margin', value)
+    if not 0.0 <= margin <= 0.5:
+        raise ValueError(f'turn.curvature_margin must be within [0, 0.5] (a fraction of the '
+                         f'curvature 1/Rmin kept in reserve), got {value!r}')
+    return margin
 
 
 #: Largest turn_path and steering/trajectory a turn may produce: beyond these
@@ -183,5 +202,7 @@ def _check_message_sizes(turn, s):
 def request(settings: Settings, side: str) -> TurnRequest:
     """Build the core's turn request for ``settings`` towards ``side``."""
     s = settings
-    return TurnRequest(s.kind, s.width, s.rmin, s.speed, side, skip=s.skip,
-                       max_depth=s.max_depth, vehicle=s.vehicle, limits=s.limits)
+    # The machine's Rmin stays its curvature limit (kappa_max); only the plan
+    # keeps the margin.
+    return TurnRequest(s.kind, s.width, s.rmin / (1.0 - s.curvature_margin), s.speed, side,
+                       skip=s.skip, max_depth=s.max_depth, vehicle=s.vehicle, limits=s.limits)

@@ -14,6 +14,7 @@ import math
 
 import pytest
 
+from ros_harness import Probe
 from test_closed_loop import drive_field
 
 pytestmark = pytest.mark.ros
@@ -68,3 +69,34 @@ def test_odometry_indexed_absorbs_a_start_offset(ros, kind, width):
     (turn,) = [e for e in events if e['event'] == 'turn']
     assert abs(turn['lateral_error']) < 0.10
     assert abs(turn['heading_error']) < math.radians(1.0)
+
+
+def _closing(ros, kind, width, model, planner, sim):
+    """Return (|lateral| m, |heading| rad, the planner's events) of one turn in sim time."""
+    planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
+               'follow.odometry': True, 'vehicle.steering_lag': LAG,
+               'follow.max_offset': 3.0, **planner}
+    sim = {'actuator.time_constant': LAG, 'field.passes': 2, **sim}
+    events, nodes = drive_field(ros, planner=planner, sim=sim, linger=0.3, extra_nodes=[
+        lambda context, ns: Probe(context, namespace=ns, name='grip_probe')])
+    (turn,) = [e for e in events if e['event'] == 'turn']
+    return abs(turn['lateral_error']), abs(turn['heading_error']), nodes[-1].events()
+
+
+@pytest.mark.parametrize('model', ['I', 'II'])
+@pytest.mark.parametrize('kind, width', [('u', 16.0), ('omega', 2.0), ('auto', 8.0)])
+def test_a_grip_estimate_and_a_curvature_margin_take_wheel_slip_out(ros, kind, width, model):
+    # Tyres that slip sideways drive 10 % less curvature than their wheels
+    # steer, at 130 % of the planned speed.
+    sim = {'disturbance.slip': 0.1, 'disturbance.speed_scale': 1.3}
+    lat_plain, head_plain, _ = _closing(ros, kind, width, model, {}, sim)
+    lat, head, planner_events = _closing(ros, kind, width, model, {
+        'follow.estimate_grip': True, 'turn.curvature_margin': 0.15}, sim)
+    print(f'{kind} {model} slip 0.1: plain {lat_plain * 1e3:.1f} mm '
+          f'{math.degrees(head_plain):.3f} deg; grip estimate + margin {lat * 1e3:.2f} mm '
+          f'{math.degrees(head):.4f} deg')
+    # Measured: plain 25-194 mm and 1.4-5.4 deg; with both at most 1.4 mm and 0.023 deg.
+    assert lat_plain > 0.02 and head_plain > math.radians(1.0)
+    assert lat < 0.01 and head < math.radians(0.1)
+    (completed,) = [e for e in planner_events if e['event'] == 'completed']
+    assert completed['grip'] == pytest.approx(0.9, abs=0.01)

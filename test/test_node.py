@@ -197,6 +197,8 @@ def test_non_unit_quaternion_is_normalised(planner):
     ('vehicle.rmin', 0.0, 'out of range'),
     ('turn.speed', float('nan'), 'out of range'),
     ('stream.control_rate', 0.0, 'out of range'),
+    ('turn.curvature_margin', 0.7, 'out of range'),
+    ('follow.grip_distance', 0.0, 'out of range'),
     ('turn.width', 'wide', 'Wrong parameter type'),
     # ... and by the node's own validation.
     ('turn.width', 8.0, '11.9338'),

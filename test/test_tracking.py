@@ -9,7 +9,8 @@ import pytest
 from headland_turns.core.kinematic_model import Actuator
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.tracking import (commanded_curvature, FeedbackGains, feedforward,
-                                          lag_compensated, project)
+                                          GripEstimate, lag_compensated, MAX_GRIP, MIN_GRIP,
+                                          project, update_grip)
 
 KINDS = st.sampled_from([('u', 16.0), ('omega', 2.0), ('auto', 8.0), ('auto', 0.5)])
 
@@ -132,3 +133,35 @@ def test_lag_compensation_is_the_plan_without_a_lag_and_clipped_to_the_wheels_ra
     assert lag_compensated(angles, rates, 0.2, max_angle=0.6) == pytest.approx([0.2, -0.4, 0.6])
     with pytest.raises(ValueError, match='time constant'):
         lag_compensated(angles, rates, -0.1)
+
+
+@settings(max_examples=40, deadline=None)
+@given(grip=st.floats(0.6, 1.1), amp=st.floats(0.02, 0.3), distance=st.floats(1.0, 20.0))
+def test_the_grip_estimate_finds_the_fraction_of_curvature_the_machine_drives(
+        grip, amp, distance):
+    est = GripEstimate(distance)
+    ds = 0.04
+    for k in range(2000):   # 80 m of a turn whose curvature swings both ways
+        kappa_wheels = amp * math.sin(0.1 * k * ds)
+        est = update_grip(est, grip * kappa_wheels, kappa_wheels, ds)
+    assert est.value == pytest.approx(grip, abs=1e-9)
+
+
+def test_the_grip_estimate_waits_for_curvature_forgets_and_stays_bounded():
+    est = update_grip(GripEstimate(5.0), 0.0, 0.0, 10.0)   # a straight tells nothing
+    assert est.value == 1.0
+    est = update_grip(GripEstimate(5.0), 0.001, 0.002, 0.1)  # too little curvature yet
+    assert est.value == 1.0
+    slippery = GripEstimate(5.0)
+    for _ in range(200):
+        slippery = update_grip(slippery, 0.1, 0.3, 0.05)     # a third: below MIN_GRIP
+    assert slippery.value == MIN_GRIP
+    for _ in range(2000):                                    # 100 m on firm ground
+        slippery = update_grip(slippery, 0.3, 0.3, 0.05)
+    assert slippery.value == pytest.approx(1.0, abs=1e-6)    # the old slip forgotten
+    assert update_grip(GripEstimate(5.0), 0.6, 0.3, 20.0).value == MAX_GRIP
+    for bad in ((float('nan'), 0.1, 0.1), (0.1, float('inf'), 0.1), (0.1, 0.1, -1.0)):
+        with pytest.raises(ValueError):
+            update_grip(GripEstimate(5.0), *bad)
+    with pytest.raises(ValueError, match='distance'):
+        GripEstimate(0.0)

@@ -18,6 +18,12 @@ Curvature is the one input that model I and model II share, so the wheel
 angles and rates follow from it by eqs. 15-18 (``steering``); the rates use
 the measured speed: d delta/dt = d delta/d kappa * v_measured * dkappa/ds.
 
+- ``GripEstimate`` and ``update_grip`` measure how much of the wheels'
+  curvature the machine really drives (tyres that slip sideways drive less):
+  the least-squares ratio of the measured curvature (odometry's yaw rate over
+  its speed) to the wheels' curvature, forgetting over a distance.  Steering
+  the wheels to kappa / grip then drives kappa, as far as the machine's
+  curvature limit allows: a turn planned with a curvature margin leaves room.
 - ``lag_compensated`` turns those wheel angles into the commands of a steering
   actuator with a first-order lag: u = delta + tau d delta/dt, the lag's exact
   inverse.  It needs the steering rate to be continuous, which is what the
@@ -105,22 +111,19 @@ class FeedbackGains:
 
     ``lookahead`` (m) is the distance over which a lateral offset decays,
     ``damping`` the damping ratio, ``max_correction`` (1/m) the largest
-    curvature the feedback may add to the plan's.  ``integral`` (1/m^3)
-    weighs the lateral error integrated over the distance driven: without it
-    a machine that understeers (tyre slip) keeps a steady offset of
-    slip * kappa * lookahead^2; with it that offset decays too.
+    curvature the feedback may add to the plan's.  A machine that understeers
+    (tyre slip) would keep a steady offset of about slip * kappa * lookahead^2:
+    ``update_grip`` measures the slip instead, and the wheels steer by it.
     """
 
     lookahead: float = 3.0
     damping: float = 0.9
     max_correction: float = 0.1
-    integral: float = 0.0
 
     def __post_init__(self):
         require_positive('feedback lookahead', self.lookahead)
         require_positive('feedback damping', self.damping)
         require_non_negative('feedback max_correction', self.max_correction)
-        require_non_negative('feedback integral gain', self.integral)
 
 
 def feedforward(turn, s: float, preview: float) -> tuple:
@@ -137,23 +140,20 @@ def feedforward(turn, s: float, preview: float) -> tuple:
 
 
 def commanded_curvature(progress: Progress, gains: FeedbackGains, kappa_max: float,
-                        kappa_ff: float | None = None, error_integral: float = 0.0) -> float:
+                        kappa_ff: float | None = None) -> float:
     """
     Return the feedforward curvature plus a bounded feedback, 1/m.
 
     ``kappa_ff`` is the plan's curvature to follow (default: at the machine's
-    progress; see ``feedforward``); ``error_integral`` is the lateral error
-    integrated over the distance driven, m^2 (its term is clipped as well).  The feedback
+    progress; see ``feedforward``).  The feedback
     -(e / L^2 + 2 zeta sin(e_theta) / L) is clipped to ``max_correction``, and
     the sum to ``kappa_max`` so that the machine's curvature limit holds.
     """
     require_positive('kappa_max', kappa_max)
     kappa_ff = progress.kappa if kappa_ff is None else kappa_ff
     L = gains.lookahead
-    integral = max(-gains.max_correction,
-                   min(gains.max_correction, gains.integral * error_integral))
     correction = -(progress.lateral_error / L ** 2
-                   + 2.0 * gains.damping * math.sin(progress.heading_error) / L + integral)
+                   + 2.0 * gains.damping * math.sin(progress.heading_error) / L)
     correction = max(-gains.max_correction, min(gains.max_correction, correction))
     return max(-kappa_max, min(kappa_max, kappa_ff + correction))
 
@@ -174,3 +174,52 @@ def lag_compensated(angles, rates, time_constant: float, max_angle: float | None
         limit = require_positive('max wheel angle', max_angle)
         commands = np.clip(commands, -limit, limit)
     return commands
+
+
+#: The grip estimate stays within these, whatever the measurements say.
+MIN_GRIP, MAX_GRIP = 0.5, 1.2
+#: Curvature the estimate must have seen, as if driven over its whole
+#: forgetting distance, before it trusts itself, 1/m.
+GRIP_EVIDENCE_CURVATURE = 0.01
+
+
+@dataclass(frozen=True)
+class GripEstimate:
+    """
+    How much of the wheels' curvature the machine drives: 1 on firm ground.
+
+    A tyre that slips sideways (understeer) drives less: the simulator's slip s
+    gives 1 - s.  ``value`` is the least-squares ratio of measured to wheel
+    curvature over about the last ``distance`` metres (exponential forgetting),
+    1 until curvature enough to tell has been driven, and clipped to
+    [MIN_GRIP, MAX_GRIP].  ``product`` and ``square`` are the forgetting sums of
+    kappa_measured * kappa_wheels and kappa_wheels^2 over distance.
+    """
+
+    distance: float = 5.0
+    product: float = 0.0
+    square: float = 0.0
+    value: float = 1.0
+
+    def __post_init__(self):
+        require_positive('grip estimate distance', self.distance)
+
+
+def update_grip(estimate: GripEstimate, kappa_measured: float, kappa_wheels: float,
+                ds: float) -> GripEstimate:
+    """
+    Return ``estimate`` after ``ds`` metres driven at these two curvatures, 1/m.
+
+    ``kappa_wheels`` is what the wheels were steered to (their curvature by
+    eqs. 15-18), ``kappa_measured`` what the machine drove meanwhile.
+    """
+    require_finite('measured curvature', kappa_measured)
+    require_finite('wheel curvature', kappa_wheels)
+    require_non_negative('distance driven', ds)
+    keep = math.exp(-ds / estimate.distance)
+    product = estimate.product * keep + kappa_measured * kappa_wheels * ds
+    square = estimate.square * keep + kappa_wheels * kappa_wheels * ds
+    value = estimate.value
+    if square > GRIP_EVIDENCE_CURVATURE ** 2 * estimate.distance:
+        value = min(MAX_GRIP, max(MIN_GRIP, product / square))
+    return GripEstimate(estimate.distance, product, square, value)
