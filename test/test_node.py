@@ -10,7 +10,7 @@ from rclpy.parameter import Parameter
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
-from ros_harness import PlannerStarter, stamp_seconds
+from ros_harness import PlannerStarter
 
 pytestmark = pytest.mark.ros
 
@@ -87,9 +87,16 @@ def test_stream_runs_at_the_control_rate_for_the_duration_then_stops(planner):
     time.sleep(0.5)
     arrivals = probe.arrivals('reference')
     assert len(arrivals) == n_done, 'the stream must fall silent after the final setpoint'
-    stamps = np.array([stamp_seconds(m.header.stamp) for _, m in arrivals])
-    span = stamps[-1] - stamps[0]
-    assert span == pytest.approx(duration, abs=0.05)
+    start = probe.wait_for_event('started')[0]['start_stamp']
+    start_ns = start['sec'] * 10**9 + start['nanosec']
+    t = np.array([(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - start_ns) * 1e-9
+                  for _, m in arrivals])
+    # Streamed from the start for the whole duration; the first tick at or
+    # after the end is the final straight-ahead setpoint.  How late that tick
+    # comes is the machine's load, not the node's logic (seen: 90 ms).
+    assert 0.0 <= t[0] < 0.05 and (t[:-1] < duration).all()
+    assert t[-1] >= duration and arrivals[-1][1].twist.angular.z == 0.0
+    assert t[-2] > duration - 0.5
     # Nominal count: one per period plus the final straight-ahead setpoint.  On
     # the wall clock of a shared machine a late timer skips periods (seen: 6 %
     # short), so here the count is only bounded; test_closed_loop checks it
@@ -255,15 +262,16 @@ def test_auto_turns_bridge_the_gap_between_the_paper_turns(planner):
 
 def test_flood_of_pass_ends_is_survived_without_nan(planner):
     node, probe = planner(**{'stream.control_rate': 100.0})
-    t_end = time.monotonic() + 5.0
+    t0 = time.monotonic()
     sent = 0
-    while time.monotonic() < t_end:
-        # 1,000 a second, every other one malformed.
-        for i in range(10):
-            probe.send_pass_end(float('nan') if i % 2 else 1.0, 0.0, 0.0)
+    while (elapsed := time.monotonic() - t0) < 5.0:
+        # 1,000 a second, every other one malformed; a late loop catches up in
+        # a bigger burst, so that a loaded machine floods as hard.
+        while sent < 1000.0 * elapsed:
+            probe.send_pass_end(float('nan') if sent % 2 else 1.0, 0.0, 0.0)
             sent += 1
-        time.sleep(0.01)
-    assert sent >= 4000
+        time.sleep(0.005)
+    assert sent >= 4900
     time.sleep(1.0)
     events = probe.events()
     assert any(e['event'] == 'rejected' and 'min_interval' in e['reason'] for e in events)
