@@ -29,3 +29,9 @@
     stream:
       control_rate: 50.0       # steering setpoints per second, Hz
       path_spacing: 0.1        # distance between poses of turn_path, m
+    follow:
+      odometry: false          # index setpoints by the progress measured on odom, not by time
+      odom_timeout: 0.5        # older odometry stops the turn, s
+      max_offset: 1.0          # farther from the path stops the turn, m
+      estimate_grip: false     # measure the grip from odom's yaw rate and steer by it (slip)
+      grip_distance: 5.0       # the grip estimate forgets over this distance, m

@@ -4,6 +4,8 @@ Launch the planner and the field simulator together (ROS 2 Jazzy launch_ros API)
     ros2 launch headland_turns field_demo.launch.py
     ros2 launch headland_turns field_demo.launch.py use_sim_time:=false \
         actuator_lag:=0.1 namespace:=tractor1
+    ros2 launch headland_turns field_demo.launch.py follow:=true \
+        actuator_lag:=0.2 steering_lag:=0.2
 
 With ``use_sim_time:=true`` (the default) the simulator publishes ``/clock``
 and steps in lockstep with the planner, which follows it; with ``false`` both
@@ -41,12 +43,22 @@ def generate_launch_description():
                               description='the simulator owns the time and publishes /clock'),
         DeclareLaunchArgument('actuator_lag', default_value='0.0',
                               description='steering actuator time constant, s (0: ideal)'),
+        DeclareLaunchArgument('steering_lag', default_value='0.0',
+                              description='the lag the planner inverts (vehicle.steering_lag), '
+                              's: set it to actuator_lag'),
+        DeclareLaunchArgument('follow', default_value='false',
+                              description='odometry-indexed setpoints (follow.odometry)'),
         Node(
             package='headland_turns',
             executable='planner',
             name='headland_planner',
             namespace=namespace,
-            parameters=[params_file, {'use_sim_time': sim_time}],
+            parameters=[params_file, {
+                'use_sim_time': sim_time,
+                'follow.odometry': ParameterValue(LaunchConfiguration('follow'),
+                                                  value_type=bool),
+                'vehicle.steering_lag': ParameterValue(LaunchConfiguration('steering_lag'),
+                                                       value_type=float)}],
             output='screen',
             emulate_tty=True,
         ),

@@ -478,6 +478,8 @@ def test_the_launch_file_starts_the_planner_and_the_simulator_on_one_clock():
     assert all(ast.literal_eval(k['package']) == 'headland_turns' for k in kwargs)
     planner_params, sim_params = (ast.unparse(k['parameters']) for k in kwargs)
     assert "'use_sim_time': sim_time" in planner_params
+    assert "'follow.odometry': ParameterValue(LaunchConfiguration('follow')" in planner_params
+    assert "'vehicle.steering_lag'" in planner_params
     assert "'sim.publish_clock': sim_time" in sim_params
     assert sim_params.startswith('[params_file, ')
     assert "os.path.join(config, 'planner.yaml')" in source

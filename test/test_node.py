@@ -1,18 +1,23 @@
 """The planner node through real topics, in-process (rclpy + rmw_fastrtps)."""
 
 import math
+import pathlib
 import time
 
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+import yaml
 
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
+from headland_turns.parameters import PARAMETERS
 from ros_harness import PlannerStarter
 
 pytestmark = pytest.mark.ros
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 FAST = 8.0  # m/s: a 16 m U-turn takes about 3 s
 
@@ -316,3 +321,20 @@ def test_ackermann_cmd_carries_the_bicycle_angle_and_speed(planner):
             math.atan(0.65 * r.twist.angular.z / FAST), abs=1e-6)
     assert max(abs(c.drive.steering_angle) for c in cmds) > 0.1
     assert cmds[-1].drive.steering_angle == 0.0
+
+
+@pytest.mark.parametrize('name', ['planner.yaml', 'planner_front_steer.yaml'])
+def test_the_parameter_files_name_only_the_planners_parameters(name):
+    # A misspelt key would be ignored by rclpy without a word.
+    tree = yaml.safe_load((ROOT / 'config' / name).read_text())['/**']['ros__parameters']
+
+    def flatten(node, prefix=''):
+        for key, value in node.items():
+            if isinstance(value, dict):
+                yield from flatten(value, f'{prefix}{key}.')
+            else:
+                yield prefix + key
+
+    names = set(flatten(tree))
+    assert {'vehicle.model', 'turn.type', 'stream.control_rate'} <= names
+    assert names <= {p[0] for p in PARAMETERS}
