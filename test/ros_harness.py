@@ -12,6 +12,8 @@ import math
 import threading
 import time
 
+import yaml
+
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
@@ -219,3 +221,16 @@ def odometry(x, y, yaw, speed, frame_id, stamp) -> Odometry:
 def stamp_seconds(stamp) -> float:
     """Return a builtin_interfaces/Time as float seconds."""
     return stamp.sec + stamp.nanosec * 1e-9
+
+
+def parameter_names(path) -> set:
+    """Return the dotted names a ROS parameter file sets for every node ('/**')."""
+    def flatten(tree, prefix=''):
+        for key, value in tree.items():
+            if isinstance(value, dict):
+                yield from flatten(value, f'{prefix}{key}.')
+            else:
+                yield prefix + key
+
+    with open(path, encoding='utf-8') as f:
+        return set(flatten(yaml.safe_load(f)['/**']['ros__parameters']))

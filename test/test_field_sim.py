@@ -24,7 +24,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-import yaml
 
 from headland_turns import field_demo
 from headland_turns.core.kinematic_model import (
@@ -32,6 +31,7 @@ from headland_turns.core.kinematic_model import (
     wheel_curvatures, wrap_angle)
 from headland_turns.core.steering import Vehicle, wheel_angles
 from headland_turns.field_sim import FieldSim, PARAMETERS
+from ros_harness import parameter_names
 from test_closed_loop import drive_field, turns_of
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -439,20 +439,10 @@ def test_the_table_and_the_worst_line():
 
 def test_the_field_sim_parameter_file_names_only_declared_parameters():
     declared = {name for name, *_ in PARAMETERS}
-
-    def flatten(tree, prefix=''):
-        for key, value in tree.items():
-            if isinstance(value, dict):
-                yield from flatten(value, f'{prefix}{key}.')
-            else:
-                yield prefix + key
-
-    sim_file = yaml.safe_load((ROOT / 'config' / 'field_sim.yaml').read_text())
-    names = set(flatten(sim_file['/**']['ros__parameters']))
+    names = parameter_names(ROOT / 'config' / 'field_sim.yaml')
     assert names and names <= declared
     # What the simulator takes from the planner's file: the vehicle and the rate.
-    planner = set(flatten(yaml.safe_load((ROOT / 'config' / 'planner.yaml').read_text())
-                          ['/**']['ros__parameters']))
+    planner = parameter_names(ROOT / 'config' / 'planner.yaml')
     assert {'vehicle.model', 'vehicle.ltf', 'vehicle.ltr', 'vehicle.btf', 'vehicle.btr',
             'stream.control_rate'} <= planner & declared
 

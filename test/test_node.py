@@ -7,13 +7,12 @@ import time
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
-import yaml
 
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
 from headland_turns.parameters import PARAMETERS
-from ros_harness import PlannerStarter
+from ros_harness import parameter_names, PlannerStarter
 
 pytestmark = pytest.mark.ros
 
@@ -326,15 +325,6 @@ def test_ackermann_cmd_carries_the_bicycle_angle_and_speed(planner):
 @pytest.mark.parametrize('name', ['planner.yaml', 'planner_front_steer.yaml'])
 def test_the_parameter_files_name_only_the_planners_parameters(name):
     # A misspelt key would be ignored by rclpy without a word.
-    tree = yaml.safe_load((ROOT / 'config' / name).read_text())['/**']['ros__parameters']
-
-    def flatten(node, prefix=''):
-        for key, value in node.items():
-            if isinstance(value, dict):
-                yield from flatten(value, f'{prefix}{key}.')
-            else:
-                yield prefix + key
-
-    names = set(flatten(tree))
+    names = parameter_names(ROOT / 'config' / name)
     assert {'vehicle.model', 'turn.type', 'stream.control_rate'} <= names
     assert names <= {p[0] for p in PARAMETERS}
