@@ -51,6 +51,8 @@ from headland_turns.core.plan import TURN_KINDS  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 EVENT_DEPTH = 100
+#: Time for a stopped process's departure to be discovered by the others, s.
+SETTLE = 0.3
 
 
 def config_dir() -> pathlib.Path:
@@ -426,8 +428,14 @@ class _Observer:
         return self._track is not None
 
     def spin(self, seconds):
-        """Process messages for about ``seconds``."""
+        """Process the next message, waiting at most ``seconds``."""
         self.executor.spin_once(timeout_sec=seconds)
+
+    def spin_for(self, seconds):
+        """Process messages for ``seconds``."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.spin(0.05)
 
     def close(self):
         """Destroy the node and shut its context down."""
@@ -495,12 +503,15 @@ def work_field(args, follow: bool, logs: tuple) -> FieldRun:
             if time.monotonic() - t0 > args.timeout and run.failure is None:
                 run.failure = f'no result within {args.timeout:g} s (see {logs[0]}, {logs[1]})'
         if run.failure is None:
-            # The last poses and paths are still in flight.
-            end = time.monotonic() + 0.3
-            while time.monotonic() < end:
-                observer.spin(0.05)
+            observer.spin_for(0.3)   # the last poses and paths are still in flight
     finally:
-        run.codes = tuple(stop(proc) for proc in procs)
+        codes = []
+        for proc in procs:
+            codes.append(stop(proc))
+            # Let the others see it leave while they are alive: Fast DDS has
+            # deadlocked destroying a participant during such a discovery.
+            observer.spin_for(SETTLE)
+        run.codes = tuple(codes)
         observer.close()
     run.results = [e for e in observer.events if e['event'] == 'turn']
     run.track = np.array(observer.track).reshape(-1, 2)

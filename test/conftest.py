@@ -4,6 +4,7 @@ Test environment: DDS on loopback only, a domain of this run's own, logs in the 
 These are set before any test imports rclpy, and subprocesses inherit them.
 """
 
+import faulthandler
 import os
 import pathlib
 import sys
@@ -26,6 +27,11 @@ if str(ROOT) not in sys.path:
 from ackermann_support import ensure_ackermann_msgs  # noqa: E402
 
 ACKERMANN = ensure_ackermann_msgs()
+
+# A deadlock inside the DDS library can hold the GIL, where no Python timeout
+# runs: this C-level watchdog prints every thread's stack and exits, so that a
+# hung run fails in half an hour with the evidence instead of hanging CI.
+faulthandler.dump_traceback_later(1800, exit=True)
 
 
 @pytest.fixture(scope='module')

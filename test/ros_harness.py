@@ -50,12 +50,25 @@ if messages.AckermannDriveStamped is not None:
     TOPICS['ackermann_cmd'] = (messages.AckermannDriveStamped, STREAM)
 
 
+#: Time for the last departures to be discovered before the context's DDS
+#: participant is destroyed, s.
+SETTLE = 0.5
+
+
 class RosFixture:
-    """One rclpy context with a background executor; add nodes, then close."""
+    """
+    One rclpy context with a background executor; add nodes, then close.
+
+    A keeper node holds the context's DDS participant for the fixture's life.
+    rmw_fastrtps destroys the participant with the context's last node, and
+    destroying it while a discovery callback runs (a subprocess planner that
+    just exited) deadlocked the whole test process once, holding the GIL.
+    """
 
     def __init__(self):
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
+        self._keeper = rclpy.create_node('ros_fixture_keeper', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._nodes = []
@@ -89,10 +102,12 @@ class RosFixture:
 
     def close(self):
         """Destroy every node and shut the context down."""
+        time.sleep(SETTLE)
         self._stopping = True
         self._thread.join(timeout=5)
         for node in list(self._nodes):
             self.remove(node)
+        self._keeper.destroy_node()
         self.executor.shutdown()
         rclpy.shutdown(context=self.context)
         self._thread.join(timeout=5)
