@@ -455,7 +455,7 @@ def progress(event, ready) -> str:
                 f'{event["pass_length"]:g} m at {event["speed"]:.4g} m/s, '
                 f'{act or "ideal actuator"}, {event["clock"]} time'
                 + ''.join(f', {d}' for d in _disturbance_parts(event)))
-    if kind == 'failed' and 'turn_number' in event:
+    if _is_miss(event):
         return (f'turn {event["turn_number"]}/{ready["passes"] - 1}: {event["turn"]} to the '
                 f'{event["side"]} never reached the next pass')
     if kind != 'turn':
@@ -469,13 +469,19 @@ def progress(event, ready) -> str:
     return line
 
 
-def work_field(args, follow: bool, logs: tuple) -> FieldRun:
+def mode_name(follow: bool) -> str:
+    """Name the stream: indexed by odometry progress (``follow``) or by time."""
+    return 'odometry-indexed' if follow else 'time-indexed'
+
+
+def _is_miss(event) -> bool:
+    # The simulator names the turn only when it never reached the next pass.
+    return event['event'] == 'failed' and 'turn_number' in event
+
+
+def work_field(args, follow: bool, logs: tuple, env: dict) -> FieldRun:
     """Start the planner and the simulator, follow the field to its end, stop both."""
-    run = FieldRun('odometry-indexed' if follow else 'time-indexed')
-    env = child_environment()
-    for name in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_LOG_DIR', 'AMENT_PREFIX_PATH'):
-        if name in env:
-            os.environ[name] = env[name]   # this process's node too
+    run = FieldRun(mode_name(follow))
     planner_cmd, sim_cmd = commands(args, config_dir(), follow)
     t0 = time.monotonic()
     observer = _Observer(args.namespace)
@@ -490,7 +496,7 @@ def work_field(args, follow: bool, logs: tuple) -> FieldRun:
                 kind = event['event']
                 run.ready = event if kind == 'ready' else run.ready
                 run.done = event if kind == 'field_done' else run.done
-                if kind == 'failed' and 'turn_number' in event:
+                if _is_miss(event):
                     run.missed = event
                 elif kind == 'failed':
                     run.failure = f'the simulator failed: {event["reason"]}'
@@ -538,15 +544,18 @@ def run(args) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     modes = (False, True) if args.compare else (args.follow,)
     clock = 'wall time' if args.real_time else 'sim time'
+    env = child_environment()
+    for name in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_LOG_DIR', 'AMENT_PREFIX_PATH'):
+        if name in env:
+            os.environ[name] = env[name]   # this process's node too
     runs = []
     for follow in modes:
         tag = '_odometry' if args.compare and follow else '_time' if args.compare else ''
         logs = (out.parent / f'field_demo{tag}_planner.log',
                 out.parent / f'field_demo{tag}_sim.log')
-        mode = 'odometry-indexed' if follow else 'time-indexed'
-        print(f'field demo: starting the planner ({mode} stream) and the simulator '
-              f'({clock}), namespace {args.namespace}', flush=True)
-        runs.append(work_field(args, follow, logs))
+        print(f'field demo: starting the planner ({mode_name(follow)} stream) and the '
+              f'simulator ({clock}), namespace {args.namespace}', flush=True)
+        runs.append(work_field(args, follow, logs, env))
         if runs[-1].failure is not None:
             print(f'field demo FAILED: {runs[-1].failure}', file=sys.stderr, flush=True)
             return 1
