@@ -59,18 +59,6 @@ def test_odometry_indexed_reaches_the_next_pass_where_time_indexed_misses(
     assert lat_time > 0.2 or head_time > math.radians(5.0)
 
 
-@pytest.mark.parametrize('kind, width', [('u', 16.0), ('auto', 8.0)])
-def test_odometry_indexed_absorbs_a_start_offset(ros, kind, width):
-    planner = {'turn.type': kind, 'turn.width': width, 'follow.odometry': True,
-               'vehicle.steering_lag': LAG, 'follow.max_offset': 3.0}
-    sim = {'disturbance.speed_scale': 1.3, 'actuator.time_constant': LAG,
-           'disturbance.start_offset': 0.3, 'field.passes': 2}
-    events, _ = drive_field(ros, planner=planner, sim=sim)
-    (turn,) = [e for e in events if e['event'] == 'turn']
-    assert abs(turn['lateral_error']) < 0.10
-    assert abs(turn['heading_error']) < math.radians(1.0)
-
-
 def _closing(ros, kind, width, model, planner, sim):
     """Return (|lateral| m, |heading| rad, the planner's events) of one turn in sim time."""
     planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
@@ -100,3 +88,11 @@ def test_a_grip_estimate_and_a_curvature_margin_take_wheel_slip_out(ros, kind, w
     assert lat < 0.01 and head < math.radians(0.1)
     (completed,) = [e for e in planner_events if e['event'] == 'completed']
     assert completed['grip'] == pytest.approx(0.9, abs=0.01)
+
+
+@pytest.mark.parametrize('kind, width', [('u', 16.0), ('auto', 8.0)])
+def test_odometry_indexed_absorbs_a_start_offset(ros, kind, width):
+    lat, head, _ = _closing(ros, kind, width, 'II', {}, {
+        'disturbance.speed_scale': 1.3, 'disturbance.start_offset': 0.3})
+    assert lat < 0.10
+    assert head < math.radians(1.0)
