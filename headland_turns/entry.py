@@ -4,37 +4,56 @@ The life of a node process, shared by the console scripts.
 ``spin_node`` initialises rclpy, builds the node, spins until Ctrl-C (SIGINT),
 SIGTERM or shutdown and shuts down cleanly; a node refused by its own
 parameter validation exits with status 2 and the reason, not a traceback.
-SIGUSR1 dumps every thread's stack to stderr.
+SIGUSR1 dumps every thread's stack to stderr.  ``run_node`` is a console
+script's whole life: it spins, then ends the process at once.
+
+Why the signals are ours, not rclpy's: rclpy's own handler shuts the context
+down from the signal, wherever the main thread is.  A callback then running
+(the simulator publishing odometry, the planner building a wait set) raised
+``RCLError: publisher's context is invalid`` and the process exited 1 with a
+traceback, in 17 of 20 Ctrl-Cs of a planner and a simulator seen here; a
+wake-up it lost kept a process in ``rcl_wait``.  Here a signal only sets a
+flag, the main thread sees it between callbacks (at most ``STOP_POLL``
+later), and the teardown runs in order on a valid context.
 """
 
 import faulthandler
+import os
 import signal
+import sys
 import threading
 
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 #: Longest the executor waits before the main thread looks at the stop flag, s.
 STOP_POLL = 0.25
+#: Longest the teardown may take before the process is ended anyway, s.
+TEARDOWN_DEADLINE = 3.0
+#: Exit status when the teardown overran its deadline (stacks are on stderr).
+TEARDOWN_HUNG = 1
+
+
+def _stop_on_signals() -> threading.Event:
+    stop = threading.Event()
+
+    def handler(number, frame):
+        stop.set()
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, handler)
+    # kill -USR1 <pid> writes every thread's stack to stderr: what a process
+    # that does not stop is doing (the field demo asks before it kills).
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
+    return stop
 
 
 def spin_node(node_class, label: str, args=None) -> int:
     """Run ``node_class()`` until Ctrl-C, SIGTERM or shutdown; return the exit status."""
-    # Two ways out, so that one lost wake-up cannot keep the process alive.
-    # rclpy's handler shuts the context down and wakes the executor; it then
-    # calls these Python handlers, which only set a flag: a KeyboardInterrupt,
-    # raised wherever the main thread happens to be, could leave a handle in
-    # use and hang destroy_node().  Spinning in slices lets the main thread see
-    # the flag even if rclpy's wake-up never comes (seen here about once in
-    # twenty Ctrl-Cs, the executor still waiting 15 s later).
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda number, frame: stop.set())
-    # kill -USR1 <pid> writes every thread's stack to stderr: what a process
-    # that does not stop is doing (the field demo asks before it kills).
-    faulthandler.register(signal.SIGUSR1, all_threads=True)
-    rclpy.init(args=args)
+    stop = _stop_on_signals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = node_class()
     except (ValueError, ParameterException) as exc:
@@ -46,10 +65,36 @@ def spin_node(node_class, label: str, args=None) -> int:
     try:
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=STOP_POLL)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
-        executor.shutdown()
+        _teardown(executor, node)
+    return 0
+
+
+def run_node(node_class, label: str, args=None):
+    """Spin ``node_class()`` as ``spin_node`` does, then end the process with its status."""
+    status = spin_node(node_class, label, args)
+    # The node is destroyed and rclpy shut down (its log flushed) by now.
+    # What is left is the interpreter's finalisation, which with Fast DDS's
+    # static state takes about 0.9 s of a loaded 2-core machine against
+    # 0.2 s for the whole stop without it, and runs with no watchdog.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
+
+
+def _teardown(executor, node):
+    """Destroy the node and shut rclpy down, within TEARDOWN_DEADLINE whatever happens."""
+    # Destroying the DDS participant can deadlock inside Fast DDS while it
+    # handles a peer's departure (seen in rcl_node_fini with the GIL held), where
+    # no Python timer runs: this C-level watchdog prints every stack and ends
+    # the process.  Whatever the node had to say is published before this.
+    sys.stdout.flush()
+    faulthandler.dump_traceback_later(TEARDOWN_DEADLINE, exit=True)
+    try:
+        executor.shutdown(timeout_sec=TEARDOWN_DEADLINE)
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    finally:
+        faulthandler.cancel_dump_traceback_later()

@@ -50,7 +50,7 @@ from headland_turns.core.kinematic_model import (
     Actuator, closing_error, crossing, curvature_from_wheels, SimState, step, wrap_angle)
 from headland_turns.core.steering import Vehicle, WHEELS
 from headland_turns.core.validation import require_positive
-from headland_turns.entry import spin_node
+from headland_turns.entry import run_node
 from headland_turns.parameters import declare_all
 
 #: (name, default, description, (min, max) or None).  Lengths in m, angles in rad.
@@ -758,8 +758,8 @@ class FieldSim(Node):
 
 def main(args=None):
     """Run the simulator until Ctrl-C or shutdown; exit 2 on invalid parameters."""
-    return spin_node(FieldSim, 'field_sim', args)
+    run_node(FieldSim, 'field_sim', args)
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    main()

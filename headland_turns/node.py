@@ -25,7 +25,7 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from headland_turns import messages
-from headland_turns.entry import spin_node
+from headland_turns.entry import run_node
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
@@ -384,8 +384,8 @@ _WHEEL_TOPIC = {'fl': 'front_left', 'fr': 'front_right', 'rl': 'rear_left', 'rr'
 
 def main(args=None):
     """Run the planner until Ctrl-C or shutdown; exit 2 on invalid parameters."""
-    return spin_node(PlannerNode, 'planner', args)
+    run_node(PlannerNode, 'planner', args)
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    main()
