@@ -14,7 +14,8 @@
                                # planner (run it with use_sim_time:=true); false: wall time
       real_time_factor: 0.0    # with publish_clock: at most this many times real time
                                # (0: as fast as the planner answers)
-      setpoint_timeout: 2.0    # with publish_clock: longest wait for a setpoint, s (real)
+      setpoint_timeout: 10.0   # with publish_clock: longest wait for a setpoint, s (real),
+                               # then the last one is held (a stopped planner)
       publish_rate: 50.0       # odom and sim_pose messages per simulated second, Hz
       wait_for_observer: false # also wait for a sim_pose subscriber before driving
     actuator:

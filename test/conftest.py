@@ -41,3 +41,10 @@ def ros():
     fixture = RosFixture()
     yield fixture
     fixture.close()
+
+
+def pytest_collection_modifyitems(items):
+    """Mark every test that uses the ``ros`` fixture ``ros``, so ``-m 'not ros'`` skips it."""
+    for item in items:
+        if 'ros' in getattr(item, 'fixturenames', ()):
+            item.add_marker(pytest.mark.ros)

@@ -124,6 +124,23 @@ class Probe(Node):
             self.create_subscription(msg_type, topic, self._recorder(topic), qos)
         self.pass_end_pub = self.create_publisher(PoseStamped, 'pass_end', 10)
         self.odom_pub = self.create_publisher(Odometry, 'odom', 10)
+        self._repeated = None
+        self.create_timer(0.02, self._repeat)
+
+    def keep_publishing_odom(self, msg, age=0.0):
+        """Publish ``msg`` on odom now and every 20 ms, stamped ``age`` s ago (None: stop)."""
+        with self.lock:
+            self._repeated = None if msg is None else (msg, age)
+        self._repeat()
+
+    def _repeat(self):
+        with self.lock:
+            repeated = self._repeated
+        if repeated is not None:
+            msg, age = repeated
+            now = self.get_clock().now().nanoseconds - int(age * 1e9)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = now // 10**9, now % 10**9
+            self.odom_pub.publish(msg)
 
     def _recorder(self, topic):
         def record(msg):

@@ -61,19 +61,23 @@ class StatusRecorder(Node):
 _counter = itertools.count()
 
 
-def drive_field(ros, planner=None, sim=None, extra_nodes=(), timeout=60.0, linger=0.0):
+def drive_field(ros, planner=None, sim=None, extra_nodes=(), timeout=300.0, linger=0.0):
     """
     Work a field with a planner and a simulator in sim time; return (events, nodes).
 
     ``planner`` and ``sim`` are parameter overrides (name -> value) on top of
     a short field: three passes of 4 m, alternate sides.  ``extra_nodes``
     are factories (context, namespace) of more nodes to spin alongside, which
-    get ``linger`` seconds after the end for the last messages.
+    get ``linger`` seconds after the end for the last messages.  The lockstep
+    waits for every setpoint however loaded the machine is (a simulator that
+    gave up after its default 10 s of real time would hold the last one and
+    spoil the figures); ``timeout`` (s, real) only bounds a run that hangs.
     """
     ns = f'/field{next(_counter)}'
     planner_params = {'use_sim_time': True, 'turn.side': 'alternate'}
     planner_params.update(planner or {})
-    sim_params = {'field.passes': 3, 'field.pass_length': 4.0, 'sim.publish_clock': True}
+    sim_params = {'field.passes': 3, 'field.pass_length': 4.0, 'sim.publish_clock': True,
+                  'sim.setpoint_timeout': 60.0}
     sim_params.update(sim or {})
     if 'vehicle.model' in planner_params:
         sim_params.setdefault('vehicle.model', planner_params['vehicle.model'])

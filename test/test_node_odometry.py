@@ -33,30 +33,51 @@ def planner(ros):
     starter.close()
 
 
+def _ns(stamp):
+    return stamp.sec * 10**9 + stamp.nanosec
+
+
 def _turn():
     return plan_turn(TurnRequest('u', 16.0, 3.25, SPEED, 'left'))
 
 
 def _send_odom_at(probe, turn, s, speed, offset=0.0, frame_id='map', age=0.0):
+    """Publish the machine's odometry at ``s`` now, and every 20 ms until the next."""
     p = turn.at_s(np.array([s]))
     h = float(p.heading[0])
     lx, ly = float(p.x[0]) - offset * math.sin(h), float(p.y[0]) + offset * math.cos(h)
     x, y, yaw = PASS_END.apply(lx, ly, h)
-    now = probe.get_clock().now().nanoseconds - int(age * 1e9)
-    stamp = probe.get_clock().now().to_msg()
-    stamp.sec, stamp.nanosec = now // 10**9, now % 10**9
-    probe.odom_pub.publish(odometry(x, y, yaw, speed, frame_id, stamp))
+    stamp = probe.get_clock().now().to_msg()   # restamped at every publication
+    probe.keep_publishing_odom(odometry(x, y, yaw, speed, frame_id, stamp), age)
 
 
 def _pass_end(probe):
     probe.send_pass_end(PASS_END.x, PASS_END.y, PASS_END.yaw)
 
 
+def _show_then_pass_end(probe, turn, retry=('no odometry',), **kwargs):
+    """Show the machine at the turn's start; send pass ends until one is not refused so."""
+    # Odometry and pass_end are two topics, not ordered with each other: on a
+    # loaded machine the pass end can be read before the latest odometry,
+    # however long before it was sent.  Repeated (as real odometry is), the
+    # pose is there for the next try; it goes on until the test sends the next.
+    _send_odom_at(probe, turn, 0.0, SPEED, **kwargs)
+    for _ in range(20):
+        answered = len(probe.events()) + 1
+        _pass_end(probe)
+        assert probe.wait_for(lambda: len(probe.events()) >= answered), 'no answer'
+        last = probe.events()[answered - 1]
+        if not (last['event'] == 'rejected' and any(r in last['reason'] for r in retry)):
+            return last
+        time.sleep(0.05)
+    raise AssertionError(f'refused twenty times: {last}')
+
+
 def _start_following(probe, turn):
-    """Show the machine at the turn's start, then send the pass end."""
-    _send_odom_at(probe, turn, 0.0, SPEED)
-    time.sleep(0.1)
-    _pass_end(probe)
+    """Show the machine at the turn's start, send the pass end, wait for the start."""
+    # Refused only for odometry not read yet (none, or the last test's pose).
+    assert _show_then_pass_end(probe, turn, retry=('odometry',))['event'] == 'planned'
+    assert probe.wait_for_event('started')
 
 
 @pytest.mark.parametrize('how, reason', [
@@ -68,23 +89,27 @@ def _start_following(probe, turn):
 def test_refuses_to_start_without_fresh_odometry_on_the_path(planner, how, reason):
     node, probe = planner()
     turn = _turn()
-    if how != 'none':
-        _send_odom_at(probe, turn, 0.0, SPEED, offset=2.0 if how == 'far' else 0.0,
-                      frame_id='odom' if how == 'frame' else 'map',
-                      age=2.0 if how == 'stale' else 0.0)
-        time.sleep(0.2)
-    _pass_end(probe)
-    rejected = probe.wait_for_event('rejected')
-    assert rejected and reason in rejected[0]['reason']
-    time.sleep(0.2)
-    assert probe.messages('reference') == []
+    if how == 'none':
+        _pass_end(probe)
+        answer = probe.wait_for_event('rejected')[0]
+    else:
+        answer = _show_then_pass_end(probe, turn, offset=2.0 if how == 'far' else 0.0,
+                                     frame_id='odom' if how == 'frame' else 'map',
+                                     age=2.0 if how == 'stale' else 0.0)
+    assert answer['event'] == 'rejected' and reason in answer['reason']
+    # Nothing streams for it: a good start's first setpoint is the first
+    # message on reference (one publisher's messages arrive in order).
+    _start_following(probe, turn)
+    start = probe.wait_for_event('started')[0]['start_stamp']
+    refs = probe.wait_for(lambda: probe.messages('reference'))
+    assert refs[0].header.stamp.sec * 10**9 + refs[0].header.stamp.nanosec >= (
+        start['sec'] * 10**9 + start['nanosec'])
 
 
 def test_setpoints_follow_the_measured_progress_and_complete_at_the_end(planner):
     node, probe = planner()
     turn = _turn()
     _start_following(probe, turn)
-    assert probe.wait_for_event('started')
     # The machine drives at half the planned speed: the clock would finish
     # the turn at its duration, the odometry-indexed stream must not.
     t0 = time.monotonic()
@@ -98,7 +123,8 @@ def test_setpoints_follow_the_measured_progress_and_complete_at_the_end(planner)
                 'completed by the clock, not by progress'
     done = probe.wait_for_event('completed', timeout=5)
     elapsed = time.monotonic() - t0
-    assert done and elapsed > 1.8 * turn.duration
+    assert done, probe.events()
+    assert elapsed > 1.8 * turn.duration
     refs = probe.messages('reference')
     kappa = np.array([r.twist.angular.z / r.twist.linear.x for r in refs[:-1]])
     assert np.max(np.abs(kappa)) == pytest.approx(1 / 3.25, rel=0.02)
@@ -113,24 +139,34 @@ def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
     while time.monotonic() - t0 < 1.0:  # into the first transition, then silence
         _send_odom_at(probe, turn, SPEED * (time.monotonic() - t0), SPEED)
         time.sleep(0.01)
+    probe.keep_publishing_odom(None)
     aborted = probe.wait_for_event('aborted', timeout=3)
     assert aborted and 'old' in aborted[0]['reason']
-    time.sleep(0.3)
-    refs, cmds = probe.messages('reference'), probe.messages('steering/commands')
+    # A next turn's first setpoint marks the end of this one's stream: every
+    # setpoint before it (one publisher's messages arrive in order) is this
+    # turn's, and the last of them is the stop.  Never the rest blind.
+    _start_following(probe, turn)
+    second = probe.wait_for_event('started', count=2)[1]['start_stamp']
+    second_ns = second['sec'] * 10**9 + second['nanosec']
+
+    def before_second(topic):
+        got = probe.wait_for(lambda: [m for m in probe.messages(topic)
+                                      if _ns(m.header.stamp) >= second_ns])
+        assert got, f'no {topic} of the second turn'
+        return [m for m in probe.messages(topic) if _ns(m.header.stamp) < second_ns]
+
+    refs, acks = before_second('reference'), before_second('ackermann_cmd')
     assert refs[-1].twist.linear.x == 0.0 and refs[-1].twist.angular.z == 0.0
-    assert list(cmds[-1].data) == list(cmds[-2].data) and abs(cmds[-1].data[0]) > 0.01
-    acks = probe.messages('ackermann_cmd')
+    assert all(r.twist.linear.x > 0.0 for r in refs[:-1])
     assert acks[-1].drive.speed == 0.0 and acks[-1].drive.steering_angle != 0.0
-    n = len(refs)
-    time.sleep(0.3)
-    assert len(probe.messages('reference')) == n, 'never stream the rest of the turn blind'
+    cmds = probe.messages('steering/commands')[:len(refs)]
+    assert list(cmds[-1].data) == list(cmds[-2].data) and abs(cmds[-1].data[0]) > 0.01
 
 
 def test_leaving_the_path_aborts(planner):
     node, probe = planner()
     turn = _turn()
     _start_following(probe, turn)
-    assert probe.wait_for_event('started')
     for i in range(20):
         _send_odom_at(probe, turn, 0.2 + 0.05 * i, SPEED, offset=0.05 * i)
         time.sleep(0.02)

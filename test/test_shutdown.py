@@ -1,0 +1,95 @@
+"""
+Ctrl-C stops the planner and the simulator within seconds, every time.
+
+Both run as users run them, as processes, driving a field in sim time (the
+simulator as fast as the planner answers, so that a callback is running when
+the signal comes).  Each pair gets SIGINT at the same instant, at a different
+moment of the drive, twenty times; each process must exit 0 within
+``DEADLINE``, with no traceback.
+"""
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+CONFIG = ROOT / 'config'
+#: Longest a process may take to exit after SIGINT, s.
+DEADLINE = 5.0
+ROUNDS = 20
+
+
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _start(module, namespace, params, log):
+    cmd = [sys.executable, '-m', module, '--ros-args', '-r', f'__ns:={namespace}'] + params
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
+                            preexec_fn=_default_sigint)
+
+
+def _wait_for_text(path, text, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if text in path.read_text():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def _exit_within(proc, since, deadline):
+    """Return (status, seconds after ``since``), or (None, ...) if it did not exit in time."""
+    try:
+        proc.wait(timeout=max(0.0, since + deadline - time.monotonic()))
+        return proc.returncode, time.monotonic() - since
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGUSR1)   # its stacks, into its log, for the report
+        time.sleep(1.0)
+        proc.kill()
+        proc.wait()
+        return None, time.monotonic() - since
+
+
+def _one_round(tmp_path, number, delay):
+    ns = f'/stop{os.getpid()}_{number}'
+    planner_log, sim_log = (tmp_path / f'{name}{number}.log' for name in ('planner', 'sim'))
+    files = ['--params-file', str(CONFIG / 'planner.yaml')]
+    with open(planner_log, 'w') as plog, open(sim_log, 'w') as slog:
+        procs = {
+            'planner': _start('headland_turns.node', ns, files + ['-p', 'use_sim_time:=true'],
+                              plog),
+            'sim': _start('headland_turns.field_sim', ns,
+                          files + ['--params-file', str(CONFIG / 'field_sim.yaml')], slog),
+        }
+        try:
+            assert _wait_for_text(sim_log, 'driving pass 1', 60), sim_log.read_text()
+            time.sleep(delay)
+        finally:
+            sent = time.monotonic()
+            for proc in procs.values():
+                proc.send_signal(signal.SIGINT)
+            outcome = {name: _exit_within(proc, sent, DEADLINE) for name, proc in procs.items()}
+    logs = {'planner': planner_log.read_text(), 'sim': sim_log.read_text()}
+    return outcome, logs
+
+
+def test_ctrl_c_stops_the_planner_and_the_simulator_within_5_s_twenty_times(tmp_path):
+    slowest = 0.0
+    for number in range(ROUNDS):
+        # Different moments: on a pass, at a pass end, in a turn.
+        outcome, logs = _one_round(tmp_path, number, delay=0.1 + 0.15 * number)
+        for name, (status, seconds) in outcome.items():
+            assert status == 0, (f'round {number}: the {name} exited with {status} '
+                                 f'{seconds:.2f} s after SIGINT:\n{logs[name][-3000:]}')
+            assert 'Traceback' not in logs[name], logs[name][-3000:]
+            slowest = max(slowest, seconds)
+    print(f'slowest exit after SIGINT: {slowest:.2f} s')
