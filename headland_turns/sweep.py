@@ -18,6 +18,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from headland_turns.core.frames import wrap_angle
 from headland_turns.core.limits import limit_violations, peak_wheel_angle, peak_wheel_rate
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle
@@ -110,8 +111,7 @@ def check_turn(turn, width, side, rmin, vehicle, limits) -> dict:
     smp = turn.at_s(np.linspace(0.0, turn.length, n))
     x, y, heading = turn.end_pose
     sign = 1.0 if side == 'left' else -1.0
-    end_error = max(abs(x), abs(y - sign * width),
-                    abs(math.remainder(heading - sign * math.pi, 2.0 * math.pi)))
+    end_error = max(abs(x), abs(y - sign * width), abs(wrap_angle(heading - sign * math.pi)))
     return dict(family=turn.params.get('family', turn.kind), length=turn.length,
                 depth=turn.headland_depth, duration=turn.duration,
                 peak_rate=peak_wheel_rate(turn, vehicle)[0],

@@ -7,6 +7,10 @@ there by a rotation about z and a translation.  Orientation inputs arrive as
 quaternions; scipy's ``Rotation`` does the conversion, and a pose that is not
 level (roll or pitch beyond a tolerance) is refused, because the planar turn
 would then be wrong on the ground.
+
+Headings inside a turn are continuous and never wrapped (``turn``); where an
+angle is compared with another (a heading error, a yaw to report) it is
+wrapped by ``wrap_angle`` to one range, (-pi, pi], that of atan2.
 """
 
 from dataclasses import dataclass
@@ -19,6 +23,36 @@ from headland_turns.core.validation import require_finite, require_non_negative
 
 #: Default largest roll or pitch of a pass-end pose that still counts as level.
 LEVEL_TOLERANCE = math.radians(10.0)
+#: One turn, rad: exactly twice the float pi, so that whole turns of it add
+#: and subtract without rounding.
+FULL_TURN = 2.0 * math.pi
+
+
+def wrap_angle(angle):
+    """
+    Return ``angle`` wrapped to (-pi, pi], rad: the range of atan2.
+
+    The result differs from ``angle`` by a whole number of turns (of the float
+    2 pi) and is exact: wrapping adds no rounding error, so a heading error
+    near 0 keeps every digit.  Half a turn is pi, never -pi, so that it has one
+    value.  A number in gives a float out; an array in gives an array of the
+    same values out.  Raises ValueError for a NaN or infinite angle.
+    """
+    if isinstance(angle, (int, float)):
+        # The scalar path without numpy: control loops wrap one angle a tick.
+        if not math.isfinite(angle):
+            raise ValueError(f'an angle to wrap must be finite, got {angle!r}')
+        wrapped = math.remainder(angle, FULL_TURN)
+        return math.pi if wrapped == -math.pi else wrapped
+    angle = np.asarray(angle, dtype=float)
+    if not np.isfinite(angle).all():
+        raise ValueError(f'angles to wrap must be finite, got {angle!r}')
+    # fmod is exact and keeps the sign, leaving (-2 pi, 2 pi); one more turn
+    # either way is then exact too (Sterbenz), so this is math.remainder's
+    # value elementwise.
+    wrapped = np.fmod(angle, FULL_TURN)
+    wrapped = np.where(wrapped > math.pi, wrapped - FULL_TURN, wrapped)
+    return np.where(wrapped <= -math.pi, wrapped + FULL_TURN, wrapped)
 
 
 @dataclass(frozen=True)

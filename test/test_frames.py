@@ -1,0 +1,61 @@
+"""Angles in the world frame: the one wrapping convention, (-pi, pi], exact."""
+
+from fractions import Fraction
+import math
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+from headland_turns.core.frames import FULL_TURN, wrap_angle
+
+ANGLES = st.floats(allow_nan=False, allow_infinity=False)
+#: Angles a machine meets: a few turns either way, and the neighbours of +-pi.
+NEAR = st.one_of(st.floats(-20.0, 20.0),
+                 st.sampled_from([math.pi, -math.pi, math.nextafter(math.pi, 4.0),
+                                  math.nextafter(-math.pi, -4.0), 3 * math.pi, -3 * math.pi]))
+
+
+def _whole_turns(angle, wrapped):
+    """Return how many turns of the float 2 pi lie between the two, exactly."""
+    return (Fraction(angle) - Fraction(wrapped)) / Fraction(FULL_TURN)
+
+
+@settings(max_examples=300, deadline=None)
+@given(angle=st.one_of(ANGLES, NEAR))
+def test_wrapped_angle_is_in_range_and_whole_turns_away_exactly(angle):
+    wrapped = wrap_angle(angle)
+    assert type(wrapped) is float
+    assert -math.pi < wrapped <= math.pi
+    # Exact: the difference is a whole number of turns with no rounding at all.
+    assert _whole_turns(angle, wrapped).denominator == 1
+
+
+@settings(max_examples=100, deadline=None)
+@given(angles=st.lists(st.one_of(ANGLES, NEAR), min_size=1, max_size=40))
+def test_array_path_gives_the_scalar_values_bit_for_bit(angles):
+    wrapped = wrap_angle(np.array(angles))
+    assert isinstance(wrapped, np.ndarray) and wrapped.shape == (len(angles),)
+    assert wrapped.tolist() == [wrap_angle(a) for a in angles]
+
+
+@settings(max_examples=100, deadline=None)
+@given(angle=NEAR)
+def test_wrapping_twice_changes_nothing(angle):
+    assert wrap_angle(wrap_angle(angle)) == wrap_angle(angle)
+
+
+def test_half_a_turn_is_pi_from_either_side():
+    assert wrap_angle(math.pi) == math.pi
+    assert wrap_angle(-math.pi) == math.pi
+    assert wrap_angle(np.array([-math.pi, math.pi])).tolist() == [math.pi, math.pi]
+    assert wrap_angle(FULL_TURN) == 0.0 and wrap_angle(-FULL_TURN) == 0.0
+    assert wrap_angle(4) == 4.0 - FULL_TURN and type(wrap_angle(4)) is float
+    assert wrap_angle(np.zeros((2, 3))).shape == (2, 3)
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, np.array([0.0, math.nan]),
+                                 np.array([math.inf])])
+def test_a_non_finite_angle_is_refused(bad):
+    with pytest.raises(ValueError, match='finite'):
+        wrap_angle(bad)
