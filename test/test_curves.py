@@ -7,7 +7,8 @@ import mpmath
 import numpy as np
 import pytest
 
-from headland_turns.core.curves import arc, Segment, straight, transition
+from headland_turns.core.curves import (
+    arc, chord, CHORD_SERIES_BELOW, Segment, straight, transition)
 
 
 def _mp_position(seg, s, theta0):
@@ -71,6 +72,51 @@ def test_arc_and_straight_closed_forms():
     assert (dx[0], dy[0]) == pytest.approx((r, r), abs=1e-14)
     dx, dy = straight(2.0).displacement(np.array([2.0]), math.pi / 2)
     assert (dx[0], dy[0]) == pytest.approx((0.0, 2.0), abs=1e-15)
+
+
+def _mp_chord(length, kappa):
+    """Return 2 sin(kappa L / 2) / kappa (L on a straight) to 30 digits."""
+    mpmath.mp.dps = 30
+    L, k = mpmath.mpf(length), mpmath.mpf(kappa)
+    return float(L if k == 0 else 2 * mpmath.sin(k * L / 2) / k)
+
+
+CURVATURES = st.one_of(st.floats(-2.0, 2.0), st.sampled_from([0.0, -0.0, 1e-300]),
+                       st.floats(1e-9, 1e-3).map(lambda k: k * CHORD_SERIES_BELOW * 1e3))
+
+
+@settings(max_examples=200, deadline=None)
+@given(length=st.floats(0.0, 50.0), kappa=CURVATURES)
+def test_chord_matches_30_digits_on_both_sides_of_its_series(length, kappa):
+    c = chord(length, kappa)
+    assert type(c) is float
+    # A few ulps, of the chord or, where the arc nears whole turns and the
+    # chord 0, of the length (the rounding of kappa L / 2 then dominates).
+    assert c == pytest.approx(_mp_chord(length, kappa), rel=4e-16, abs=1e-15 * length)
+
+
+@settings(max_examples=100, deadline=None)
+@given(pairs=st.lists(st.tuples(st.floats(0.0, 50.0), CURVATURES), min_size=1, max_size=30))
+def test_chord_of_arrays_gives_the_scalar_values_bit_for_bit(pairs):
+    lengths, kappas = (np.array(v) for v in zip(*pairs))
+    got = chord(lengths, kappas)
+    assert isinstance(got, np.ndarray) and got.shape == lengths.shape
+    assert got.tolist() == [chord(float(a), float(b)) for a, b in pairs]
+
+
+def test_chord_of_a_straight_is_its_length_and_of_a_half_circle_its_diameter():
+    assert chord(7.5, 0.0) == 7.5 and chord(np.array([0.0, 7.5]), 0.0).tolist() == [0.0, 7.5]
+    assert chord(math.pi * 2.0, 0.5) == pytest.approx(4.0, rel=1e-15)
+    assert chord(math.pi * 2.0, -0.5) == chord(math.pi * 2.0, 0.5)
+
+
+@settings(max_examples=50, deadline=None)
+@given(length=st.floats(0.01, 40.0), kappa=CURVATURES, theta0=st.floats(-7.0, 7.0))
+def test_an_arc_ends_where_its_joint_says_bit_for_bit(length, kappa, theta0):
+    """The sampled end of an arc and its chained joint are one formula, not two."""
+    seg = arc(length, kappa)
+    dx, dy = seg.displacement(np.array([length]), theta0)
+    assert (dx[0], dy[0]) == seg.end_displacement(theta0)
 
 
 @pytest.mark.parametrize('bad', [

@@ -8,7 +8,8 @@ curve, whose curvature runs from k1 to k2 over an arc length L as
 
 so that both curvature and its rate dkappa/dl = (k2 - k1) pi/(2L) sin(pi s/L)
 are continuous where it meets a straight or an arc.  A straight (k1 = k2 = 0)
-and a circular arc (k1 = k2 = k) are the degenerate cases and use closed forms.
+and a circular arc (k1 = k2 = k) are the degenerate cases and use the closed
+form of their chord (``chord``), the one every arc in the core uses.
 
 Curvature and heading are closed form.  Positions (eqs. 7-8) have no elementary
 closed form for a transition, so they come from composite Gauss-Legendre
@@ -34,6 +35,9 @@ GAUSS_NODES, GAUSS_WEIGHTS = roots_legendre(GAUSS_ORDER)
 #: transition needs no other transcendental than one exp per node.
 _UNIT = 0.5 * (GAUSS_NODES + 1.0)
 _SIN_PI_UNIT = np.sin(np.pi * _UNIT)
+#: Half turns (rad) up to which an arc's chord takes its series: there the
+#: next term, (kappa L / 2)^4 / 120, is below 1e-18 of the length.
+CHORD_SERIES_BELOW = 1e-4
 
 
 @dataclass(frozen=True)
@@ -134,12 +138,9 @@ class Segment:
         precomputed: this is what chaining a turn's joints costs.
         """
         if not self.is_transition:
-            half_turn = 0.5 * self.k1 * self.length
-            # 2 sin(k L / 2) / k, with its series where k L is tiny.
-            chord = (2.0 * math.sin(half_turn) / self.k1 if abs(half_turn) > 1e-4
-                     else self.length * (1.0 - half_turn * half_turn / 6.0))
-            mid = theta0 + half_turn
-            return chord * math.cos(mid), chord * math.sin(mid)
+            c = chord(self.length, self.k1)
+            mid = theta0 + 0.5 * self.k1 * self.length
+            return c * math.cos(mid), c * math.sin(mid)
         if max(abs(self.k1), abs(self.k2)) * self.length > MAX_PANEL_PHASE:
             dx, dy = self.displacement(np.array(self.length), theta0)
             return float(dx), float(dy)
@@ -169,12 +170,38 @@ def _derived(length, k1, k2) -> Segment:
 
 
 def _arc_displacement(s, k, theta0):
-    """Closed-form chord of a circular arc or straight, exact as k -> 0."""
-    half_turn = 0.5 * k * s
-    # 2 sin(k s / 2) / k, written with sinc so that k = 0 needs no branch.
-    chord = s * np.sinc(half_turn / np.pi)
-    mid = theta0 + half_turn
-    return chord * np.cos(mid), chord * np.sin(mid)
+    """Return (dx, dy) after arc lengths ``s`` on an arc or straight from heading theta0."""
+    c = chord(s, k)
+    mid = theta0 + 0.5 * k * s
+    return c * np.cos(mid), c * np.sin(mid)
+
+
+def chord(length, kappa):
+    """
+    Return the chord of a circular arc, its start to its end in a straight line, m.
+
+    An arc of ``length`` m at constant curvature ``kappa`` (1/m, positive
+    turning left; 0 is a straight) turns by kappa L; its chord is
+    2 sin(kappa L / 2) / kappa = L sinc(kappa L / 2) and points along the mean
+    heading, half that turn on from the start.  Where |kappa L / 2| is at most
+    CHORD_SERIES_BELOW the series L (1 - (kappa L / 2)^2 / 6) stands in for
+    the quotient, which would divide by zero on a straight.  Numbers in give a
+    float out; arrays in (broadcast together) give an array of the same
+    values out.
+    """
+    if isinstance(length, (int, float)) and isinstance(kappa, (int, float)):
+        # The scalar path without numpy: chaining a turn's joints calls this
+        # for every arc in the width solves' inner loops.
+        half_turn = 0.5 * kappa * length
+        if abs(half_turn) > CHORD_SERIES_BELOW:
+            return 2.0 * math.sin(half_turn) / kappa
+        return length * (1.0 - half_turn * half_turn / 6.0)
+    length = np.asarray(length, dtype=float)
+    half_turn = 0.5 * kappa * length
+    with np.errstate(divide='ignore', invalid='ignore'):
+        quotient = 2.0 * np.sin(half_turn) / kappa  # replaced below where kappa may be 0
+    return np.where(np.abs(half_turn) > CHORD_SERIES_BELOW, quotient,
+                    length * (1.0 - half_turn * half_turn / 6.0))
 
 
 def straight(length: float) -> Segment:
