@@ -15,7 +15,7 @@ from headland_turns.core.limits import (
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import (
     max_rate_per_curvature_rate, Vehicle, wheel_angles, wheel_rates)
-from headland_turns.core.turn import Turn
+from headland_turns.core.turn import chain, Turn
 from headland_turns.sweep import self_intersects
 from paper import RMIN, SPEED, VEHICLE_I, VEHICLE_II
 
@@ -342,7 +342,7 @@ def test_every_family_width_is_strictly_monotonic_in_its_parameter(ratio):
     b = _bounds(ratio)
 
     def widths(build, params):
-        return np.array([2 * fam.chain_end(build(b, p))[1] for p in params])
+        return np.array([2 * chain(build(b, p)).y[-1] for p in params])
     w = widths(fam.omega_lobe_segments, np.linspace(0.0, 1.2, 200))
     assert w[-1] < 0.0  # the lobe reaches W = 0 inside the bracket
     first_negative = int(np.argmax(w < 0.0))

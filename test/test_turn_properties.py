@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 
 from headland_turns.core import width
+from headland_turns.core.curves import arc, Segment, straight
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
+from headland_turns.core.turn import chain, mirror_half, Turn
 
 RMIN = st.floats(1.5, 15.0)
 SPEED = st.floats(0.2, 8.0)
@@ -126,3 +128,55 @@ def test_characteristic_points_and_depth_are_consistent(kind, rmin, fraction, sp
     assert hx == pytest.approx(depth, abs=1e-9)
     assert turn.point('P0') == pytest.approx((0.0, 0.0, 0.0), abs=1e-15)
     assert turn.point('E') == pytest.approx(turn.end_pose, abs=1e-12)
+
+
+# --- chaining segments --------------------------------------------------------------
+
+#: Chains of straights, arcs (k2 None: k2 = k1) and transitions, some empty.
+SEGMENTS = st.lists(
+    st.tuples(st.one_of(st.just(0.0), st.floats(1e-3, 8.0)), st.floats(-1.0, 1.0),
+              st.one_of(st.just(None), st.floats(-1.0, 1.0))),
+    min_size=1, max_size=6).map(
+        lambda specs: tuple(Segment(L, k1, k1 if k2 is None else k2) for L, k1, k2 in specs))
+
+
+def test_an_empty_chain_stays_at_the_origin():
+    joints = chain(())
+    assert (joints.s, joints.heading, joints.x, joints.y) == ((0.0,),) * 4
+    assert joints.end == (0.0, 0.0, 0.0)
+
+
+def test_a_quarter_circle_then_a_straight_ends_where_geometry_says():
+    r = 3.25
+    joints = chain((arc(math.pi * r / 2, 1.0 / r), straight(2.0)))
+    assert joints.s == pytest.approx((0.0, math.pi * r / 2, math.pi * r / 2 + 2.0), abs=1e-15)
+    assert joints.end == pytest.approx((r, r + 2.0, math.pi / 2), abs=1e-14)
+    assert joints.x[1] == pytest.approx(r, abs=1e-15)
+
+
+@settings(max_examples=60, deadline=None)
+@given(segments=SEGMENTS)
+def test_chain_joints_are_where_the_sampled_turn_passes(segments):
+    assume(sum(seg.length for seg in segments) > 0.0)
+    kept = tuple(seg for seg in segments if seg.length > 0.0)
+    joints = chain(kept)
+    turn = Turn('chain', segments, {}, 1.0)
+    # The turn's own joints are the chain's, bit for bit.
+    assert turn.segment_starts.tolist() == list(joints.s)
+    assert turn.end_pose == tuple(float(v) for v in joints.end)
+    # And the samples, evaluated segment by segment, pass through them.
+    smp = turn.at_s(np.array(joints.s))
+    assert np.allclose(smp.x, joints.x, atol=1e-12) and np.allclose(smp.y, joints.y, atol=1e-12)
+    assert np.allclose(smp.heading, joints.heading, atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(segments=SEGMENTS)
+def test_reflected_joints_of_a_symmetric_turn_match_chaining_it_whole(segments):
+    half = tuple(seg for seg in segments if seg.length > 0.0)
+    assume(half)
+    whole = mirror_half(half)
+    symmetric = Turn('mirrored', whole, {}, 1.0, symmetric=True)
+    driven = chain(whole)
+    assert symmetric.segment_starts == pytest.approx(driven.s, rel=1e-15, abs=1e-15)
+    assert symmetric.end_pose == pytest.approx(driven.end, abs=1e-11)

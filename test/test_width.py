@@ -8,16 +8,12 @@ import numpy as np
 import pytest
 
 from headland_turns.core import manoeuvres, width
+from headland_turns.core.turn import chain
 from paper import RMIN
 
 
 def _chain_width(theta, rmin):
-    half = manoeuvres.omega_turn_half(rmin, theta)[:3]
-    y, heading = 0.0, 0.0
-    for seg in half:
-        y += float(seg.displacement(np.array(seg.length), heading)[1])
-        heading += seg.heading_change
-    return 2.0 * (rmin - y)
+    return 2.0 * (rmin - chain(manoeuvres.omega_turn_half(rmin, theta)[:3]).y[-1])
 
 
 @settings(max_examples=40, deadline=None)

@@ -49,7 +49,7 @@ from scipy.optimize import brentq
 from headland_turns.core import manoeuvres, width as width_solve
 from headland_turns.core.curves import arc, Segment, straight
 from headland_turns.core.limits import CurvatureBounds, within_bounds
-from headland_turns.core.turn import mirror_half, mirror_points, Turn
+from headland_turns.core.turn import chain, mirror_half, mirror_points, Turn
 from headland_turns.core.validation import require_choice
 
 #: Families in the order the planner tries them; on equal length the earlier
@@ -62,16 +62,6 @@ _RTOL = 4.0 * np.finfo(float).eps
 #: Swing-out angles searched for the Omega lobe; W(phi) crosses 0 below about
 #: 1.05 rad (the classical Omega-turn's 60 deg) for every ratio of the bounds.
 _PHI_BRACKET = (1.2, 1.45, 1.55)
-
-
-def chain_end(segments) -> tuple:
-    """Return (x, y, heading) at the end of a chain of segments from the origin."""
-    x = y = theta = 0.0
-    for seg in segments:
-        dx, dy = seg.end_displacement(theta)
-        x, y = x + dx, y + dy
-        theta += seg.heading_change
-    return x, y, theta
 
 
 @dataclass(frozen=True)
@@ -131,12 +121,10 @@ def _half(family, segments, params, names=None) -> Half:
         kept = [(n, seg) for n, seg in zip(names, segments) if seg.length > 0.0]
         names = [n for n, _ in kept[:-1]] + ['H']
         segments = tuple(seg for _, seg in kept)
-    s, points = 0.0, [('P0', 0.0)]
-    for name, seg in zip(names, segments):
-        s += seg.length
-        points.append((name, s))
-    x, y, _ = chain_end(segments)
-    return Half(family, segments, tuple(points), params, float(x), float(y))
+    joints = chain(segments)
+    points = tuple(zip(['P0', *names], joints.s))
+    x, y, _ = joints.end
+    return Half(family, segments, points, params, float(x), float(y))
 
 
 def _transition(k1, k2, bounds):
@@ -161,13 +149,13 @@ def u_arc_segments(bounds: CurvatureBounds, l3: float) -> tuple:
 
 def u_arc_min_width(bounds: CurvatureBounds) -> float:
     """Return W_uarc, the u-arc's working width with L3 = 0, m."""
-    return 2.0 * chain_end(u_arc_segments(bounds, 0.0)[:3])[1]
+    return 2.0 * chain(u_arc_segments(bounds, 0.0)[:3]).y[-1]
 
 
 def u_arc(bounds: CurvatureBounds, width: float) -> Half | None:
     """Return the u-arc half for ``width``, or None below W_uarc."""
     curve = u_arc_segments(bounds, 0.0)[:3]
-    y_c = chain_end(curve)[1]
+    y_c = chain(curve).y[-1]
     l3 = 0.5 * width - y_c
     if l3 < 0.0:
         return None
@@ -190,7 +178,7 @@ def dip_segments(bounds: CurvatureBounds, r: float) -> tuple:
 def dip(bounds: CurvatureBounds, width: float) -> Half | None:
     """Return the dip half for ``width``, or None outside [W_semi, W_uarc]."""
     def w(r):
-        return 2.0 * chain_end(dip_segments(bounds, r))[1]
+        return 2.0 * chain(dip_segments(bounds, r)).y[-1]
     w_uarc, w_semi = w(0.0), w(1.0)
     if not w_semi <= width <= w_uarc:
         return None
@@ -215,7 +203,7 @@ def semicircle_peak(bounds: CurvatureBounds) -> float:
 
 def semicircle_min_width(bounds: CurvatureBounds) -> float:
     """Return W_semi, the tightest semicircle's working width, m."""
-    return 2.0 * chain_end(semicircle_segments(bounds, semicircle_peak(bounds)))[1]
+    return 2.0 * chain(semicircle_segments(bounds, semicircle_peak(bounds))).y[-1]
 
 
 def semicircle(bounds: CurvatureBounds, width: float) -> Half | None:
@@ -228,7 +216,7 @@ def semicircle(bounds: CurvatureBounds, width: float) -> Half | None:
     kp_s = semicircle_peak(bounds)
 
     def w(kp):
-        return 2.0 * chain_end(semicircle_segments(bounds, kp))[1]
+        return 2.0 * chain(semicircle_segments(bounds, kp)).y[-1]
     if width < w(kp_s):
         return None
     lo = min(2.0 / width, kp_s)
@@ -261,7 +249,7 @@ def omega_lobe_segments(bounds: CurvatureBounds, phi: float) -> tuple:
 def omega_lobe(bounds: CurvatureBounds, width: float) -> Half | None:
     """Return the generalised Omega half for ``width``, or None above W_semi."""
     def w(phi):
-        return 2.0 * chain_end(omega_lobe_segments(bounds, phi))[1]
+        return 2.0 * chain(omega_lobe_segments(bounds, phi)).y[-1]
     if width > w(0.0):
         return None
     for hi in _PHI_BRACKET:

@@ -21,7 +21,7 @@ Every turn is symmetric: the builders make the half from P0 to H and mirror it.
 import math
 
 from headland_turns.core.curves import arc, straight, transition, transition_for_heading
-from headland_turns.core.turn import Turn, mirror_half, mirror_points
+from headland_turns.core.turn import chain, mirror_half, mirror_points, Turn
 from headland_turns.core.validation import (
     require_choice, require_non_negative, require_positive)
 
@@ -62,13 +62,9 @@ def _symmetric_turn(kind, half, names, speed, params, side):
     require_choice('side', side, ('left', 'right'))
     if side != NATIVE_SIDE[kind]:
         half = tuple(seg.mirrored() for seg in half)
-    s = 0.0
-    names_s = [(names[0], 0.0)]
-    for name, seg in zip(names[1:], half):
-        s += seg.length
-        names_s.append((name, s))
-    return Turn(kind, mirror_half(half), mirror_points(names_s, s), speed, params,
-                symmetric=True)
+    s = chain(half).s
+    return Turn(kind, mirror_half(half), mirror_points(list(zip(names, s)), s[-1]), speed,
+                params, symmetric=True)
 
 
 def modified_u_turn(rmin: float, l3: float, speed: float, side: str = 'left') -> Turn:

@@ -5,7 +5,9 @@ The turn lives in the *turn frame* (see EQUATIONS.md): the pass end P0 at the
 origin, heading 0 along +x, y to the left.  Headings are continuous and never
 wrapped inside a turn.  A turn is evaluated at arc length s or at time t = s/v
 (constant speed, section 2.3 of the paper), and placed in a fixed world frame
-by a rigid transform from the pass-end pose (see ``frames``).
+by a rigid transform from the pass-end pose (see ``frames``).  ``chain`` is
+the one place where segments are driven end to end: the turn's joints, the
+width solves and the families' sizes all come from it.
 """
 
 from dataclasses import dataclass, field
@@ -33,6 +35,47 @@ class TurnSamples:
     kappa: np.ndarray
     dkappa_ds: np.ndarray
     d2kappa_ds2: np.ndarray
+
+
+@dataclass(frozen=True)
+class Joints:
+    """
+    Where the segments of a chain meet, driven on from the origin at heading 0.
+
+    Each field holds one value where each segment starts and one where the
+    last one ends, plain floats: the arc length ``s`` (m), the ``heading``
+    (rad, continuous, never wrapped) and the position ``x``, ``y`` (m).
+    """
+
+    s: tuple
+    heading: tuple
+    x: tuple
+    y: tuple
+
+    @property
+    def end(self) -> tuple:
+        """Return (x, y, heading) where the chain ends."""
+        return self.x[-1], self.y[-1], self.heading[-1]
+
+
+def chain(segments) -> Joints:
+    """
+    Drive ``segments`` one after another from the origin at heading 0; return the joints.
+
+    Every segment starts where the one before it ends, at its heading, so
+    that the chain is continuous in position and heading.
+    """
+    # Plain floats while chaining: numpy element access would cost more than
+    # the quadrature itself on chains of a handful of segments, and the width
+    # solves chain inside their root finders.
+    s, heading, x, y = [0.0], [0.0], [0.0], [0.0]
+    for seg in segments:
+        dx, dy = seg.end_displacement(heading[-1])
+        s.append(s[-1] + seg.length)
+        heading.append(heading[-1] + seg.heading_change)
+        x.append(x[-1] + dx)
+        y.append(y[-1] + dy)
+    return Joints(tuple(s), tuple(heading), tuple(x), tuple(y))
 
 
 @dataclass(frozen=True)
@@ -70,20 +113,12 @@ class Turn:
                 b.length == a.length and b.k1 == a.k2 and b.k2 == a.k1
                 for a, b in zip(reversed(segments[:n]), segments[n:]))):
             raise ValueError('a symmetric turn needs its second half to mirror its first')
-        # Plain floats while chaining: numpy element access would cost more
-        # than the quadrature itself on turns of a handful of segments.
-        s0, theta0, xy0 = [0.0], [0.0], [(0.0, 0.0)]
-        for seg in segments[:n]:
-            dx, dy = seg.end_displacement(theta0[-1])
-            s0.append(s0[-1] + seg.length)
-            theta0.append(theta0[-1] + seg.heading_change)
-            xy0.append((xy0[-1][0] + dx, xy0[-1][1] + dy))
+        joints = chain(segments[:n])
         if self.symmetric:
-            _reflect_joints(s0, theta0, xy0)
-        s0, theta0, xy0 = np.array(s0), np.array(theta0), np.array(xy0)
-        object.__setattr__(self, '_s0', s0)
-        object.__setattr__(self, '_theta0', theta0)
-        object.__setattr__(self, '_xy0', xy0)
+            joints = _reflected(joints)
+        object.__setattr__(self, '_s0', np.array(joints.s))
+        object.__setattr__(self, '_theta0', np.array(joints.heading))
+        object.__setattr__(self, '_xy0', np.column_stack((joints.x, joints.y)))
 
     @property
     def length(self) -> float:
@@ -198,24 +233,24 @@ class Turn:
         return found
 
 
-def _reflect_joints(s0, theta0, xy0):
+def _reflected(half: Joints) -> Joints:
     """
-    Append the mirrored half's joints to the first half's (lists, in place).
+    Return the joints of a whole symmetric turn from those of its first half.
 
     The mirror is the line through H perpendicular to the heading there: a
     point p maps to p - 2 ((p - H) . t) t, and the heading, driven onwards,
     to 2 theta_H - theta.
     """
-    n = len(s0) - 1
-    hx, hy = xy0[n]
-    th = theta0[n]
+    hx, hy, th = half.end
     tx, ty = math.cos(th), math.sin(th)
-    for i in range(n - 1, -1, -1):
-        px, py = xy0[i]
-        d = 2.0 * ((px - hx) * tx + (py - hy) * ty)
-        xy0.append((px - d * tx, py - d * ty))
-        theta0.append(2.0 * th - theta0[i])
-        s0.append(2.0 * s0[n] - s0[i])
+    s, heading, x, y = list(half.s), list(half.heading), list(half.x), list(half.y)
+    for i in range(len(half.s) - 2, -1, -1):
+        d = 2.0 * ((half.x[i] - hx) * tx + (half.y[i] - hy) * ty)
+        x.append(half.x[i] - d * tx)
+        y.append(half.y[i] - d * ty)
+        heading.append(2.0 * th - half.heading[i])
+        s.append(2.0 * half.s[-1] - half.s[i])
+    return Joints(tuple(s), tuple(heading), tuple(x), tuple(y))
 
 
 def mirror_half(half: tuple) -> tuple:

@@ -20,6 +20,7 @@ from scipy.optimize import brentq
 
 from headland_turns.core.curves import GAUSS_NODES, GAUSS_WEIGHTS
 from headland_turns.core.manoeuvres import u_turn_half
+from headland_turns.core.turn import chain
 from headland_turns.core.validation import require_finite, require_positive
 
 
@@ -36,18 +37,9 @@ _PHASE_WEIGHTS = np.concatenate((_UNIT_WEIGHTS, _UNIT_WEIGHTS, 2.0 * _UNIT_WEIGH
 OMEGA_THETA_BRACKET = math.radians(19.0)
 
 
-def _half_end_y(segments) -> float:
-    """Return the y reached by a chain of segments from the origin at heading 0."""
-    theta, y = 0.0, 0.0
-    for seg in segments:
-        y += seg.end_displacement(theta)[1]
-        theta += seg.heading_change
-    return y
-
-
 def u_turn_y_p2(rmin: float) -> float:
     """Return y_P2, the y where the U-turn's transition pair ends, m."""
-    return _half_end_y(u_turn_half(rmin, 0.0)[:2])
+    return chain(u_turn_half(rmin, 0.0)[:2]).y[-1]
 
 
 def u_turn_min_width(rmin: float) -> float:
