@@ -35,7 +35,7 @@ def time_requests(requests):
             t0 = time.perf_counter()
             turn = plan_turn(r)
             times.append(time.perf_counter() - t0)
-            families.setdefault(turn.params.get('family', turn.kind), []).append(times[-1])
+            families.setdefault(turn.family, []).append(times[-1])
     return np.array(times), families
 
 

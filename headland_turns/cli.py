@@ -188,10 +188,9 @@ def run_plan(args) -> int:
 def _limit_report(turn, request) -> dict:
     """Return the family, bounds and speed advice added to the JSON summary."""
     out = {}
-    params = turn.params
-    if 'family' in params:
-        out['family'] = params['family']
-        out['candidates'] = params['candidates']
+    if turn.info.family is not None:
+        published = turn.info.as_dict()
+        out['family'], out['candidates'] = published['family'], published['candidates']
     bounds = curvature_bounds(request.rmin, turn.speed, request.vehicle, request.limits)
     out['bounds'] = {'kappa_max': bounds.kappa_max, 'kappa_source': bounds.kappa_source,
                      'sigma': bounds.sigma, 'sigma_source': bounds.sigma_source}

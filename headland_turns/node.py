@@ -220,7 +220,7 @@ class PlannerNode(Node):
         self._event('planned', turn_number=self._turns, turn=turn.kind, frame_id=frame_id,
                     length=turn.length, duration=turn.duration,
                     side='left' if y > 0 else 'right', end_pose=[x, y, h],
-                    params=dict(turn.params))
+                    params=turn.info.as_dict())
 
     def _wheel_columns(self, s, kappa, dkappa_dt):
         """Angles and rates of the steered wheels, in joint_names order."""

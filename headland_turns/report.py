@@ -43,11 +43,12 @@ def summary(turn: Turn, vehicle: Vehicle, inputs: dict) -> dict:
                        for w, v in pk['wheels'].items()},
         },
     }
-    if 'l3' in turn.params:
-        out['l3'] = turn.params['l3']
-    if 'theta' in turn.params:
-        out['theta_rad'] = turn.params['theta']
-        out['theta_deg'] = math.degrees(turn.params['theta'])
+    info = turn.info
+    if info.l3 is not None:
+        out['l3'] = info.l3
+    if info.theta is not None:
+        out['theta_rad'] = info.theta
+        out['theta_deg'] = math.degrees(info.theta)
     return out
 
 

@@ -112,7 +112,7 @@ def check_turn(turn, width, side, rmin, vehicle, limits) -> dict:
     x, y, heading = turn.end_pose
     sign = 1.0 if side == 'left' else -1.0
     end_error = max(abs(x), abs(y - sign * width), abs(wrap_angle(heading - sign * math.pi)))
-    return dict(family=turn.params.get('family', turn.kind), length=turn.length,
+    return dict(family=turn.family, length=turn.length,
                 depth=turn.headland_depth, duration=turn.duration,
                 peak_rate=peak_wheel_rate(turn, vehicle)[0],
                 peak_angle=peak_wheel_angle(turn, vehicle)[0],
@@ -174,8 +174,7 @@ def family_changes(rows, rmin: float, speed: float, vehicle=None, limits=None,
     out = []
 
     def family(w):
-        return _auto_turn(w, rmin, speed, vehicle, limits, side, skip,
-                          max_depth).params['family']
+        return _auto_turn(w, rmin, speed, vehicle, limits, side, skip, max_depth).family
     for r0, r1 in zip(auto[:-1], auto[1:]):
         if r0.family == r1.family:
             continue
@@ -195,7 +194,7 @@ def _measure_change(lo, hi, before, family, rmin, speed, vehicle, limits, side, 
     wb = brentq(lambda w: -1.0 if family(w) == before else 1.0, lo, hi, xtol=1e-12)
     a = _auto_turn(wb - eps, rmin, speed, vehicle, limits, side, skip, max_depth)
     b = _auto_turn(wb + eps, rmin, speed, vehicle, limits, side, skip, max_depth)
-    return dict(width=wb, before=a.params['family'], after=b.params['family'],
+    return dict(width=wb, before=a.family, after=b.family,
                 d_length=b.length - a.length, d_depth=b.headland_depth - a.headland_depth)
 
 

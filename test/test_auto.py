@@ -34,6 +34,10 @@ LIMITS = st.one_of(st.none(), st.builds(
 LOG_WIDTH = st.floats(-3.0, math.log10(50.0))
 
 
+def _candidate_families(turn):
+    return {c.family for c in turn.info.candidates}
+
+
 def _assert_drivable(turn, r):
     """Check every constraint of the issue on ``turn`` planned for request ``r``."""
     limits = r.limits or SteeringLimits()
@@ -83,8 +87,8 @@ def test_auto_turn_meets_every_constraint(rmin, speed, vehicle, limits, log_w, s
     r = TurnRequest('auto', rmin * 10 ** log_w / skip, rmin, speed, side, skip=skip,
                     vehicle=vehicle, limits=limits)
     turn = plan_turn(r)
-    assert turn.kind == 'auto:' + turn.params['family']
-    assert turn.params['family'] in fam.FAMILIES
+    assert turn.kind == 'auto:' + turn.info.family
+    assert turn.info.family in fam.FAMILIES
     assert turn.speed == speed
     _assert_drivable(turn, r)
     # No loop: the path never crosses itself.
@@ -98,7 +102,7 @@ def test_depth_limit_is_honoured_or_refused_with_the_needed_depth(
         rmin, speed, limits, log_w, frac):
     w = rmin * 10 ** log_w
     free = plan_auto(w, rmin, speed, limits=limits)
-    need = min(c['depth'] for c in free.params['candidates'].values())
+    need = min(c.depth for c in free.info.candidates)
     limit = frac * need
     r = TurnRequest('auto', w, rmin, speed, max_depth=limit, limits=limits)
     if limit < need * (1 - 1e-9):
@@ -122,7 +126,7 @@ def test_without_limits_auto_is_the_papers_u_turn_where_that_exists():
         paper = plan_turn(TurnRequest('u', w, RMIN, SPEED))
         assert auto.kind == 'auto:u'
         assert auto.length == pytest.approx(paper.length, rel=1e-14)
-        assert auto.params['l3'] == pytest.approx(width_solve.u_turn_l3(w, RMIN), rel=1e-14)
+        assert auto.info.l3 == pytest.approx(width_solve.u_turn_l3(w, RMIN), rel=1e-14)
 
 
 @settings(max_examples=40, deadline=None)
@@ -138,9 +142,38 @@ def test_auto_is_never_longer_than_a_papers_turn_within_its_bounds(
         paper = plan_turn(TurnRequest(kind, w, rmin, speed, side))
         if within_bounds(paper.segments, bounds):
             assert auto.length <= paper.length * (1 + 1e-12)
-            assert kind in auto.params['candidates']
+            assert kind in _candidate_families(auto)
         else:
-            assert kind not in auto.params['candidates']
+            assert kind not in _candidate_families(auto)
+
+
+#: The shape numbers each family reports, besides the bounds, candidates and family.
+SHAPE_FIELDS = {'u': {'l3', 'rmin'}, 'omega': {'theta', 'rmin'}, 'u-arc': {'l3', 'kappa_peak'},
+                'dip': {'dip_ratio', 'kappa_peak', 'kappa_apex'}, 'semicircle': {'kappa_peak'},
+                'omega-lobe': {'phi', 'kappa_lobe', 'kappa_peak'}}
+
+
+@settings(max_examples=40, deadline=None)
+@given(rmin=RMINS, speed=SPEEDS, limits=LIMITS, log_w=LOG_WIDTH, side=SIDES)
+def test_auto_info_names_the_family_its_bounds_and_every_candidate(
+        rmin, speed, limits, log_w, side):
+    w = rmin * 10 ** log_w
+    turn = plan_turn(TurnRequest('auto', w, rmin, speed, side, limits=limits))
+    info = turn.info
+    assert turn.family == info.family and turn.kind == f'auto:{info.family}'
+    assert info.bounds == curvature_bounds(rmin, speed, None, limits)
+    # The candidates in the order tried, the chosen one among them and the shortest.
+    families = [c.family for c in info.candidates]
+    assert families == [f for f in fam.FAMILIES if f in families]
+    chosen, = (c for c in info.candidates if c.family == info.family)
+    assert chosen.length == pytest.approx(turn.length, rel=1e-15)
+    assert chosen.depth == pytest.approx(turn.headland_depth, abs=1e-9 * w)
+    assert min(c.length for c in info.candidates) >= turn.length * (1 - 1e-12)
+    published = info.as_dict()
+    assert set(published) == SHAPE_FIELDS[info.family] | {
+        'kappa_max', 'sigma', 'kappa_source', 'sigma_source', 'candidates', 'family'}
+    assert published['candidates'][info.family] == {'length': chosen.length,
+                                                    'depth': chosen.depth}
 
 
 def test_papers_omega_breaks_the_rate_limit_near_2_rmin_and_auto_does_not():
@@ -153,7 +186,7 @@ def test_papers_omega_breaks_the_rate_limit_near_2_rmin_and_auto_does_not():
     auto = plan_turn(TurnRequest('auto', 6.4, RMIN, SPEED, 'right', vehicle=VEHICLE_II,
                                  limits=PAPER_LIMITS))
     _assert_drivable(auto, r)
-    assert auto.params['family'] == 'omega-lobe'
+    assert auto.info.family == 'omega-lobe'
 
 
 def test_classical_turns_need_an_infinite_rate_and_are_refused_under_a_rate_limit():
@@ -184,6 +217,7 @@ def test_right_auto_turn_mirrors_the_left(rmin, speed, limits, log_w):
     s = np.linspace(0.0, left.length, 51)
     a, b = left.at_s(s), right.at_s(s)
     assert right.length == left.length and right.kind == left.kind
+    assert right.info == left.info
     assert np.allclose(b.y, -a.y, atol=1e-12) and np.allclose(b.kappa, -a.kappa, atol=1e-15)
 
 
@@ -255,7 +289,7 @@ def test_a_turning_radius_inside_the_track_is_refused_naming_the_geometry():
     # An angle limit that keeps the wheels off the centre makes it plannable.
     turn = plan_turn(TurnRequest('auto', 10.0, 0.7, SPEED, vehicle=VEHICLE_II,
                                  limits=SteeringLimits(max_angle=0.6)))
-    assert turn.params['kappa_source'] == 'max steering angle'
+    assert turn.info.bounds.kappa_source == 'max steering angle'
 
 
 # --- speed ----------------------------------------------------------------------
@@ -268,9 +302,9 @@ def test_speed_advisor_gives_the_speed_where_the_peak_rate_meets_the_limit(
     turn = plan_auto(rmin * 10 ** log_w, rmin, speed, limits=limits)
     v_max = advise_speed(turn, None, rate)
     assert v_max >= speed * (1 - 1e-9)  # the planner's bound is sufficient
-    at = Turn(turn.kind, turn.segments, turn.points, v_max, turn.params)
+    at = Turn(turn.kind, turn.segments, turn.points, v_max, turn.info)
     assert peak_wheel_rate(at, Vehicle())[0] == pytest.approx(rate, rel=1e-8)
-    faster = Turn(turn.kind, turn.segments, turn.points, v_max * 1.001, turn.params)
+    faster = Turn(turn.kind, turn.segments, turn.points, v_max * 1.001, turn.info)
     assert limit_violations(faster, rmin, None, limits)
 
 
@@ -319,7 +353,7 @@ def test_min_speed_picks_the_fastest_even_when_a_slower_turn_is_quicker():
     args = dict(width=3.8, rmin=1.7, limits=SteeringLimits(max_rate=0.66))
     fixed = plan_auto(speed=2.0, **args)
     varied = plan_auto(speed=2.0, min_speed=0.5, **args)
-    assert fixed.params['family'] == 'omega-lobe'
+    assert fixed.info.family == 'omega-lobe'
     assert varied.duration < 0.99 * fixed.duration
     assert varied.speed < 2.0
     for v in np.geomspace(0.5, 2.0, 25):
@@ -410,7 +444,7 @@ def test_depth_steps_where_dip_and_semicircle_trade_places_at_equal_length():
     from scipy.optimize import brentq
     w = brentq(diff, lo + 1e-3, hi - 1e-3, xtol=1e-13)
     a, c = plan_auto(w * (1 - 1e-10), RMIN, SPEED), plan_auto(w * (1 + 1e-10), RMIN, SPEED)
-    assert (a.params['family'], c.params['family']) == ('semicircle', 'dip')
+    assert (a.info.family, c.info.family) == ('semicircle', 'dip')
     assert abs(c.length - a.length) < 1e-8
     assert 0.02 * RMIN < a.headland_depth - c.headland_depth < 0.04 * RMIN
 

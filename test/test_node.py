@@ -119,6 +119,8 @@ def test_trajectory_and_markers_are_published_once_per_turn(planner):
     turn = plan_turn(TurnRequest('u', 16.0, 3.25, FAST, 'left'))
     assert last.time_from_start.sec + last.time_from_start.nanosec * 1e-9 == pytest.approx(
         turn.duration, abs=1e-6)
+    # The planned event publishes what was solved, as the turn's info says.
+    assert probe.wait_for_event('planned')[0]['params'] == turn.info.as_dict()
     assert max(abs(p.velocities[0]) for p in traj.points) > 0.0
     started = probe.wait_for_event('started')[0]['start_stamp']
     assert (traj.header.stamp.sec, traj.header.stamp.nanosec) == (started['sec'],
@@ -257,6 +259,10 @@ def test_auto_turns_bridge_the_gap_between_the_paper_turns(planner):
     probe.send_pass_end(2.0, 1.0, -0.4)
     planned = probe.wait_for_event('planned')
     assert planned and planned[0]['turn'].startswith('auto:')
+    params = planned[0]['params']
+    assert planned[0]['turn'] == 'auto:' + params['family']
+    assert params['sigma_source'] == 'max steering rate' and params['family'] in params[
+        'candidates']
     path = probe.wait_for(lambda: probe.messages('turn_path'))[-1]
     ex, ey, _ = Pose2D(2.0, 1.0, -0.4).apply(0.0, 8.0, math.pi)
     assert _pose_xy(path.poses[-1]) == pytest.approx((float(ex), float(ey)), abs=1e-9)

@@ -1,5 +1,6 @@
 """Geometry invariants of every turn, as property tests over Rmin, width, speed, side."""
 
+import json
 import math
 
 from hypothesis import assume, given, settings, strategies as st
@@ -10,7 +11,8 @@ from headland_turns.core import width
 from headland_turns.core.curves import arc, Segment, straight
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
-from headland_turns.core.turn import chain, mirror_half, Turn
+from headland_turns.core.limits import CurvatureBounds
+from headland_turns.core.turn import Candidate, chain, mirror_half, Turn, TurnInfo
 
 RMIN = st.floats(1.5, 15.0)
 SPEED = st.floats(0.2, 8.0)
@@ -180,3 +182,40 @@ def test_reflected_joints_of_a_symmetric_turn_match_chaining_it_whole(segments):
     driven = chain(whole)
     assert symmetric.segment_starts == pytest.approx(driven.s, rel=1e-15, abs=1e-15)
     assert symmetric.end_pose == pytest.approx(driven.end, abs=1e-11)
+
+
+# --- what a turn reports ------------------------------------------------------------
+
+@settings(max_examples=30, deadline=None)
+@given(kind=KINDS, rmin=RMIN, fraction=FRACTION, speed=SPEED, side=SIDE)
+def test_each_paper_turn_reports_what_was_solved_for_it(kind, rmin, fraction, speed, side):
+    w = _width(kind, rmin, fraction)
+    turn = _turn(kind, rmin, fraction, speed, side)
+    expected = {'u': lambda: {'l3': width.u_turn_l3(w, rmin), 'rmin': rmin},
+                'omega': lambda: {'theta': width.omega_theta(w, rmin), 'rmin': rmin},
+                'classic-u': lambda: {'rmin': rmin},
+                'classic-omega': lambda: {'alpha': math.acos((rmin + w / 2) / (2 * rmin)),
+                                          'rmin': rmin}}
+    assert turn.info.as_dict() == expected[kind]()
+    assert turn.info.family is None and turn.family == kind
+    assert turn.mirrored().info == turn.info
+
+
+def test_turn_info_publishes_only_what_applies_in_the_event_format():
+    assert TurnInfo().as_dict() == {}
+    bounds = CurvatureBounds(0.3, 0.4, 'max steering angle', 'max steering rate')
+    info = TurnInfo(l3=2.5, kappa_peak=0.3, bounds=bounds, family='u-arc',
+                    candidates=(Candidate('u-arc', 20.0, 9.0), Candidate('dip', 21.0, 8.5)))
+    published = info.as_dict()
+    assert list(published) == ['l3', 'kappa_peak', 'kappa_max', 'sigma', 'kappa_source',
+                               'sigma_source', 'candidates', 'family']
+    assert published == {
+        'l3': 2.5, 'kappa_peak': 0.3, 'kappa_max': 0.3, 'sigma': 0.4,
+        'kappa_source': 'max steering angle', 'sigma_source': 'max steering rate',
+        'candidates': {'u-arc': {'length': 20.0, 'depth': 9.0},
+                       'dip': {'length': 21.0, 'depth': 8.5}},
+        'family': 'u-arc'}
+    assert json.loads(json.dumps(published)) == published
+    # A family's turn without the planner's choice around it: the family only.
+    lobe = TurnInfo(phi=0.5, family='omega-lobe')
+    assert lobe.as_dict() == {'phi': 0.5, 'family': 'omega-lobe'}

@@ -22,6 +22,7 @@ different shape trade places (the dip and the semicircle; see ``sweep``).
 lengthen with speed under a steering-rate limit, and so does the depth.
 """
 
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -30,7 +31,7 @@ from scipy.optimize import minimize_scalar
 from headland_turns.core import families as fam
 from headland_turns.core.limits import curvature_bounds, SteeringLimits
 from headland_turns.core.steering import Vehicle
-from headland_turns.core.turn import Turn
+from headland_turns.core.turn import Candidate, Turn
 from headland_turns.core.validation import require_positive
 
 #: Relative length difference below which two candidates count as equal.
@@ -97,8 +98,9 @@ def plan_auto(width: float, rmin: float, speed: float, side: str = 'left',
     shorter family.  Raises ValueError naming the binding limit and the
     excess if nothing fits.
 
-    The turn's kind is ``auto:<family>``; its params hold the family, its
-    solved parameter, the bounds and every candidate's length and depth.
+    The turn's kind is ``auto:<family>``; its info (``TurnInfo``) holds the
+    family, its solved parameter, the bounds and every candidate's length and
+    depth.
     """
     width = require_positive('working width', width)
     speed = require_positive('turn speed', speed)
@@ -116,12 +118,9 @@ def plan_auto(width: float, rmin: float, speed: float, side: str = 'left',
         hint = ('; a lower turn speed shortens the transitions (give a minimum speed)'
                 if bounds.sigma_source == 'max steering rate' and min_speed is None else '')
         raise _depth_error(width, halves, bounds, max_depth, speed, hint)
-    params = dict(best.params, kappa_max=bounds.kappa_max, sigma=bounds.sigma,
-                  kappa_source=bounds.kappa_source, sigma_source=bounds.sigma_source,
-                  candidates={h.family: {'length': h.length, 'depth': h.depth}
-                              for h in halves})
-    chosen = fam.Half(best.family, best.segments, best.points, params, best.x_h, best.y_h)
-    return chosen.turn(speed, side, kind=f'auto:{best.family}')
+    info = replace(best.info, bounds=bounds,
+                   candidates=tuple(Candidate(h.family, h.length, h.depth) for h in halves))
+    return replace(best, info=info).turn(speed, side, kind=f'auto:{best.family}')
 
 
 def _fastest(width, rmin, v_lo, v_hi, vehicle, limits, max_depth):

@@ -40,7 +40,7 @@ Each family's free parameter for a working width is found in closed form
 (u-arc, u) or by Brent's method on a strictly monotonic W(parameter).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 
 import numpy as np
@@ -49,7 +49,7 @@ from scipy.optimize import brentq
 from headland_turns.core import manoeuvres, width as width_solve
 from headland_turns.core.curves import arc, Segment, straight
 from headland_turns.core.limits import CurvatureBounds, within_bounds
-from headland_turns.core.turn import chain, mirror_half, mirror_points, Turn
+from headland_turns.core.turn import chain, mirror_half, mirror_points, Turn, TurnInfo
 from headland_turns.core.validation import require_choice
 
 #: Families in the order the planner tries them; on equal length the earlier
@@ -70,6 +70,7 @@ class Half:
     The first half of a symmetric turn, P0 to H, turning left.
 
     ``points`` lists (name, s) of its characteristic points from P0 to H;
+    ``info`` is what was solved for it (``TurnInfo``, without the family);
     ``x_h`` and ``y_h`` are the apex, so the working width is 2 y_h and the
     headland depth x_h.
     """
@@ -77,7 +78,7 @@ class Half:
     family: str
     segments: tuple
     points: tuple
-    params: dict
+    info: TurnInfo
     x_h: float
     y_h: float
 
@@ -100,14 +101,13 @@ class Half:
         """Build the whole turn at ``speed`` towards ``side`` (left-native)."""
         require_choice('side', side, ('left', 'right'))
         half_length = sum(seg.length for seg in self.segments)
-        params = dict(self.params, family=self.family)
         turn = Turn(kind or self.family, mirror_half(self.segments),
-                    mirror_points(list(self.points), half_length), speed, params,
-                    symmetric=True)
+                    mirror_points(list(self.points), half_length), speed,
+                    replace(self.info, family=self.family), symmetric=True)
         return turn if side == 'left' else turn.mirrored()
 
 
-def _half(family, segments, params, names=None) -> Half:
+def _half(family, segments, info, names=None) -> Half:
     """
     Make a Half, dropping empty segments and naming a point at every joint.
 
@@ -124,7 +124,7 @@ def _half(family, segments, params, names=None) -> Half:
     joints = chain(segments)
     points = tuple(zip(['P0', *names], joints.s))
     x, y, _ = joints.end
-    return Half(family, segments, points, params, float(x), float(y))
+    return Half(family, segments, points, info, float(x), float(y))
 
 
 def _transition(k1, k2, bounds):
@@ -160,7 +160,7 @@ def u_arc(bounds: CurvatureBounds, width: float) -> Half | None:
     if l3 < 0.0:
         return None
     kp = curve[0].k2
-    return _half('u-arc', curve + (straight(l3),), {'l3': l3, 'kappa_peak': kp})
+    return _half('u-arc', curve + (straight(l3),), TurnInfo(l3=l3, kappa_peak=kp))
 
 
 # --- dip ------------------------------------------------------------------------
@@ -184,8 +184,8 @@ def dip(bounds: CurvatureBounds, width: float) -> Half | None:
         return None
     r = _solve(w, 0.0, 1.0, width)
     segs = dip_segments(bounds, r)
-    return _half('dip', segs, {'dip_ratio': r, 'kappa_peak': segs[0].k2,
-                               'kappa_apex': segs[-1].k2})
+    return _half('dip', segs, TurnInfo(dip_ratio=r, kappa_peak=segs[0].k2,
+                                       kappa_apex=segs[-1].k2))
 
 
 # --- semicircle -------------------------------------------------------------------
@@ -226,7 +226,7 @@ def semicircle(bounds: CurvatureBounds, width: float) -> Half | None:
         kp = lo
     else:
         kp = _solve(w, lo, kp_s, width)
-    return _half('semicircle', semicircle_segments(bounds, kp), {'kappa_peak': kp})
+    return _half('semicircle', semicircle_segments(bounds, kp), TurnInfo(kappa_peak=kp))
 
 
 # --- omega-lobe -------------------------------------------------------------------
@@ -260,8 +260,8 @@ def omega_lobe(bounds: CurvatureBounds, width: float) -> Half | None:
                          f'with bounds {bounds}')
     phi = _solve(w, 0.0, hi, width)
     segs = omega_lobe_segments(bounds, phi)
-    return _half('omega-lobe', segs, {'phi': phi, 'kappa_lobe': -segs[0].k2 if phi else 0.0,
-                                      'kappa_peak': segs[-1].k2})
+    return _half('omega-lobe', segs, TurnInfo(phi=phi, kappa_lobe=-segs[0].k2 if phi else 0.0,
+                                              kappa_peak=segs[-1].k2))
 
 
 # --- the paper's turns --------------------------------------------------------------
@@ -274,7 +274,7 @@ def paper_u(bounds: CurvatureBounds, width: float, rmin: float) -> Half | None:
     segs = manoeuvres.u_turn_half(rmin, l3)
     if not within_bounds(segs, bounds):
         return None
-    return _half('u', segs, {'l3': l3, 'rmin': rmin}, names=('P1', 'P2', 'H'))
+    return _half('u', segs, TurnInfo(l3=l3, rmin=rmin), names=('P1', 'P2', 'H'))
 
 
 def paper_omega(bounds: CurvatureBounds, width: float, rmin: float) -> Half | None:
@@ -285,7 +285,7 @@ def paper_omega(bounds: CurvatureBounds, width: float, rmin: float) -> Half | No
     segs = tuple(seg.mirrored() for seg in manoeuvres.omega_turn_half(rmin, theta))
     if not within_bounds(segs, bounds):
         return None
-    return _half('omega', segs, {'theta': theta, 'rmin': rmin},
+    return _half('omega', segs, TurnInfo(theta=theta, rmin=rmin),
                  names=('P1', 'P2', 'P3', 'H'))
 
 

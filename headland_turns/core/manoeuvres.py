@@ -21,7 +21,7 @@ Every turn is symmetric: the builders make the half from P0 to H and mirror it.
 import math
 
 from headland_turns.core.curves import arc, straight, transition, transition_for_heading
-from headland_turns.core.turn import chain, mirror_half, mirror_points, Turn
+from headland_turns.core.turn import chain, mirror_half, mirror_points, Turn, TurnInfo
 from headland_turns.core.validation import (
     require_choice, require_non_negative, require_positive)
 
@@ -58,20 +58,20 @@ def omega_turn_half(rmin: float, theta: float) -> tuple:
             arc(math.pi * rmin / 2.0, -k))
 
 
-def _symmetric_turn(kind, half, names, speed, params, side):
+def _symmetric_turn(kind, half, names, speed, info, side):
     require_choice('side', side, ('left', 'right'))
     if side != NATIVE_SIDE[kind]:
         half = tuple(seg.mirrored() for seg in half)
     s = chain(half).s
     return Turn(kind, mirror_half(half), mirror_points(list(zip(names, s)), s[-1]), speed,
-                params, symmetric=True)
+                info, symmetric=True)
 
 
 def modified_u_turn(rmin: float, l3: float, speed: float, side: str = 'left') -> Turn:
     """Build the modified U-turn with straight L3 between its transition pairs."""
     half = u_turn_half(rmin, l3)
     return _symmetric_turn('u', half, ('P0', 'P1', 'P2', 'H'), speed,
-                           {'l3': float(l3), 'rmin': float(rmin)}, side)
+                           TurnInfo(l3=float(l3), rmin=float(rmin)), side)
 
 
 def modified_omega_turn(rmin: float, theta: float, speed: float,
@@ -79,7 +79,7 @@ def modified_omega_turn(rmin: float, theta: float, speed: float,
     """Build the modified Omega-turn with swing-out angle ``theta`` (rad)."""
     half = omega_turn_half(rmin, theta)
     return _symmetric_turn('omega', half, ('P0', 'P1', 'P2', 'P3', 'H'), speed,
-                           {'theta': float(theta), 'rmin': float(rmin)}, side)
+                           TurnInfo(theta=float(theta), rmin=float(rmin)), side)
 
 
 def classical_u_turn(rmin: float, width: float, speed: float, side: str = 'left') -> Turn:
@@ -91,7 +91,7 @@ def classical_u_turn(rmin: float, width: float, speed: float, side: str = 'left'
                          f'{2 * rmin:.6g} m, got {width:.6g} m; use the Omega-turn')
     half = (arc(math.pi * rmin / 2.0, 1.0 / rmin), straight(width / 2.0 - rmin))
     return _symmetric_turn('classic-u', half, ('P0', 'P1', 'H'), speed,
-                           {'rmin': float(rmin)}, side)
+                           TurnInfo(rmin=float(rmin)), side)
 
 
 def classical_omega_turn(rmin: float, width: float, speed: float,
@@ -112,4 +112,4 @@ def classical_omega_turn(rmin: float, width: float, speed: float,
     alpha = math.acos((rmin + width / 2.0) / (2.0 * rmin))
     half = (arc(alpha * rmin, k), arc((math.pi / 2.0 + alpha) * rmin, -k))
     return _symmetric_turn('classic-omega', half, ('P0', 'P1', 'H'), speed,
-                           {'alpha': alpha, 'rmin': float(rmin)}, side)
+                           TurnInfo(alpha=alpha, rmin=float(rmin)), side)

@@ -16,6 +16,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from headland_turns.core.limits import CurvatureBounds
 from headland_turns.core.validation import require_positive
 
 #: Joints closer than this (m) are the same point; protects searchsorted
@@ -78,6 +79,71 @@ def chain(segments) -> Joints:
     return Joints(tuple(s), tuple(heading), tuple(x), tuple(y))
 
 
+#: TurnInfo's numbers that describe the shape, in the order they are published.
+_SHAPE_FIELDS = ('l3', 'theta', 'alpha', 'dip_ratio', 'phi', 'kappa_lobe', 'rmin',
+                 'kappa_peak', 'kappa_apex')
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A family the auto planner could drive: its whole turn's length and headland depth, m."""
+
+    family: str
+    length: float
+    depth: float
+
+
+@dataclass(frozen=True)
+class TurnInfo:
+    """
+    What was solved for a turn, for reports; None where it does not apply.
+
+    The free parameter of its shape: ``l3`` (m, the straight of a U-turn or a
+    u-arc), ``theta`` (rad, the Omega-turn's swing-out), ``alpha`` (rad, the
+    classical Omega-turn's first arc), ``dip_ratio`` (the dip's apex curvature
+    over its peak) or ``phi`` (rad, the Omega lobe's swing-out); the
+    curvatures it reaches, ``kappa_lobe``, ``kappa_peak`` and ``kappa_apex``
+    (1/m, magnitudes); ``rmin`` (m) for the paper's turns.  A family's turn
+    names its ``family`` (``families.FAMILIES``); the auto planner adds the
+    curvature ``bounds`` it planned within (``limits.CurvatureBounds``) and
+    the ``candidates``, every family that fitted them, in the order tried.
+    """
+
+    l3: float | None = None
+    theta: float | None = None
+    alpha: float | None = None
+    dip_ratio: float | None = None
+    phi: float | None = None
+    kappa_lobe: float | None = None
+    rmin: float | None = None
+    kappa_peak: float | None = None
+    kappa_apex: float | None = None
+    bounds: CurvatureBounds | None = None
+    candidates: tuple | None = None
+    family: str | None = None
+
+    def as_dict(self) -> dict:
+        """
+        Return what applies as the JSON object of the planner's ``planned`` event.
+
+        Shape numbers by name, then the bounds as kappa_max, sigma,
+        kappa_source and sigma_source, the candidates as {family: {length,
+        depth}} and the family.
+        """
+        out = {name: getattr(self, name) for name in _SHAPE_FIELDS
+               if getattr(self, name) is not None}
+        if self.bounds is not None:
+            b = self.bounds
+            out.update(kappa_max=b.kappa_max, sigma=b.sigma, kappa_source=b.kappa_source,
+                       sigma_source=b.sigma_source)
+        if self.candidates is not None:
+            out['candidates'] = {c.family: {'length': c.length, 'depth': c.depth}
+                                 for c in self.candidates}
+        if self.family is not None:
+            out['family'] = self.family
+        return out
+
+
 @dataclass(frozen=True)
 class Turn:
     """
@@ -85,8 +151,9 @@ class Turn:
 
     ``segments`` are driven in order at constant ``speed`` (m/s).  ``points``
     maps each characteristic point's name (P0, P1, ..., H, ..., E) to its arc
-    length.  ``kind`` names the manoeuvre and ``params`` keeps what was solved
-    for it (L3 of a U-turn, theta of an Omega-turn), for reports.
+    length.  ``kind`` names the manoeuvre and ``info`` keeps what was solved
+    for it (``TurnInfo``: L3 of a U-turn, theta of an Omega-turn, the auto
+    planner's family and candidates), for reports.
     ``symmetric`` says that the second half of ``segments`` mirrors the first
     (as ``mirror_half`` builds it), so its joints are reflections of the first
     half's and the end pose is exact by construction.
@@ -96,7 +163,7 @@ class Turn:
     segments: tuple
     points: dict
     speed: float
-    params: dict = field(default_factory=dict)
+    info: TurnInfo = TurnInfo()
     symmetric: bool = False
     _s0: np.ndarray = field(init=False, repr=False, compare=False)
     _theta0: np.ndarray = field(init=False, repr=False, compare=False)
@@ -124,6 +191,11 @@ class Turn:
     def length(self) -> float:
         """Total arc length, m."""
         return float(self._s0[-1])
+
+    @property
+    def family(self) -> str:
+        """Return the family of a family's or the auto planner's turn, else its kind."""
+        return self.kind if self.info.family is None else self.info.family
 
     @property
     def duration(self) -> float:
@@ -197,7 +269,7 @@ class Turn:
     def mirrored(self) -> 'Turn':
         """Mirror the turn across the pass line: y -> -y, a left turn becomes right."""
         return Turn(self.kind, tuple(seg.mirrored() for seg in self.segments),
-                    dict(self.points), self.speed, dict(self.params), self.symmetric)
+                    dict(self.points), self.speed, self.info, self.symmetric)
 
     def x_range(self) -> tuple:
         """
