@@ -198,8 +198,7 @@ def _limit_report(turn, request) -> dict:
     if limits is not None and limits.max_rate is not None:
         out['advice'] = {'max_speed': advise_speed(turn, request.vehicle, limits.max_rate)}
         if request.kind == 'auto' and request.max_depth is not None:
-            out['advice']['max_auto_speed'] = max_auto_speed(
-                request.span, request.rmin, request.max_depth, request.vehicle, limits)
+            out['advice']['max_auto_speed'] = max_auto_speed(request)
     if turn.speed != request.speed:
         out['speed'] = turn.speed
     return out
@@ -235,11 +234,11 @@ def run_sweep(args) -> int:
             raise ValueError(f'sweep kinds must be among {", ".join(sw.SWEEP_KINDS)}, '
                              f'got {kind!r}')
     widths = sw.parse_widths(args.widths)
-    rows = sw.sweep(widths, v['rmin'], v['speed'], vehicle, limits, kinds, v['side'],
-                    v['skip'], v['max_depth'])
+    settings = sw.SweepSettings(v['rmin'], v['speed'], vehicle, limits, v['side'], v['skip'],
+                                v['max_depth'])
+    rows = sw.sweep(widths, settings, kinds)
     verdict = sw.summarise(rows) if 'auto' in kinds else {}
-    changes = (sw.family_changes(rows, v['rmin'], v['speed'], vehicle, limits, v['side'],
-                                 v['skip'], v['max_depth']) if 'auto' in kinds else [])
+    changes = sw.family_changes(rows, settings) if 'auto' in kinds else []
     if args.json:
         print(json.dumps({'rows': [_row_dict(r) for r in rows], 'summary': verdict,
                           'family_changes': changes}, indent=2))

@@ -19,7 +19,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from headland_turns.core.frames import wrap_angle
-from headland_turns.core.limits import limit_violations, peak_wheel_angle, peak_wheel_rate
+from headland_turns.core.limits import (
+    limit_violations, peak_wheel_angle, peak_wheel_rate, SteeringLimits)
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.validation import require_positive
@@ -105,57 +106,78 @@ def self_intersects(x, y) -> bool:
     return False
 
 
-def check_turn(turn, width, side, rmin, vehicle, limits) -> dict:
-    """Measure what a sweep row reports about a planned turn."""
+@dataclass(frozen=True)
+class SweepSettings:
+    """
+    What every turn of a sweep shares: Rmin (m), the turn speed (m/s) and the rest.
+
+    ``vehicle`` is the machine (None: the paper's), ``limits`` its
+    ``SteeringLimits`` (None: none), ``side``, ``skip`` and ``max_depth`` (m)
+    the turn's as in ``TurnRequest``.  The auto turn is planned within the
+    limits and the depth, the paper's and the classical turns as printed and
+    then checked against the limits.  The requests check the values: the
+    first bad one raises ValueError.
+    """
+
+    rmin: float
+    speed: float
+    vehicle: Vehicle | None = None
+    limits: SteeringLimits | None = None
+    side: str = 'left'
+    skip: int = 1
+    max_depth: float | None = None
+
+    def __post_init__(self):
+        if self.vehicle is None:
+            object.__setattr__(self, 'vehicle', Vehicle())
+
+    def request(self, kind: str, width: float) -> TurnRequest:
+        """Return the request of one turn of the sweep: ``kind`` at working width ``width``."""
+        auto = kind == 'auto'
+        return TurnRequest(kind, width, self.rmin, self.speed, self.side, skip=self.skip,
+                           max_depth=self.max_depth if auto else None, vehicle=self.vehicle,
+                           limits=self.limits if auto else None)
+
+
+def check_turn(turn, span: float, settings: SweepSettings) -> dict:
+    """Measure what a sweep row reports about a turn planned ``span`` m to the next pass."""
     n = min(4000, max(200, math.ceil(turn.length / CHECK_SPACING)))
     smp = turn.at_s(np.linspace(0.0, turn.length, n))
     x, y, heading = turn.end_pose
-    sign = 1.0 if side == 'left' else -1.0
-    end_error = max(abs(x), abs(y - sign * width), abs(wrap_angle(heading - sign * math.pi)))
+    sign = 1.0 if settings.side == 'left' else -1.0
+    end_error = max(abs(x), abs(y - sign * span), abs(wrap_angle(heading - sign * math.pi)))
+    vehicle = settings.vehicle
     return dict(family=turn.family, length=turn.length,
                 depth=turn.headland_depth, duration=turn.duration,
                 peak_rate=peak_wheel_rate(turn, vehicle)[0],
                 peak_angle=peak_wheel_angle(turn, vehicle)[0],
                 min_x=min(turn.x_range()[0], float(smp.x.min())), end_error=end_error,
                 loop=self_intersects(smp.x, smp.y),
-                violations=limit_violations(turn, rmin, vehicle, limits))
+                violations=limit_violations(turn, settings.rmin, vehicle, settings.limits))
 
 
-def sweep(widths, rmin: float, speed: float, vehicle: Vehicle | None = None, limits=None,
-          kinds=SWEEP_KINDS, side: str = 'left', skip: int = 1,
-          max_depth: float | None = None) -> tuple:
+def sweep(widths, settings: SweepSettings, kinds=SWEEP_KINDS) -> tuple:
     """
     Plan every kind at every working width and check each turn.
 
     The paper's and the classical turns are planned as printed (no limits)
     and then checked, so that the table shows what they break; the auto turn
-    is planned within the limits and ``max_depth``.
+    is planned within the limits and the depth.
     """
-    vehicle = Vehicle() if vehicle is None else vehicle
     rows = []
     for w in widths:
         for kind in kinds:
-            auto = kind == 'auto'
-            request = TurnRequest(kind, float(w), rmin, speed, side, skip=skip,
-                                  max_depth=max_depth if auto else None, vehicle=vehicle,
-                                  limits=limits if auto else None)
+            request = settings.request(kind, float(w))
             try:
                 turn = plan_turn(request)
             except ValueError as exc:
                 rows.append(SweepRow(float(w), kind, error=str(exc)))
                 continue
-            rows.append(SweepRow(float(w), kind,
-                                 **check_turn(turn, request.span, side, rmin, vehicle, limits)))
+            rows.append(SweepRow(float(w), kind, **check_turn(turn, request.span, settings)))
     return tuple(rows)
 
 
-def _auto_turn(w, rmin, speed, vehicle, limits, side, skip, max_depth):
-    return plan_turn(TurnRequest('auto', w, rmin, speed, side, skip=skip, max_depth=max_depth,
-                                 vehicle=vehicle, limits=limits))
-
-
-def family_changes(rows, rmin: float, speed: float, vehicle=None, limits=None,
-                   side: str = 'left', skip: int = 1, max_depth=None) -> list:
+def family_changes(rows, settings: SweepSettings) -> list:
     """
     Locate each width where auto changes family and measure the steps there.
 
@@ -174,7 +196,7 @@ def family_changes(rows, rmin: float, speed: float, vehicle=None, limits=None,
     out = []
 
     def family(w):
-        return _auto_turn(w, rmin, speed, vehicle, limits, side, skip, max_depth).family
+        return plan_turn(settings.request('auto', w)).family
     for r0, r1 in zip(auto[:-1], auto[1:]):
         if r0.family == r1.family:
             continue
@@ -183,17 +205,15 @@ def family_changes(rows, rmin: float, speed: float, vehicle=None, limits=None,
         fams = [r0.family] + [family(w) for w in grid[1:-1]] + [r1.family]
         for lo, hi, before, after in zip(grid[:-1], grid[1:], fams[:-1], fams[1:]):
             if before != after:
-                out.append(_measure_change(lo, hi, before, family, rmin, speed, vehicle,
-                                           limits, side, skip, max_depth))
+                out.append(_measure_change(lo, hi, before, family, settings))
     return out
 
 
-def _measure_change(lo, hi, before, family, rmin, speed, vehicle, limits, side, skip,
-                    max_depth, eps=1e-9):
+def _measure_change(lo, hi, before, family, settings, eps=1e-9):
     """Bisect the switch away from ``before`` in [lo, hi]; compare turns eps either side."""
     wb = brentq(lambda w: -1.0 if family(w) == before else 1.0, lo, hi, xtol=1e-12)
-    a = _auto_turn(wb - eps, rmin, speed, vehicle, limits, side, skip, max_depth)
-    b = _auto_turn(wb + eps, rmin, speed, vehicle, limits, side, skip, max_depth)
+    a = plan_turn(settings.request('auto', wb - eps))
+    b = plan_turn(settings.request('auto', wb + eps))
     return dict(width=wb, before=a.family, after=b.family,
                 d_length=b.length - a.length, d_depth=b.headland_depth - a.headland_depth)
 

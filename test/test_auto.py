@@ -34,6 +34,11 @@ LIMITS = st.one_of(st.none(), st.builds(
 LOG_WIDTH = st.floats(-3.0, math.log10(50.0))
 
 
+def _auto(width, rmin, speed, side='left', **options):
+    """Plan the auto turn of a request made of these arguments."""
+    return plan_auto(TurnRequest('auto', width, rmin, speed, side, **options))
+
+
 def _candidate_families(turn):
     return {c.family for c in turn.info.candidates}
 
@@ -101,7 +106,7 @@ def test_auto_turn_meets_every_constraint(rmin, speed, vehicle, limits, log_w, s
 def test_depth_limit_is_honoured_or_refused_with_the_needed_depth(
         rmin, speed, limits, log_w, frac):
     w = rmin * 10 ** log_w
-    free = plan_auto(w, rmin, speed, limits=limits)
+    free = _auto(w, rmin, speed, limits=limits)
     need = min(c.depth for c in free.info.candidates)
     limit = frac * need
     r = TurnRequest('auto', w, rmin, speed, max_depth=limit, limits=limits)
@@ -212,8 +217,8 @@ def test_the_gap_between_the_papers_turns_is_covered():
 @given(rmin=RMINS, speed=SPEEDS, limits=LIMITS, log_w=LOG_WIDTH)
 def test_right_auto_turn_mirrors_the_left(rmin, speed, limits, log_w):
     w = rmin * 10 ** log_w
-    left = plan_auto(w, rmin, speed, 'left', limits=limits)
-    right = plan_auto(w, rmin, speed, 'right', limits=limits)
+    left = _auto(w, rmin, speed, 'left', limits=limits)
+    right = _auto(w, rmin, speed, 'right', limits=limits)
     s = np.linspace(0.0, left.length, 51)
     a, b = left.at_s(s), right.at_s(s)
     assert right.length == left.length and right.kind == left.kind
@@ -283,6 +288,19 @@ def test_request_refuses_bad_options(kwargs, message):
         TurnRequest('auto', 10.0, RMIN, SPEED, **kwargs)
 
 
+def test_the_auto_entry_points_refuse_a_request_they_cannot_answer():
+    with pytest.raises(ValueError, match="turn type 'auto', got 'u'"):
+        plan_auto(TurnRequest('u', 16.0, RMIN, SPEED))
+    with pytest.raises(ValueError, match="turn type 'auto', got 'omega'"):
+        max_auto_speed(TurnRequest('omega', 2.0, RMIN, SPEED, max_depth=9.0))
+    with pytest.raises(ValueError, match='needs a max headland depth'):
+        max_auto_speed(TurnRequest('auto', 2.0, RMIN, SPEED, limits=PAPER_LIMITS))
+    # The request's own speed plays no part in the speed that fits its depth.
+    slow, fast = (TurnRequest('auto', 3.0, RMIN, v, max_depth=8.0, vehicle=VEHICLE_II,
+                              limits=PAPER_LIMITS) for v in (0.5, SPEED))
+    assert max_auto_speed(slow) == max_auto_speed(fast)
+
+
 def test_a_turning_radius_inside_the_track_is_refused_naming_the_geometry():
     with pytest.raises(ValueError, match='half the steered track'):
         plan_turn(TurnRequest('auto', 10.0, 0.7, SPEED, vehicle=VEHICLE_II))
@@ -299,7 +317,7 @@ def test_a_turning_radius_inside_the_track_is_refused_naming_the_geometry():
 def test_speed_advisor_gives_the_speed_where_the_peak_rate_meets_the_limit(
         rmin, speed, log_w, rate):
     limits = SteeringLimits(max_rate=rate)
-    turn = plan_auto(rmin * 10 ** log_w, rmin, speed, limits=limits)
+    turn = _auto(rmin * 10 ** log_w, rmin, speed, limits=limits)
     v_max = advise_speed(turn, None, rate)
     assert v_max >= speed * (1 - 1e-9)  # the planner's bound is sufficient
     at = Turn(turn.kind, turn.segments, turn.points, v_max, turn.info)
@@ -318,32 +336,32 @@ def test_classical_turns_are_advised_to_stop():
 def test_max_auto_speed_is_where_the_depth_stops_fitting(rmin, log_w, rate, frac):
     w = rmin * 10 ** log_w
     limits = SteeringLimits(max_rate=rate)
-    depth = frac * plan_auto(w, rmin, 1.0, limits=limits).headland_depth
-    v = max_auto_speed(w, rmin, depth, limits=limits)
+    depth = frac * _auto(w, rmin, 1.0, limits=limits).headland_depth
+    v = max_auto_speed(TurnRequest('auto', w, rmin, 1.0, max_depth=depth, limits=limits))
     assert v > 1.0
     assume(math.isfinite(v))
-    fits = plan_auto(w, rmin, v * (1 - 1e-5), limits=limits, max_depth=depth)
+    fits = _auto(w, rmin, v * (1 - 1e-5), limits=limits, max_depth=depth)
     assert fits.headland_depth <= depth
     with pytest.raises(ValueError, match='max headland depth'):
-        plan_auto(w, rmin, v * (1 + 1e-5), limits=limits, max_depth=depth)
+        _auto(w, rmin, v * (1 + 1e-5), limits=limits, max_depth=depth)
 
 
 def test_min_speed_slows_down_just_enough_to_fit_the_depth():
     args = dict(width=3.0, rmin=RMIN, vehicle=VEHICLE_II, limits=PAPER_LIMITS)
-    fast = plan_auto(speed=SPEED, **args)
-    slow = plan_auto(speed=0.5, **args)
+    fast = _auto(speed=SPEED, **args)
+    slow = _auto(speed=0.5, **args)
     depth = 0.5 * (fast.headland_depth + slow.headland_depth)
     with pytest.raises(ValueError, match='give a minimum speed'):
-        plan_auto(speed=SPEED, max_depth=depth, **args)
+        _auto(speed=SPEED, max_depth=depth, **args)
     turn = plan_turn(TurnRequest('auto', 3.0, RMIN, SPEED, max_depth=depth, vehicle=VEHICLE_II,
                                  limits=PAPER_LIMITS, min_speed=0.5))
     assert 0.5 < turn.speed < SPEED
     assert turn.headland_depth <= depth
     # The fastest that fits: a little faster does not.
     with pytest.raises(ValueError, match='max headland depth'):
-        plan_auto(speed=turn.speed * (1 + 1e-4), max_depth=depth, **args)
+        _auto(speed=turn.speed * (1 + 1e-4), max_depth=depth, **args)
     with pytest.raises(ValueError, match='at the minimum|least depth|needs a headland depth'):
-        plan_auto(speed=SPEED, max_depth=0.9 * slow.headland_depth, min_speed=0.5, **args)
+        _auto(speed=SPEED, max_depth=0.9 * slow.headland_depth, min_speed=0.5, **args)
 
 
 def test_min_speed_picks_the_fastest_even_when_a_slower_turn_is_quicker():
@@ -351,13 +369,13 @@ def test_min_speed_picks_the_fastest_even_when_a_slower_turn_is_quicker():
     # a little slower a semicircle does it in less time, which the
     # fastest-turn search finds.
     args = dict(width=3.8, rmin=1.7, limits=SteeringLimits(max_rate=0.66))
-    fixed = plan_auto(speed=2.0, **args)
-    varied = plan_auto(speed=2.0, min_speed=0.5, **args)
+    fixed = _auto(speed=2.0, **args)
+    varied = _auto(speed=2.0, min_speed=0.5, **args)
     assert fixed.info.family == 'omega-lobe'
     assert varied.duration < 0.99 * fixed.duration
     assert varied.speed < 2.0
     for v in np.geomspace(0.5, 2.0, 25):
-        assert plan_auto(speed=v, **args).duration >= varied.duration * (1 - 1e-6)
+        assert _auto(speed=v, **args).duration >= varied.duration * (1 - 1e-6)
 
 
 # --- the families -------------------------------------------------------------------
@@ -426,8 +444,8 @@ def test_chosen_length_is_continuous_across_the_family_boundaries(ratio):
     for wb in (fam.semicircle_min_width(b), fam.u_arc_min_width(b)):
         steps = []
         for eps in (1e-6, 1e-12):
-            lo = plan_auto(wb * (1 - eps), rmin, speed, limits=limits)
-            hi = plan_auto(wb * (1 + eps), rmin, speed, limits=limits)
+            lo = _auto(wb * (1 - eps), rmin, speed, limits=limits)
+            hi = _auto(wb * (1 + eps), rmin, speed, limits=limits)
             steps.append((abs(hi.length - lo.length), abs(hi.headland_depth - lo.headland_depth)))
         (dl_far, dd_far), (dl_near, dd_near) = steps
         assert dl_near < 1e-3 * wb and dd_near < 1e-3 * wb
@@ -443,7 +461,7 @@ def test_depth_steps_where_dip_and_semicircle_trade_places_at_equal_length():
         return fam.semicircle(b, w).length - fam.dip(b, w).length
     from scipy.optimize import brentq
     w = brentq(diff, lo + 1e-3, hi - 1e-3, xtol=1e-13)
-    a, c = plan_auto(w * (1 - 1e-10), RMIN, SPEED), plan_auto(w * (1 + 1e-10), RMIN, SPEED)
+    a, c = _auto(w * (1 - 1e-10), RMIN, SPEED), _auto(w * (1 + 1e-10), RMIN, SPEED)
     assert (a.info.family, c.info.family) == ('semicircle', 'dip')
     assert abs(c.length - a.length) < 1e-8
     assert 0.02 * RMIN < a.headland_depth - c.headland_depth < 0.04 * RMIN

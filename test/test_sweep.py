@@ -8,18 +8,20 @@ import pytest
 
 from headland_turns.cli import main
 from headland_turns.core.limits import SteeringLimits
+from headland_turns.core.steering import Vehicle
 from headland_turns.sweep import (
-    family_changes, format_table, parse_widths, self_intersects, summarise, sweep)
+    family_changes, format_table, parse_widths, self_intersects, summarise, sweep, SweepSettings)
 from paper import RMIN, SPEED, VEHICLE_II
 
 #: The limits of config/planner.yaml: 0.6 rad (34.4 deg), 1 rad/s (57.3 deg/s).
 LIMITS = SteeringLimits(max_angle=0.6, max_rate=1.0)
 WIDTHS = parse_widths('0.5:40:0.5')
+SETTINGS = SweepSettings(RMIN, SPEED, VEHICLE_II, LIMITS)
 
 
 @pytest.fixture(scope='module')
 def rows():
-    return sweep(WIDTHS, RMIN, SPEED, VEHICLE_II, LIMITS, kinds=('auto', 'u', 'omega'))
+    return sweep(WIDTHS, SETTINGS, kinds=('auto', 'u', 'omega'))
 
 
 def test_widths_parse_inclusively():
@@ -67,7 +69,7 @@ def test_papers_omega_breaks_the_rate_limit_as_it_nears_2_rmin(rows):
 
 
 def test_length_and_depth_do_not_jump_where_the_family_changes(rows):
-    changes = family_changes(rows, RMIN, SPEED, VEHICLE_II, LIMITS)
+    changes = family_changes(rows, SETTINGS)
     assert [(c['before'], c['after']) for c in changes] == [('omega-lobe', 'dip'),
                                                             ('dip', 'u-arc')]
     for c in changes:
@@ -78,6 +80,17 @@ def test_length_and_depth_do_not_jump_where_the_family_changes(rows):
     auto = [r for r in rows if r.kind == 'auto' and r.width >= 8.0]
     assert np.diff([r.length for r in auto]) == pytest.approx(0.5, abs=1e-9)
     assert np.ptp([r.depth for r in auto]) < 1e-9
+
+
+def test_settings_plan_auto_within_the_limits_and_the_others_as_printed():
+    settings = SweepSettings(RMIN, SPEED, limits=LIMITS, side='right', skip=2, max_depth=12.0)
+    auto, u = settings.request('auto', 8.0), settings.request('u', 8.0)
+    assert (auto.limits, auto.max_depth, u.limits, u.max_depth) == (LIMITS, 12.0, None, None)
+    assert auto.vehicle == u.vehicle == Vehicle() and auto.side == u.side == 'right'
+    assert auto.span == u.span == 16.0 and (auto.kind, u.kind) == ('auto', 'u')
+    # A bad value is refused by the first row's request.
+    with pytest.raises(ValueError, match='Rmin must be > 0'):
+        sweep([8.0], SweepSettings(-1.0, SPEED), kinds=('u',))
 
 
 def test_table_has_a_row_per_width(rows):

@@ -24,15 +24,19 @@ lengthen with speed under a steering-rate limit, and so does the depth.
 
 from dataclasses import replace
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 
 from headland_turns.core import families as fam
-from headland_turns.core.limits import curvature_bounds, SteeringLimits
-from headland_turns.core.steering import Vehicle
+from headland_turns.core.limits import curvature_bounds
 from headland_turns.core.turn import Candidate, Turn
 from headland_turns.core.validation import require_positive
+
+if TYPE_CHECKING:
+    # Only to annotate: plan imports this module to dispatch its 'auto' requests.
+    from headland_turns.core.plan import TurnRequest
 
 #: Relative length difference below which two candidates count as equal.
 _TIE_RTOL = 1e-12
@@ -65,67 +69,74 @@ def shortest(halves, max_depth: float | None = None):
     return best
 
 
-def _depth_error(width, halves, bounds, max_depth, speed, note=''):
+def _depth_error(request, halves, bounds, speed, note=''):
     need = min(halves, key=lambda h: h.depth)
     return ValueError(
-        f'max headland depth: a working width of {width:.6g} m needs a headland depth of '
-        f'{need.depth:.6g} m (family {need.family}) at {speed:.6g} m/s, '
-        f'{need.depth - max_depth:.6g} m more than the limit of {max_depth:.6g} m, with '
-        f'|kappa| <= {bounds.kappa_max:.6g} 1/m ({bounds.kappa_source}) and '
-        f'|dkappa/dl| <= {bounds.sigma:.6g} 1/m^2 ({bounds.sigma_source}){note}')
+        f'max headland depth: a working width of {request.span:.6g} m needs a headland depth '
+        f'of {need.depth:.6g} m (family {need.family}) at {speed:.6g} m/s, '
+        f'{need.depth - request.max_depth:.6g} m more than the limit of '
+        f'{request.max_depth:.6g} m, with |kappa| <= {bounds.kappa_max:.6g} 1/m '
+        f'({bounds.kappa_source}) and |dkappa/dl| <= {bounds.sigma:.6g} 1/m^2 '
+        f'({bounds.sigma_source}){note}')
 
 
-def _plan_at(width, rmin, speed, vehicle, limits, max_depth):
-    """Return (best half or None, all halves, bounds) at one speed."""
-    bounds = curvature_bounds(rmin, speed, vehicle, limits)
-    halves = candidates(width, rmin, bounds)
+def _require_auto(request):
+    if request.kind != 'auto':
+        raise ValueError(f"the auto planner plans turn type 'auto', got {request.kind!r}; "
+                         'plan_turn plans every type')
+
+
+def _rate_limited(request) -> bool:
+    """Tell whether a steering-rate limit ties the geometry to the speed."""
+    return request.limits is not None and request.limits.max_rate is not None
+
+
+def _plan_at(request, speed):
+    """Return (best half or None, all halves, bounds) for ``request`` at one speed."""
+    bounds = curvature_bounds(request.rmin, speed, request.vehicle, request.limits)
+    halves = candidates(request.span, request.rmin, bounds)
     if not halves:
-        raise ValueError(f'internal: no turn family reaches W = {width!r} m')
-    return shortest(halves, max_depth), halves, bounds
+        raise ValueError(f'internal: no turn family reaches W = {request.span!r} m')
+    return shortest(halves, request.max_depth), halves, bounds
 
 
-def plan_auto(width: float, rmin: float, speed: float, side: str = 'left',
-              vehicle: Vehicle | None = None, limits: SteeringLimits | None = None,
-              max_depth: float | None = None, min_speed: float | None = None) -> Turn:
+def plan_auto(request: 'TurnRequest') -> Turn:
     """
-    Plan the shortest smooth turn to the next pass ``width`` metres to ``side``.
+    Plan the shortest smooth turn to the next pass that ``request`` asks for.
 
-    ``vehicle`` defaults to the paper's machine and ``limits`` to none (the
-    paper's transition sharpness).  With ``max_depth`` (m) every turn deeper
-    than that is refused.  With ``min_speed`` the speed may vary between it
-    and ``speed``: the planner then drives the fastest turn (least duration)
-    that fits, which may be a slower one when that fits the depth or allows a
-    shorter family.  Raises ValueError naming the binding limit and the
-    excess if nothing fits.
+    The request is of type 'auto'; its span (skip working widths) is the
+    distance to the next pass, towards its side.  Its vehicle defaults to the
+    paper's machine and its limits to none (the paper's transition
+    sharpness).  With a max depth every turn deeper than that is refused.
+    With a min speed the speed may vary between it and the request's speed:
+    the planner then drives the fastest turn (least duration) that fits,
+    which may be a slower one when that fits the depth or allows a shorter
+    family.  Raises ValueError naming the binding limit and the excess if
+    nothing fits.
 
     The turn's kind is ``auto:<family>``; its info (``TurnInfo``) holds the
     family, its solved parameter, the bounds and every candidate's length and
     depth.
     """
-    width = require_positive('working width', width)
-    speed = require_positive('turn speed', speed)
-    if max_depth is not None:
-        max_depth = require_positive('max headland depth', max_depth)
-    limits = SteeringLimits() if limits is None else limits
-    best, halves, bounds = _plan_at(width, rmin, speed, vehicle, limits, max_depth)
-    if min_speed is not None and limits.max_rate is not None:
-        min_speed = require_positive('minimum turn speed', min_speed)
-        if min_speed < speed:
-            # Only a steering-rate limit ties the geometry to the speed.
-            speed, best, halves, bounds = _fastest(width, rmin, min_speed, speed, vehicle,
-                                                   limits, max_depth)
+    _require_auto(request)
+    speed = request.speed
+    best, halves, bounds = _plan_at(request, speed)
+    # Only a steering-rate limit ties the geometry to the speed.
+    if request.min_speed is not None and _rate_limited(request) and request.min_speed < speed:
+        speed, best, halves, bounds = _fastest(request)
     if best is None:
         hint = ('; a lower turn speed shortens the transitions (give a minimum speed)'
-                if bounds.sigma_source == 'max steering rate' and min_speed is None else '')
-        raise _depth_error(width, halves, bounds, max_depth, speed, hint)
+                if bounds.sigma_source == 'max steering rate' and request.min_speed is None
+                else '')
+        raise _depth_error(request, halves, bounds, speed, hint)
     info = replace(best.info, bounds=bounds,
                    candidates=tuple(Candidate(h.family, h.length, h.depth) for h in halves))
-    return replace(best, info=info).turn(speed, side, kind=f'auto:{best.family}')
+    return replace(best, info=info).turn(speed, request.side, kind=f'auto:{best.family}')
 
 
-def _fastest(width, rmin, v_lo, v_hi, vehicle, limits, max_depth):
+def _fastest(request):
     """
-    Return (speed, best half, halves, bounds) of least duration over [v_lo, v_hi].
+    Return (speed, best half, halves, bounds) of least duration from min speed to speed.
 
     Duration L(v)/v is not monotonic in v (a slower turn may fit a shorter
     family), so a geometric grid of speeds is searched and the best refined
@@ -133,8 +144,8 @@ def _fastest(width, rmin, v_lo, v_hi, vehicle, limits, max_depth):
     not fit the depth count as infinitely slow.  When nothing fits, the
     speed needing the least depth is returned with best None.
     """
-    grid = np.geomspace(v_lo, v_hi, _SPEED_GRID)
-    plans = [_plan_at(width, rmin, v, vehicle, limits, max_depth) for v in grid]
+    grid = np.geomspace(request.min_speed, request.speed, _SPEED_GRID)
+    plans = [_plan_at(request, v) for v in grid]
     durations = np.array([math.inf if p[0] is None else p[0].length / v
                           for v, p in zip(grid, plans)])
     if not np.isfinite(durations).any():
@@ -145,33 +156,34 @@ def _fastest(width, rmin, v_lo, v_hi, vehicle, limits, max_depth):
     penalty = 2.0 * float(durations[i])
 
     def duration(v):
-        half = _plan_at(width, rmin, v, vehicle, limits, max_depth)[0]
+        half = _plan_at(request, v)[0]
         return penalty if half is None else half.length / v
     res = minimize_scalar(duration, bounds=(lo, hi), method='bounded',
                           options={'xatol': _SPEED_RTOL * hi})
     v = float(res.x) if res.fun < durations[i] else float(grid[i])
-    return (v,) + _plan_at(width, rmin, v, vehicle, limits, max_depth)
+    return (v,) + _plan_at(request, v)
 
 
-def max_auto_speed(width: float, rmin: float, max_depth: float,
-                   vehicle: Vehicle | None = None,
-                   limits: SteeringLimits | None = None) -> float:
+def max_auto_speed(request: 'TurnRequest') -> float:
     """
-    Return the highest constant speed at which the planner fits ``max_depth``, m/s.
+    Return the highest constant speed at which the planner fits the request's depth, m/s.
 
-    Only a steering-rate limit ties the geometry to the speed (sigma falls as
-    1/v); without one the answer is infinite if the turn fits at all, and 0 if
-    it does not.  The least depth over the families grows with speed (their
-    transitions only lengthen as sigma falls; test_auto checks it), so the
-    answer is found by bisection to a relative 1e-6.  0 means no speed fits.
+    The request is of type 'auto' with a max depth; its own speed and min
+    speed play no part.  Only a steering-rate limit ties the geometry to the
+    speed (sigma falls as 1/v); without one the answer is infinite if the
+    turn fits at all, and 0 if it does not.  The least depth over the
+    families grows with speed (their transitions only lengthen as sigma
+    falls; test_auto checks it), so the answer is found by bisection to a
+    relative 1e-6.  0 means no speed fits.
     """
-    width = require_positive('working width', width)
-    max_depth = require_positive('max headland depth', max_depth)
-    limits = SteeringLimits() if limits is None else limits
+    _require_auto(request)
+    if request.max_depth is None:
+        raise ValueError('the highest speed that fits a headland depth needs a max headland '
+                         'depth in the request')
 
     def fits(v):
-        return _plan_at(width, rmin, v, vehicle, limits, max_depth)[0] is not None
-    if limits.max_rate is None:
+        return _plan_at(request, v)[0] is not None
+    if not _rate_limited(request):
         return math.inf if fits(1.0) else 0.0
     lo, hi = 1.0, 1.0
     if fits(lo):

@@ -95,8 +95,7 @@ def plan_turn(request: TurnRequest) -> Turn:
     r = request
     w = r.span
     if r.kind == 'auto':
-        return plan_auto(w, r.rmin, r.speed, r.side, r.vehicle, r.limits, r.max_depth,
-                         r.min_speed)
+        return plan_auto(r)
     if r.kind == 'u':
         turn = manoeuvres.modified_u_turn(r.rmin, width_solve.u_turn_l3(w, r.rmin),
                                           r.speed, r.side)
