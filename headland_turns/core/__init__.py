@@ -5,12 +5,13 @@ Boryga, Kolodziej, Golacki, "Modification of Typical Headland Manoeuvres Using
 Transition Curves", Appl. Sci. 2025, 15, 8817.  One module per concept:
 
 - ``curves``      straights, arcs and trigonometric transition curves (eqs. 3-8)
-- ``turn``        a turn as a chain of segments with characteristic points
+- ``turn``        a turn as a chain of segments with characteristic points, and
+                  what was solved for it (``TurnInfo``)
 - ``manoeuvres``  the modified and classical U- and Omega-turns (Tables 1, 2)
 - ``width``       the working-width solves: L3, theta and Algorithm 1
 - ``kinematics``  velocity, acceleration and jerk at constant speed (sec. 2.3)
 - ``steering``    wheel angles and rates of models I and II (eqs. 15-18)
-- ``frames``      pass-end poses and placing a turn in the world
+- ``frames``      pass-end poses, placing a turn in the world, wrapping angles
 - ``limits``      steering limits -> curvature and curvature-rate bounds, checks
 - ``families``    smooth turn families sized by those bounds (u-arc, dip, ...)
 - ``auto``        the shortest (or fastest) turn of any family within the limits
@@ -26,8 +27,8 @@ from headland_turns.core.limits import (
     advise_speed, curvature_bounds, CurvatureBounds, limit_violations, SteeringLimits)
 from headland_turns.core.plan import SIDES, TURN_KINDS, TurnRequest, plan_turn
 from headland_turns.core.steering import Vehicle, WHEELS
-from headland_turns.core.turn import Turn, TurnSamples
+from headland_turns.core.turn import Candidate, Turn, TurnInfo, TurnSamples
 
-__all__ = ['CurvatureBounds', 'FAMILIES', 'SIDES', 'SteeringLimits', 'TURN_KINDS', 'Turn',
-           'TurnRequest', 'TurnSamples', 'Vehicle', 'WHEELS', 'advise_speed',
+__all__ = ['Candidate', 'CurvatureBounds', 'FAMILIES', 'SIDES', 'SteeringLimits', 'TURN_KINDS',
+           'Turn', 'TurnInfo', 'TurnRequest', 'TurnSamples', 'Vehicle', 'WHEELS', 'advise_speed',
            'curvature_bounds', 'limit_violations', 'max_auto_speed', 'plan_auto', 'plan_turn']
