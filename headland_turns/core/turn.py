@@ -69,14 +69,13 @@ def chain(segments) -> Joints:
     # Plain floats while chaining: numpy element access would cost more than
     # the quadrature itself on chains of a handful of segments, and the width
     # solves chain inside their root finders.
-    s, heading, x, y = [0.0], [0.0], [0.0], [0.0]
+    s = heading = x = y = 0.0
+    joints = [(s, heading, x, y)]
     for seg in segments:
-        dx, dy = seg.end_displacement(heading[-1])
-        s.append(s[-1] + seg.length)
-        heading.append(heading[-1] + seg.heading_change)
-        x.append(x[-1] + dx)
-        y.append(y[-1] + dy)
-    return Joints(tuple(s), tuple(heading), tuple(x), tuple(y))
+        dx, dy = seg.end_displacement(heading)
+        s, heading, x, y = s + seg.length, heading + seg.heading_change, x + dx, y + dy
+        joints.append((s, heading, x, y))
+    return Joints(*zip(*joints))
 
 
 #: TurnInfo's numbers that describe the shape, in the order they are published.
