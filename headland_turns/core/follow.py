@@ -1,0 +1,328 @@
+"""
+Following a planned turn: a time or an odometry sample in, a steering setpoint out.
+
+A ``Follower`` is one turn being driven, with its state explicit: the progress
+s along the turn, the path curvature last commanded, the wheels' curvature,
+the grip estimate, when the turn started and whether it is still streaming.
+It is a frozen record; every step returns the next follower and the
+``Setpoint`` to stream:
+
+- ``start`` begins a turn at a pass end.  Indexed by odometry, it refuses to
+  start blind (ValueError with the reason): the machine must be seen, fresh,
+  in the pass end's frame and on the path.
+- ``Follower.at_time`` streams the plan at the time since the turn's start
+  (the node clock's), and completes when the turn's duration has passed.
+- ``Follower.at_odometry`` streams the setpoint for where odometry says the
+  machine is (``tracking``: projection, preview, feedback, grip), and
+  completes when its progress reaches the end of the turn.
+- ``Follower.abort`` stops the machine: zero speed, the last steering held.
+
+Whatever is wrong with a sample (missing, old, in another frame, not finite,
+tilted, off the path) or with the clock becomes an abort with its reason,
+never an exception: the stream must always say something to the machine.
+The completed turn's last setpoint steers straight ahead.  Each setpoint holds
+every steered wheel's command, lag compensated and clipped to the largest
+wheel angle, and the bicycle angle at the front axle the same way.
+"""
+
+from dataclasses import dataclass, field, replace
+import math
+
+from headland_turns.core.frames import LEVEL_TOLERANCE, Pose2D, yaw_from_quaternion
+from headland_turns.core.steering import Vehicle, WHEELS, wheel_angles, wheel_rates
+from headland_turns.core.tracking import (
+    commanded_curvature, FeedbackGains, feedforward, GripEstimate, lag_compensated, project,
+    Progress, update_grip)
+from headland_turns.core.turn import Turn
+from headland_turns.core.validation import require_non_negative, require_positive
+
+#: Progress may advance at most this far between two setpoints, m: far more
+#: than a tractor drives in one control period, far less than the distance
+#: along the path between the two halves of a tight Omega loop.
+SEARCH_WINDOW = 2.0
+#: Progress this close to the end completes an odometry-indexed turn, m.
+END_TOLERANCE = 1e-3
+#: Below this measured speed, m/s, yaw rate / speed says nothing about the grip.
+MIN_GRIP_SPEED = 0.1
+
+#: What a setpoint says of its turn.
+STREAMING, COMPLETED, ABORTED = 'streaming', 'completed', 'aborted'
+
+
+@dataclass(frozen=True)
+class OdometrySample:
+    """
+    One odometry reading of the reference point, as the machine reports it.
+
+    ``x``, ``y`` (m) and ``orientation`` (quaternion x, y, z, w) are the pose
+    in the fixed frame ``frame_id``; ``speed`` (m/s) and ``yaw_rate`` (rad/s)
+    the body's.  ``stamp_ns`` is when it was measured (0: unknown, then
+    ``received_ns``, when it arrived, stands in), both on the follower's clock.
+    Nothing is checked here: the follower turns every fault into a reason.
+    """
+
+    x: float
+    y: float
+    orientation: tuple
+    speed: float
+    yaw_rate: float
+    frame_id: str
+    stamp_ns: int = 0
+    received_ns: int = 0
+
+    @classmethod
+    def level(cls, x, y, yaw, speed, yaw_rate, frame_id, stamp_ns=0, received_ns=0):
+        """Return the sample of a level machine at heading ``yaw`` (rad)."""
+        orientation = (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+        return cls(x, y, orientation, speed, yaw_rate, frame_id, stamp_ns, received_ns)
+
+    def age(self, now_ns: int) -> float:
+        """Return how long ago it was measured, s (negative: stamped in the future)."""
+        return (now_ns - (self.stamp_ns or self.received_ns)) * 1e-9
+
+
+@dataclass(frozen=True)
+class FollowOptions:
+    """
+    What the follower needs to know of the machine and of how to follow.
+
+    ``speed`` (m/s) is the turn's commanded speed, ``control_rate`` (Hz) how
+    often a setpoint comes, ``steering_lag`` (s) the steering actuator's time
+    constant the commands invert, ``max_angle`` (rad) the largest wheel angle
+    they are clipped to (None: not clipped) and ``kappa_max`` (1/m) the
+    machine's largest curvature.  With
+    ``odometry`` the setpoints follow odometry: it must be younger than
+    ``odom_timeout`` (s), level within ``level_tolerance`` (rad) and within
+    ``max_offset`` (m) of the path; ``gains`` shape the feedback, and
+    ``estimate_grip`` steers by a grip estimate forgetting over
+    ``grip_distance`` (m).
+    """
+
+    vehicle: Vehicle
+    speed: float
+    control_rate: float
+    kappa_max: float
+    max_angle: float | None = None
+    steering_lag: float = 0.0
+    odometry: bool = False
+    odom_timeout: float = 0.5
+    max_offset: float = 1.0
+    level_tolerance: float = LEVEL_TOLERANCE
+    gains: FeedbackGains = field(default_factory=FeedbackGains)
+    estimate_grip: bool = False
+    grip_distance: float = 5.0
+
+    def __post_init__(self):
+        if not isinstance(self.vehicle, Vehicle):
+            raise ValueError(f'follow vehicle must be a Vehicle, got {self.vehicle!r}')
+        if not isinstance(self.gains, FeedbackGains):
+            raise ValueError(f'follow gains must be FeedbackGains, got {self.gains!r}')
+        for name in ('speed', 'control_rate', 'kappa_max', 'odom_timeout', 'max_offset',
+                     'grip_distance'):
+            object.__setattr__(self, name, require_positive(f'follow {name}',
+                                                            getattr(self, name)))
+        if self.max_angle is not None:
+            object.__setattr__(self, 'max_angle', require_positive('follow max_angle',
+                                                                   self.max_angle))
+        for name in ('steering_lag', 'level_tolerance'):
+            object.__setattr__(self, name, require_non_negative(f'follow {name}',
+                                                                getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """
+    What to stream at one control tick.
+
+    ``kappa`` (1/m) and ``dkappa_dt`` (1/(m s)) are the path curvature wanted
+    of the body and its rate, ``speed`` (m/s) the speed (0 once aborted) and
+    ``grip`` the grip the wheels are steered by (they steer to kappa / grip).
+    ``commands`` (rad) are the steered ``wheels``' angle commands and
+    ``steer`` (rad) the bicycle angle at the front axle, both lag compensated
+    and clipped to the largest wheel angle; ``steer_rate`` (rad/s) is the
+    bicycle angle's own rate.  ``status`` is STREAMING, COMPLETED (this is the
+    straight-ahead setpoint after the turn) or ABORTED, with its ``reason``.
+    """
+
+    kappa: float
+    dkappa_dt: float
+    speed: float
+    grip: float
+    wheels: tuple
+    commands: tuple
+    steer: float
+    steer_rate: float
+    status: str = STREAMING
+    reason: str = ''
+
+
+def setpoint(options: FollowOptions, kappa: float, dkappa_dt: float, speed: float,
+             grip: float = 1.0, status: str = STREAMING, reason: str = '') -> Setpoint:
+    """Return the setpoint for path curvature ``kappa``; the wheels steer to kappa / grip."""
+    vehicle = options.vehicle
+    kappa_wheels, dkappa_wheels = kappa / grip, dkappa_dt / grip
+    idx = [WHEELS.index(w) for w in vehicle.steered_wheels]
+    angles = wheel_angles(vehicle, [kappa_wheels])[0, idx]
+    rates = wheel_rates(vehicle, [kappa_wheels], [dkappa_wheels])[0, idx]
+    # The wheels get what their lagging actuators need to be at the plan;
+    # the path curvature stays the motion wanted of the body.
+    lag, limit = options.steering_lag, options.max_angle
+    commands = lag_compensated(angles, rates, lag, limit)
+    # The bicycle-model angle at the front axle's centre.
+    a = vehicle.ltf
+    steer_rate = a * dkappa_wheels / (1.0 + (a * kappa_wheels) ** 2)
+    steer = float(lag_compensated(math.atan(a * kappa_wheels), steer_rate, lag, limit))
+    return Setpoint(kappa, dkappa_dt, speed, grip, vehicle.steered_wheels,
+                    tuple(float(c) for c in commands), steer, steer_rate, status, reason)
+
+
+@dataclass(frozen=True)
+class Follower:
+    """
+    One turn being followed from its pass end, and where the machine is on it.
+
+    ``turn`` is planned in the frame of ``pass_end``, a pose in the fixed frame
+    ``frame_id``; it started at ``start_ns`` (the follower's clock).  ``s``
+    (m) is the progress odometry measured, ``kappa`` (1/m) the path curvature
+    odometry last commanded (an abort holds it), ``kappa_wheels`` (1/m) the
+    wheels' curvature then, ``grip`` the estimate.  ``status`` is STREAMING
+    until the turn completes or aborts (``reason``); then it takes no sample.
+    """
+
+    turn: Turn
+    pass_end: Pose2D
+    frame_id: str
+    start_ns: int
+    options: FollowOptions
+    s: float = 0.0
+    kappa: float = 0.0
+    kappa_wheels: float = 0.0
+    grip: GripEstimate = field(default_factory=GripEstimate)
+    status: str = STREAMING
+    reason: str = ''
+
+    def at_time(self, now_ns: int) -> tuple:
+        """Return (the next follower, the setpoint) at clock time ``now_ns``, ns."""
+        self._require(odometry=False)
+        if now_ns < self.start_ns:
+            return self.abort('the clock jumped back before the turn\'s start')
+        t = (now_ns - self.start_ns) * 1e-9
+        if t >= self.turn.duration:
+            return self._complete()
+        smp = self.turn.at_t([t])
+        return self, setpoint(self.options, float(smp.kappa[0]),
+                              float(smp.dkappa_ds[0]) * self.turn.speed, self.options.speed)
+
+    def at_odometry(self, now_ns: int, sample: OdometrySample | None) -> tuple:
+        """
+        Return (the next follower, the setpoint) for the machine where ``sample`` puts it.
+
+        ``sample`` is the latest odometry (None: none has come).  A fault in
+        it aborts the turn with the reason.
+        """
+        self._require(odometry=True)
+        try:
+            return self._follow(now_ns, sample)
+        except ValueError as exc:
+            return self.abort(str(exc))
+
+    def abort(self, reason: str) -> tuple:
+        """Return (the aborted follower, its setpoint): a stop, the last steering held."""
+        self._require()
+        grip = self.grip.value
+        return (replace(self, status=ABORTED, reason=reason),
+                setpoint(self.options, self.kappa, 0.0, 0.0, grip, ABORTED, reason))
+
+    def _complete(self):
+        return (replace(self, status=COMPLETED),
+                setpoint(self.options, 0.0, 0.0, self.options.speed, status=COMPLETED))
+
+    def _require(self, odometry: bool | None = None):
+        """Refuse a step after the turn has ended, or one of the other indexing."""
+        if self.status != STREAMING:
+            raise ValueError(f'the turn has {self.status}; start a new turn to stream again')
+        if odometry is not None and odometry != self.options.odometry:
+            index, step = ('odometry', 'at_odometry') if self.options.odometry else (
+                'time', 'at_time')
+            raise ValueError(f'this turn is indexed by {index} (follow.odometry is '
+                             f'{str(self.options.odometry).lower()}): call {step}')
+
+    def _follow(self, now_ns, sample):
+        o = self.options
+        x, y, yaw, v, yaw_rate = read_odometry(sample, now_ns, self.frame_id, o)
+        prog = self.progress(x, y, yaw)
+        if prog.distance > o.max_offset:
+            return self.abort(f'the machine is {prog.distance:.3f} m from the path, '
+                              f'over follow.max_offset {o.max_offset:g} m')
+        grip = self.grip
+        if o.estimate_grip and v > MIN_GRIP_SPEED:
+            # What the machine drove since the last tick, against the wheels'
+            # curvature then (the lag inverted, the wheels are where commanded).
+            grip = update_grip(grip, yaw_rate / v, self.kappa_wheels, prog.s - self.s)
+        moved = replace(self, s=prog.s, grip=grip)
+        if prog.s >= self.turn.length - END_TOLERANCE:
+            return moved._complete()
+        return moved._steer(prog, max(v, 0.0), max(0.0, sample.age(now_ns)))
+
+    def _steer(self, prog: Progress, v: float, age: float):
+        o = self.options
+        # Preview the plan by where the machine will be while this setpoint
+        # acts: the odometry's age and half a control period (the setpoint is
+        # held until the next one).  The actuator's lag is inverted at the wheels.
+        lead = age + 0.5 / o.control_rate
+        kappa_ff, dkappa_ff = feedforward(self.turn, prog.s, v * lead)
+        # A machine with grip g drives g times the wheels' curvature: steer
+        # the wheels to kappa / g, which their own limit caps at g * kappa_max.
+        grip = self.grip.value
+        kappa = commanded_curvature(prog, o.gains, o.kappa_max * grip, kappa_ff)
+        return (replace(self, kappa=kappa, kappa_wheels=kappa / grip),
+                setpoint(o, kappa, dkappa_ff * v, o.speed, grip))
+
+    def progress(self, x: float, y: float, yaw: float) -> Progress:
+        """Return where a machine at (x, y, yaw) in the fixed frame is on the turn."""
+        lx, ly, lh = self.pass_end.to_local(x, y, yaw)
+        return project(self.turn, float(lx), float(ly), float(lh), self.s, SEARCH_WINDOW)
+
+
+def read_odometry(sample: OdometrySample | None, now_ns: int, frame_id: str,
+                  options: FollowOptions) -> tuple:
+    """
+    Return (x, y, yaw, speed, yaw rate) of fresh odometry, or raise ValueError.
+
+    Odometry must exist, be no older (nor younger) than follow.odom_timeout,
+    be in the turn's fixed frame ``frame_id``, be level and be finite.
+    """
+    if sample is None:
+        raise ValueError('no odometry received on odom (follow.odometry is on)')
+    age = sample.age(now_ns)
+    if abs(age) > options.odom_timeout:
+        raise ValueError(f'odometry is {age:.3f} s old, over follow.odom_timeout '
+                         f'{options.odom_timeout:g} s')
+    if sample.frame_id != frame_id:
+        raise ValueError(f'odometry is in frame {sample.frame_id!r}, the turn in '
+                         f'{frame_id!r}; they must be the same fixed frame')
+    yaw = yaw_from_quaternion(*sample.orientation, options.level_tolerance)
+    values = (sample.x, sample.y, sample.speed, sample.yaw_rate)
+    if not all(math.isfinite(c) for c in values):
+        raise ValueError('odometry position, speed and yaw rate must be finite')
+    return sample.x, sample.y, yaw, sample.speed, sample.yaw_rate
+
+
+def start(turn: Turn, pass_end: Pose2D, frame_id: str, now_ns: int, options: FollowOptions,
+          odometry: OdometrySample | None = None) -> Follower:
+    """
+    Begin following ``turn`` from ``pass_end`` (in ``frame_id``) at ``now_ns``.
+
+    Indexed by odometry, refuse to start blind with ValueError: ``odometry``
+    must be fresh, in ``frame_id`` and within follow.max_offset of the turn's
+    start.  Indexed by time it is not looked at.
+    """
+    follower = Follower(turn, pass_end, frame_id, now_ns, options,
+                        grip=GripEstimate(options.grip_distance))
+    if options.odometry:
+        x, y, yaw, _, _ = read_odometry(odometry, now_ns, frame_id, options)
+        at = follower.progress(x, y, yaw)
+        if at.distance > options.max_offset:
+            raise ValueError(f'odometry puts the machine {at.distance:.3f} m from the '
+                             f'turn\'s start, over follow.max_offset {options.max_offset:g} m')
+    return follower
