@@ -14,6 +14,7 @@ import math
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
+from headland_turns.core.follow import FollowOptions
 from headland_turns.core.frames import LEVEL_TOLERANCE
 from headland_turns.core.limits import curvature_bounds, SteeringLimits
 from headland_turns.core.plan import plan_turn, SIDES, TURN_KINDS, TurnRequest
@@ -206,3 +207,15 @@ def request(settings: Settings, side: str) -> TurnRequest:
     # keeps the margin.
     return TurnRequest(s.kind, s.width, s.rmin / (1.0 - s.curvature_margin), s.speed, side,
                        skip=s.skip, max_depth=s.max_depth, vehicle=s.vehicle, limits=s.limits)
+
+
+def follow_options(settings: Settings) -> FollowOptions:
+    """Build the core follower's options from the node's ``settings``."""
+    s = settings
+    # Odometry's orientation must be as level as a pass end's.
+    return FollowOptions(
+        vehicle=s.vehicle, speed=s.speed, control_rate=s.control_rate,
+        max_angle=s.limits.max_angle, kappa_max=s.kappa_max, steering_lag=s.steering_lag,
+        odometry=s.follow, odom_timeout=s.odom_timeout, max_offset=s.max_offset,
+        level_tolerance=s.level_tolerance, gains=s.gains, estimate_grip=s.estimate_grip,
+        grip_distance=s.grip_distance)
