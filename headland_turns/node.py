@@ -7,7 +7,7 @@ planned turn into messages.  Every topic name is relative, so a namespace and
 remapping work.  See the README for the interface.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 
 import rclpy
@@ -26,12 +26,13 @@ from visualization_msgs.msg import MarkerArray
 
 from headland_turns import messages
 from headland_turns.entry import spin_node
+from headland_turns.core.follow import (
+    ABORTED, Follower, OdometrySample, Setpoint, start as start_following, STREAMING)
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
-from headland_turns.core.tracking import (
-    commanded_curvature, feedforward, GripEstimate, lag_compensated, project, update_grip)
-from headland_turns.parameters import declare_all, request, Settings, settings_from
+from headland_turns.parameters import (
+    declare_all, follow_options, request, Settings, settings_from)
 
 #: Latched: RViz and late subscribers get the latest turn.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -41,30 +42,13 @@ EVENTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-#: Progress may advance at most this far between two setpoints, m: far more
-#: than a tractor drives in one control period, far less than the distance
-#: along the path between the two halves of a tight Omega loop.
-SEARCH_WINDOW = 2.0
-#: Progress this close to the end completes an odometry-indexed turn, m.
-END_TOLERANCE = 1e-3
-#: Below this measured speed, m/s, yaw rate / speed says nothing about the grip.
-MIN_GRIP_SPEED = 0.1
-
-
 @dataclass
 class _ActiveTurn:
-    """A turn being streamed: what was planned, where, and when it started (node clock)."""
+    """A turn being streamed: its number, its settings and the core's follower of it."""
 
-    turn: object
     settings: Settings
-    frame_id: str
-    start_ns: int
     number: int
-    pass_end: Pose2D
-    s: float = 0.0
-    kappa: float = 0.0          # the path curvature last commanded, 1/m
-    grip: GripEstimate = field(default_factory=GripEstimate)
-    kappa_wheels: float = 0.0   # the wheels' curvature last commanded, 1/m
+    follower: Follower
 
 
 class PlannerNode(Node):
@@ -141,12 +125,13 @@ class PlannerNode(Node):
     def _on_pass_end(self, msg: PoseStamped):
         now_ns = self.get_clock().now().nanoseconds
         try:
-            turn, pass_end, settings = self._plan(msg, now_ns)
+            follower, settings = self._plan(msg, now_ns)
         except ValueError as exc:
             self._reject(str(exc), msg.header.frame_id)
             return
         self._last_pass_end_ns = now_ns
         replaced = self._active
+        turn, pass_end = follower.turn, follower.pass_end
         self._turns += 1
         header = msg.header
         if header.stamp.sec == 0 and header.stamp.nanosec == 0:
@@ -160,7 +145,7 @@ class PlannerNode(Node):
             self.get_logger().info(f'turn {replaced.number} replaced by turn {self._turns} '
                                    'after a new pass end')
             self._event('replaced', turn_number=replaced.number, by=self._turns)
-        self._start(turn, settings, header.frame_id, now_ns, pass_end)
+        self._start(follower, settings, now_ns)
         self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing))
         # Stamped with the stream's start, so a joint_trajectory_controller
         # and the streamed setpoints agree on when the turn began.
@@ -168,7 +153,7 @@ class PlannerNode(Node):
         self._publish_trajectory(turn, settings, start)
 
     def _plan(self, msg, now_ns):
-        """Validate a pass-end message and plan its turn; ValueError says what was wrong."""
+        """Validate a pass end, plan its turn and start following it; ValueError says why not."""
         s = self._settings
         if now_ns == 0:
             raise ValueError('the node clock has not started (use_sim_time is on and no /clock '
@@ -190,17 +175,12 @@ class PlannerNode(Node):
             raise ValueError(f'pose z must be finite, got {p.z!r}')
         side = s.side if s.side != 'alternate' else self._next_side
         turn = plan_turn(request(s, side))
-        if s.follow:
-            # Refuse to start blind: the machine must be seen, and on the path.
-            x, y, yaw, _, _ = self._odom_pose(msg.header.frame_id, now_ns, s)
-            lx, ly, lh = pass_end.to_local(x, y, yaw)
-            start = project(turn, float(lx), float(ly), float(lh), 0.0, SEARCH_WINDOW)
-            if start.distance > s.max_offset:
-                raise ValueError(f'odometry puts the machine {start.distance:.3f} m from the '
-                                 f'turn\'s start, over follow.max_offset {s.max_offset:g} m')
+        # Indexed by odometry, the follower refuses to start blind.
+        follower = start_following(turn, pass_end, msg.header.frame_id, now_ns,
+                                   follow_options(s), self._odom)
         if s.side == 'alternate':
             self._next_side = 'right' if side == 'left' else 'left'
-        return turn, pass_end, s
+        return follower, s
 
     def _reject(self, reason, frame_id):
         self.get_logger().warning(f'pass_end rejected: {reason}', throttle_duration_sec=1.0)
@@ -228,139 +208,67 @@ class PlannerNode(Node):
         return (wheel_angles(s.vehicle, kappa)[:, idx],
                 wheel_rates(s.vehicle, kappa, dkappa_dt)[:, idx])
 
-    def _start(self, turn, settings, frame_id, now_ns, pass_end):
+    def _start(self, follower, settings, now_ns):
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        self._active = _ActiveTurn(turn, settings, frame_id, now_ns, self._turns, pass_end,
-                                   grip=GripEstimate(settings.grip_distance))
+        self._active = _ActiveTurn(settings, self._turns, follower)
         self._timer = self.create_timer(1.0 / settings.control_rate, self._tick)
         self._event('started', turn_number=self._turns, start_time=now_ns * 1e-9,
                     start_stamp={'sec': now_ns // 10**9, 'nanosec': now_ns % 10**9})
         self._tick()
 
     def _tick(self):
+        """Stream the follower's setpoint for now; end the turn when it says so."""
         active = self._active
         if active is None:
             return
         now = self.get_clock().now()
         header = Header(stamp=now.to_msg(), frame_id=active.settings.base_frame)
-        if active.settings.follow:
-            self._tick_odometry(active, now.nanoseconds, header)
-            return
-        if now.nanoseconds < active.start_ns:
-            self._abort(active, header, 'the clock jumped back before the turn\'s start')
-            return
-        t = (now.nanoseconds - active.start_ns) * 1e-9
-        turn, s = active.turn, active.settings
-        if t >= turn.duration:
-            self._complete(active, header)
-            return
-        smp = turn.at_t([t])
-        self._publish_setpoint(s, header, float(smp.kappa[0]),
-                               float(smp.dkappa_ds[0]) * turn.speed)
+        follower = active.follower
+        if follower.options.odometry:
+            follower, setpoint = follower.at_odometry(now.nanoseconds, self._odom)
+        else:
+            follower, setpoint = follower.at_time(now.nanoseconds)
+        active.follower = follower
+        self._publish_setpoint(header, setpoint)
+        if setpoint.status != STREAMING:
+            self._end(active, setpoint)
 
-    def _tick_odometry(self, active, now_ns, header):
-        """Stream the setpoint for where odometry says the machine is."""
-        turn, s = active.turn, active.settings
-        try:
-            x, y, yaw, v, yaw_rate = self._odom_pose(active.frame_id, now_ns, s)
-        except ValueError as exc:
-            self._abort(active, header, str(exc))
-            return
-        lx, ly, lh = active.pass_end.to_local(x, y, yaw)
-        prog = project(turn, float(lx), float(ly), float(lh), active.s, SEARCH_WINDOW)
-        if prog.distance > s.max_offset:
-            self._abort(active, header, f'the machine is {prog.distance:.3f} m from the path, '
-                                        f'over follow.max_offset {s.max_offset:g} m')
-            return
-        if s.estimate_grip and v > MIN_GRIP_SPEED:
-            # What the machine drove since the last tick, against the wheels'
-            # curvature then (the lag inverted, the wheels are where commanded).
-            active.grip = update_grip(active.grip, yaw_rate / v, active.kappa_wheels,
-                                      prog.s - active.s)
-        active.s = prog.s
-        if prog.s >= turn.length - END_TOLERANCE:
-            self._complete(active, header)
-            return
-        v = max(v, 0.0)
-        # Preview the plan by where the machine will be while this setpoint
-        # acts: the odometry's age and half a control period (the setpoint is
-        # held until the next one).  The actuator's lag is inverted at the wheels.
-        lead = self._odom_age(now_ns) + 0.5 / s.control_rate
-        kappa_ff, dkappa_ff = feedforward(turn, prog.s, v * lead)
-        # A machine with grip g drives g times the wheels' curvature: steer
-        # the wheels to kappa / g, which their own limit caps at g * kappa_max.
-        grip = active.grip.value
-        active.kappa = commanded_curvature(prog, s.gains, s.kappa_max * grip, kappa_ff)
-        active.kappa_wheels = active.kappa / grip
-        self._publish_setpoint(s, header, active.kappa, dkappa_ff * v, grip=grip)
-
-    def _complete(self, active, header):
-        self._publish_setpoint(active.settings, header, 0.0, 0.0)
+    def _end(self, active, setpoint):
+        """Stop streaming a completed or aborted turn, and say so."""
         self._timer.cancel()
         self._active = None
-        grip = {'grip': active.grip.value} if active.settings.estimate_grip else {}
-        self._event('completed', turn_number=active.number, duration=active.turn.duration,
+        follower = active.follower
+        if setpoint.status == ABORTED:
+            self.get_logger().error(f'turn {active.number} aborted: {setpoint.reason}')
+            self._event('aborted', turn_number=active.number, reason=setpoint.reason,
+                        progress=follower.s)
+            return
+        grip = {'grip': follower.grip.value} if follower.options.estimate_grip else {}
+        self._event('completed', turn_number=active.number, duration=follower.turn.duration,
                     **grip)
-
-    def _abort(self, active, header, reason):
-        """Command a stop, holding the last steering angles, and say why."""
-        self._publish_setpoint(active.settings, header, active.kappa, 0.0, speed=0.0,
-                               grip=active.grip.value)
-        self._timer.cancel()
-        self._active = None
-        self.get_logger().error(f'turn {active.number} aborted: {reason}')
-        self._event('aborted', turn_number=active.number, reason=reason, progress=active.s)
 
     # -- odometry ---------------------------------------------------------
 
     def _on_odom(self, msg: Odometry):
-        self._odom = (msg, self.get_clock().now().nanoseconds)
-
-    def _odom_age(self, now_ns):
-        msg, received_ns = self._odom
-        stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-        return max(0.0, (now_ns - (stamp_ns or received_ns)) * 1e-9)
-
-    def _odom_pose(self, frame_id, now_ns, s):
-        """Return (x, y, yaw, speed, yaw rate) from fresh odometry, or raise ValueError."""
-        if self._odom is None:
-            raise ValueError('no odometry received on odom (follow.odometry is on)')
-        msg, received_ns = self._odom
-        stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-        age = (now_ns - (stamp_ns or received_ns)) * 1e-9
-        if abs(age) > s.odom_timeout:
-            raise ValueError(f'odometry is {age:.3f} s old, over follow.odom_timeout '
-                             f'{s.odom_timeout:g} s')
-        if msg.header.frame_id != frame_id:
-            raise ValueError(f'odometry is in frame {msg.header.frame_id!r}, the turn in '
-                             f'{frame_id!r}; they must be the same fixed frame')
+        # Only copied here: the follower checks it when it uses it.
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w, s.level_tolerance)
-        speed, yaw_rate = msg.twist.twist.linear.x, msg.twist.twist.angular.z
-        if not all(math.isfinite(c) for c in (p.x, p.y, speed, yaw_rate)):
-            raise ValueError('odometry position, speed and yaw rate must be finite')
-        return p.x, p.y, yaw, speed, yaw_rate
+        twist = msg.twist.twist
+        self._odom = OdometrySample(
+            p.x, p.y, (q.x, q.y, q.z, q.w), twist.linear.x, twist.angular.z,
+            msg.header.frame_id, msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec,
+            self.get_clock().now().nanoseconds)
 
-    def _publish_setpoint(self, s, header, kappa, dkappa_dt, speed=None, grip=1.0):
-        """Publish the setpoint for path curvature ``kappa``; wheels steer to kappa / grip."""
-        speed = s.speed if speed is None else speed
-        kappa_wheels, dkappa_wheels = kappa / grip, dkappa_dt / grip
-        angles, rates = self._wheel_columns(s, [kappa_wheels], [dkappa_wheels])
-        # The wheels get what their lagging actuators need to be at the plan;
-        # reference stays the motion wanted of the body.
-        commands = lag_compensated(angles[0], rates[0], s.steering_lag, s.limits.max_angle)
-        for wheel, value in zip(s.vehicle.steered_wheels, commands):
+    def _publish_setpoint(self, header, setpoint: Setpoint):
+        """Publish one setpoint: every wheel's command, reference and ackermann_cmd."""
+        for wheel, value in zip(setpoint.wheels, setpoint.commands):
             self._wheel_pubs[wheel].publish(messages.float64(value))
-        self._cmd_pub.publish(messages.commands(commands))
-        self._ref_pub.publish(messages.reference(header, speed, kappa))
+        self._cmd_pub.publish(messages.commands(setpoint.commands))
+        # reference stays the motion wanted of the body, not the wheels' commands.
+        self._ref_pub.publish(messages.reference(header, setpoint.speed, setpoint.kappa))
         if self._ack_pub is not None:
-            # The bicycle-model angle at the front axle's centre.
-            a, k = s.vehicle.ltf, kappa_wheels
-            steer_rate = a * dkappa_wheels / (1.0 + (a * k) ** 2)
-            steer = float(lag_compensated(math.atan(a * k), steer_rate, s.steering_lag,
-                                          s.limits.max_angle))
-            self._ack_pub.publish(messages.ackermann(header, steer, steer_rate, speed))
+            self._ack_pub.publish(messages.ackermann(header, setpoint.steer,
+                                                     setpoint.steer_rate, setpoint.speed))
 
     def _event(self, event, **fields):
         self._last_event = event
