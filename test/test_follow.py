@@ -371,6 +371,10 @@ LAG = 0.2
 SIM_STEPS = 4                       # field_sim's 200 Hz within each 50 Hz period
 FIELD_PASS_END = Pose2D(4.0, 0.0, 0.0)   # the end of the simulator's first 4 m pass
 GIVE_UP = 10.0                      # m driven after the stream without meeting the pass
+#: field_sim publishes each tick's odometry just before the /clock that fires
+#: the tick, but on another topic: the planner reads the one a simulator step
+#: older (5 ms, measured), and the simulator's figures are those of that.
+ODOM_STEPS = SIM_STEPS - 1
 
 
 def _sim_odometry(state, speed, yaw_rate, now_ns):
@@ -385,12 +389,14 @@ def _wheel_command(sp):
     return tuple(command)
 
 
-def _drive_turn(turn, options, scale=1.0, slip=0.0, start_offset=0.0):
+def _drive_turn(turn, options, scale=1.0, slip=0.0, start_offset=0.0, odom_steps=ODOM_STEPS):
     """
     Drive one turn as field_sim does in lockstep; return (ClosingError, follower).
 
     The error is where the machine crosses the next pass's start line, or, if
     it never does within GIVE_UP metres after the stream, where the stream ended.
+    Each tick reads the odometry of ``odom_steps`` simulator steps into the
+    period before it (SIM_STEPS: that of the tick's own instant).
     """
     vehicle, actuator, pe = options.vehicle, Actuator(LAG), FIELD_PASS_END
     state, now = SimState(pe.x, pe.y, pe.yaw), T0
@@ -411,7 +417,7 @@ def _drive_turn(turn, options, scale=1.0, slip=0.0, start_offset=0.0):
             # The simulator takes over: wheels straight, the pass speed.
             stream_end = (closing_error(target, state.x, state.y, state.yaw), odometer)
             command, v = (0.0,) * 4, SPEED * scale
-        for _ in range(SIM_STEPS):
+        for i in range(1, SIM_STEPS + 1):
             before = state
             state = step(vehicle, actuator, state, command, v, PERIOD_NS * 1e-9 / SIM_STEPS,
                          slip)
@@ -422,9 +428,10 @@ def _drive_turn(turn, options, scale=1.0, slip=0.0, start_offset=0.0):
                 return crossed[1], follower
             if stream_end is not None and odometer > stream_end[1] + GIVE_UP:
                 return stream_end[0], follower
+            if i == odom_steps:
+                kappa = (1.0 - slip) * curvature_from_wheels(vehicle, state.angles)
+                odom = _sim_odometry(state, v, v * kappa, now + i * PERIOD_NS // SIM_STEPS)
         now += PERIOD_NS
-        kappa = (1.0 - slip) * curvature_from_wheels(vehicle, state.angles)
-        odom = _sim_odometry(state, v, v * kappa, now)
 
 
 def _closing(kind, width, model, options, margin=0.0, **disturbance):
@@ -457,8 +464,8 @@ def test_closed_loop_odometry_indexed_meets_the_next_pass_where_time_indexed_mis
           f'{math.degrees(head_time):.3f} deg; odometry-indexed {lat * 1e3:.4f} mm '
           f'{math.degrees(head):.5f} deg')
     assert follower.status == COMPLETED
-    # Measured: at most 0.024 mm and 0.0007 deg (through ROS: 0.03 mm, 0.001 deg);
-    # time-indexed 0.23-14.5 m and 2.3-54 deg, as through ROS.
+    # Measured: at most 0.024 mm and 0.0007 deg, time-indexed 0.23-14.5 m and
+    # 2.3-54 deg: the simulator's figures through ROS, mostly to the last digit.
     assert lat < 1e-3 and head < math.radians(0.01)
     assert lat_time > 0.2 or head_time > math.radians(5.0)
 
@@ -473,7 +480,8 @@ def test_closed_loop_a_grip_estimate_and_a_curvature_margin_take_wheel_slip_out(
     print(f'{kind} {model} slip 0.1: plain {lat_plain * 1e3:.1f} mm '
           f'{math.degrees(head_plain):.3f} deg; grip estimate + margin {lat * 1e3:.2f} mm '
           f'{math.degrees(head):.4f} deg')
-    # Measured: plain 26-192 mm and 1.4-5.4 deg; with both at most 2.6 mm and 0.048 deg.
+    # Measured: plain 25-191 mm and 1.4-5.4 deg; with both at most 1.34 mm and
+    # 0.023 deg, as through ROS.
     assert lat_plain > 0.02 and head_plain > math.radians(1.0)
     assert lat < 0.01 and head < math.radians(0.1)
     assert follower.status == COMPLETED
