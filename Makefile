@@ -32,7 +32,7 @@ run: $(STAMP)
 
 ## test: the whole test suite (unit, property, node through real topics, colcon)
 test: $(STAMP)
-	$(PY) -m pytest -q test
+	$(PY) -m pytest -q -n 2 --dist loadfile test
 
 ## bench: timing figures, measured side by side (never asserted in tests)
 bench: $(STAMP)

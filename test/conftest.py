@@ -14,8 +14,15 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-# A domain of this run's own (1..100), so that concurrent runs don't cross-talk.
-os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
+# A domain of this run's own, so that concurrent runs don't cross-talk: 1..50
+# for the run, and 50 more for each pytest-xdist worker (gw0, gw1), whose
+# namespaces would otherwise collide (each counts its own from 1).  Linux
+# leaves DDS the ports of domains 0..101.
+os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 50 + 1))
+_WORKER = os.environ.get('PYTEST_XDIST_WORKER', '')
+if _WORKER.startswith('gw'):
+    os.environ['ROS_DOMAIN_ID'] = str((int(os.environ['ROS_DOMAIN_ID']) - 1) % 50 + 1
+                                      + 50 * (int(_WORKER[2:]) % 2))
 os.environ.setdefault('ROS_LOG_DIR', str(ROOT / 'log' / 'ros'))
 os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
 os.environ.setdefault('MPLBACKEND', 'Agg')

@@ -318,6 +318,7 @@ def test_parameters_are_validated_at_start_and_at_run_time(ros):
         ros.remove(sim)
 
 
+@pytest.mark.ros
 def test_invalid_parameters_exit_2_with_the_reason():
     res = subprocess.run([sys.executable, '-m', 'headland_turns.field_sim', '--ros-args',
                           '-p', 'vehicle.model:=III', '-r', '__ns:=/bad'],
@@ -337,6 +338,7 @@ def _demo(tmp_path, *args):
                           env=env)
 
 
+@pytest.mark.ros
 def test_the_demo_works_a_field_prints_its_table_and_draws_it(tmp_path):
     res = _demo(tmp_path, '--passes', '3', '--pass-length', '6')
     assert res.returncode == 0, res.stdout + res.stderr
@@ -357,6 +359,7 @@ def test_the_demo_works_a_field_prints_its_table_and_draws_it(tmp_path):
     assert 'Traceback' not in out + res.stderr
 
 
+@pytest.mark.ros
 def test_the_demo_fails_with_the_planners_reason(tmp_path):
     res = _demo(tmp_path, '--turn', 'u', '--width', '8', '--timeout', '60')
     assert res.returncode == 1
@@ -364,6 +367,7 @@ def test_the_demo_fails_with_the_planners_reason(tmp_path):
     assert '11.9338' in res.stderr
 
 
+@pytest.mark.ros
 def test_the_demo_compares_time_and_odometry_indexed_setpoints_side_by_side(tmp_path):
     res = _demo(tmp_path, '--compare', '--passes', '2', '--pass-length', '6',
                 '--speed-scale', '0.7', '--lag', '0.2', '--compensate')
