@@ -84,6 +84,7 @@ class PlannerNode(Node):
                                    'published (the other topics are)')
         self.create_subscription(PoseStamped, 'pass_end', self._on_pass_end, 10)
         self._odom = None
+        self._pending_ns = None   # a tick waiting for its instant's odometry, ns
         self.create_subscription(Odometry, 'odom', self._on_odom, 10)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
@@ -212,23 +213,48 @@ class PlannerNode(Node):
         if self._timer is not None:
             self.destroy_timer(self._timer)
         self._active = _ActiveTurn(settings, self._turns, follower)
+        self._pending_ns = None   # a tick of the turn replaced waits no more
         self._timer = self.create_timer(1.0 / settings.control_rate, self._tick)
         self._event('started', turn_number=self._turns, start_time=now_ns * 1e-9,
                     start_stamp={'sec': now_ns // 10**9, 'nanosec': now_ns % 10**9})
         self._tick()
 
     def _tick(self):
-        """Stream the follower's setpoint for now; end the turn when it says so."""
+        """Stream the follower's setpoint for now, or wait for this instant's odometry."""
         active = self._active
         if active is None:
             return
-        now = self.get_clock().now()
-        header = Header(stamp=now.to_msg(), frame_id=active.settings.base_frame)
+        now_ns = self.get_clock().now().nanoseconds
+        if self._waits_for_odometry(active, now_ns):
+            self._pending_ns = now_ns
+            return
+        self._step(active, now_ns)
+
+    def _waits_for_odometry(self, active, now_ns) -> bool:
+        """Tell whether this tick should wait for odometry of its own instant."""
+        # In sim time a lockstep simulator publishes the odometry of each
+        # control instant before the /clock that fires this tick, but the two
+        # topics are not ordered with each other: read first, the clock had the
+        # tick follow the odometry of an earlier instant (seen 20-109 ms old on
+        # a loaded machine: 3 mm at the next pass instead of 0.02 mm).  So the
+        # tick waits for it, once: the next tick goes on with what there is,
+        # and on the wall clock (a real machine) no tick ever waits.
+        pending, self._pending_ns = self._pending_ns, None
+        if (pending is not None or not active.follower.options.odometry
+                or not self.get_clock().ros_time_is_active):
+            return False
+        odom = self._odom
+        return odom is not None and 0 < odom.stamp_ns < now_ns
+
+    def _step(self, active, now_ns):
+        """Stream the follower's setpoint for ``now_ns``; end the turn when it says so."""
+        header = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg(),
+                        frame_id=active.settings.base_frame)
         follower = active.follower
         if follower.options.odometry:
-            follower, setpoint = follower.at_odometry(now.nanoseconds, self._odom)
+            follower, setpoint = follower.at_odometry(now_ns, self._odom)
         else:
-            follower, setpoint = follower.at_time(now.nanoseconds)
+            follower, setpoint = follower.at_time(now_ns)
         active.follower = follower
         self._publish_setpoint(header, setpoint)
         if setpoint.status != STREAMING:
@@ -258,6 +284,10 @@ class PlannerNode(Node):
             p.x, p.y, (q.x, q.y, q.z, q.w), twist.linear.x, twist.angular.z,
             msg.header.frame_id, msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec,
             self.get_clock().now().nanoseconds)
+        pending, active = self._pending_ns, self._active
+        if pending is not None and active is not None and self._odom.stamp_ns >= pending:
+            self._pending_ns = None
+            self._step(active, pending)
 
     def _publish_setpoint(self, header, setpoint: Setpoint):
         """Publish one setpoint: every wheel's command, reference and ackermann_cmd."""
