@@ -372,9 +372,9 @@ SIM_STEPS = 4                       # field_sim's 200 Hz within each 50 Hz perio
 FIELD_PASS_END = Pose2D(4.0, 0.0, 0.0)   # the end of the simulator's first 4 m pass
 GIVE_UP = 10.0                      # m driven after the stream without meeting the pass
 #: field_sim publishes each tick's odometry just before the /clock that fires
-#: the tick, but on another topic: the planner reads the one a simulator step
-#: older (5 ms, measured), and the simulator's figures are those of that.
-ODOM_STEPS = SIM_STEPS - 1
+#: the tick, on another topic; the planner in sim time waits for it, so each
+#: tick reads the odometry of its own instant.
+ODOM_STEPS = SIM_STEPS
 
 
 def _sim_odometry(state, speed, yaw_rate, now_ns):
