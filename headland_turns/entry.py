@@ -17,6 +17,7 @@ flag, the main thread sees it between callbacks (at most ``STOP_POLL``
 later), and the teardown runs in order on a valid context.
 """
 
+import ctypes
 import faulthandler
 import os
 import signal
@@ -32,6 +33,8 @@ from rclpy.signals import SignalHandlerOptions
 STOP_POLL = 0.25
 #: Longest the teardown may take before the process is ended anyway, s.
 TEARDOWN_DEADLINE = 3.0
+#: Longest the callback running at a signal may take to return, s.
+STOP_DEADLINE = 3.0
 #: Exit status when the teardown overran its deadline (stacks are on stderr).
 TEARDOWN_HUNG = 1
 
@@ -40,7 +43,15 @@ def _stop_on_signals() -> threading.Event:
     stop = threading.Event()
 
     def handler(number, frame):
+        if stop.is_set():
+            # A second Ctrl-C: whatever is keeping the first from working,
+            # show it and go now.
+            faulthandler.dump_traceback(all_threads=True)
+            _exit(128 + number)
         stop.set()
+        # A callback that never returns would keep the main loop from seeing
+        # the flag: bound that too (the teardown re-arms its own deadline).
+        faulthandler.dump_traceback_later(STOP_DEADLINE, exit=True)
 
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, handler)
@@ -79,8 +90,17 @@ def run_node(node_class, label: str, args=None):
     # What is left is the interpreter's finalisation, which with Fast DDS's
     # static state takes about 0.9 s of a loaded 2-core machine against
     # 0.2 s for the whole stop without it, and runs with no watchdog.
-    sys.stdout.flush()
-    sys.stderr.flush()
+    _exit(status)
+
+
+def _exit(status: int):
+    """End the process at once, with Python's and C's output buffers written."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):   # a closed pipe or stream: nothing to save
+            pass
+    ctypes.CDLL(None).fflush(None)      # rcutils may log through C's stdout
     os._exit(status)
 
 

@@ -85,6 +85,7 @@ class PlannerNode(Node):
         self.create_subscription(PoseStamped, 'pass_end', self._on_pass_end, 10)
         self._odom = None
         self._pending_ns = None   # a tick waiting for its instant's odometry, ns
+        self._last_step_ns = None  # the instant of the last setpoint, ns
         self.create_subscription(Odometry, 'odom', self._on_odom, 10)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
@@ -239,15 +240,19 @@ class PlannerNode(Node):
         # a loaded machine: 3 mm at the next pass instead of 0.02 mm).  So the
         # tick waits for it, once: the next tick goes on with what there is,
         # and on the wall clock (a real machine) no tick ever waits.
+        # A lockstep source is known by its odometry stamped exactly at the
+        # last tick's instant; any other (a simulator at its own rate) is
+        # never waited for.
         pending, self._pending_ns = self._pending_ns, None
         if (pending is not None or not active.follower.options.odometry
                 or not self.get_clock().ros_time_is_active):
             return False
         odom = self._odom
-        return odom is not None and 0 < odom.stamp_ns < now_ns
+        return odom is not None and odom.stamp_ns == self._last_step_ns < now_ns
 
     def _step(self, active, now_ns):
         """Stream the follower's setpoint for ``now_ns``; end the turn when it says so."""
+        self._last_step_ns = now_ns
         header = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg(),
                         frame_id=active.settings.base_frame)
         follower = active.follower
@@ -287,7 +292,8 @@ class PlannerNode(Node):
         pending, active = self._pending_ns, self._active
         if pending is not None and active is not None and self._odom.stamp_ns >= pending:
             self._pending_ns = None
-            self._step(active, pending)
+            # The same instant in lockstep, where the clock waits for us.
+            self._step(active, max(pending, self.get_clock().now().nanoseconds))
 
     def _publish_setpoint(self, header, setpoint: Setpoint):
         """Publish one setpoint: every wheel's command, reference and ackermann_cmd."""

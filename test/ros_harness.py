@@ -134,13 +134,14 @@ class Probe(Node):
         self._repeat()
 
     def _repeat(self):
+        # Under the lock: the test thread and the executor's timer both
+        # restamp this one message.
         with self.lock:
-            repeated = self._repeated
-        if repeated is not None:
-            msg, age = repeated
-            now = self.get_clock().now().nanoseconds - int(age * 1e9)
-            msg.header.stamp.sec, msg.header.stamp.nanosec = now // 10**9, now % 10**9
-            self.odom_pub.publish(msg)
+            if self._repeated is not None:
+                msg, age = self._repeated
+                now = self.get_clock().now().nanoseconds - int(age * 1e9)
+                msg.header.stamp.sec, msg.header.stamp.nanosec = now // 10**9, now % 10**9
+                self.odom_pub.publish(msg)
 
     def _recorder(self, topic):
         def record(msg):

@@ -211,6 +211,7 @@ def test_bad_pass_end_is_rejected_and_nothing_streams(planner, kwargs, reason):
     probe.send_pass_end(1.0, 2.0, 0.0)
     paths = probe.wait_for(lambda: probe.messages('turn_path'))
     assert len(paths) == 1 and _pose_xy(paths[0].poses[0]) == pytest.approx((1.0, 2.0))
+    assert len(probe.wait_for_event('planned')) == 1
     start_ns = _start_ns(probe.wait_for_event('started')[0])
     refs = probe.wait_for(lambda: probe.messages('reference'))
     assert refs and _stamp_ns(refs[0]) >= start_ns
@@ -313,10 +314,14 @@ def test_flood_of_pass_ends_is_survived_without_nan(planner):
     assert poses and all(math.isfinite(c) for c in poses)
     # Still alive and answering: a path that starts at this pass end, not a
     # late one of the flood.
-    time.sleep(0.3)   # pass_end.min_interval
-    probe.send_pass_end(3.0, 3.0, 0.0)
-    assert probe.wait_for(lambda: any(_pose_xy(p.poses[0]) == pytest.approx((3.0, 3.0))
-                                      for p in probe.messages('turn_path')))
+
+    def answered():
+        # A backlog of the flood may still hold pass_end.min_interval: ask again.
+        probe.send_pass_end(3.0, 3.0, 0.0)
+        return probe.wait_for(lambda: any(_pose_xy(p.poses[0]) == pytest.approx((3.0, 3.0))
+                                          for p in probe.messages('turn_path')), timeout=1.0)
+
+    assert probe.wait_for(answered, timeout=20.0)
 
 
 def test_no_turn_before_the_simulated_clock_starts(planner):

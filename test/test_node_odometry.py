@@ -159,6 +159,8 @@ def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
     assert refs[-1].twist.linear.x == 0.0 and refs[-1].twist.angular.z == 0.0
     assert all(r.twist.linear.x > 0.0 for r in refs[:-1])
     assert acks[-1].drive.speed == 0.0 and acks[-1].drive.steering_angle != 0.0
+    # steering/commands is a topic of its own: wait for its second turn too.
+    assert probe.wait_for(lambda: len(probe.messages('steering/commands')) > len(refs))
     cmds = probe.messages('steering/commands')[:len(refs)]
     assert list(cmds[-1].data) == list(cmds[-2].data) and abs(cmds[-1].data[0]) > 0.01
 
