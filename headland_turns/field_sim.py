@@ -8,7 +8,10 @@ crosses the start line of the next pass (the closing error), and drives that
 pass.  It publishes ``odom`` (nav_msgs/Odometry), a TF-free ``sim_pose``
 (geometry_msgs/PoseStamped) and one JSON line per event on ``sim_status``
 (ready, pass_end, turn with its closing error, field_done, failed).  The
-physics is ``core.kinematic_model``; this node only moves messages.
+field itself (its phases, the tractor, crossings and results) is
+``core.field``, the physics ``core.kinematic_model``; this node adapts them to
+topics and the clock: the handshake with the planner, the /clock lockstep and
+its pace, pairing the five setpoint topics, publishing.
 
 Two clocks:
 
@@ -45,9 +48,11 @@ from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, String
 
+from headland_turns.core.field import (
+    Aborted, Completed, Failed, Field, FieldDone, FieldSettings, Moved, OffSchedule,
+    PassEndReached, Phase, Planned, Reading, Rejected, Replaced, Setpoint, Started, TurnResult)
 from headland_turns.core.frames import Pose2D
-from headland_turns.core.kinematic_model import (
-    Actuator, closing_error, crossing, curvature_from_wheels, SimState, step, wrap_angle)
+from headland_turns.core.kinematic_model import Actuator, wrap_angle
 from headland_turns.core.steering import Vehicle, WHEELS
 from headland_turns.core.validation import require_positive
 from headland_turns.entry import spin_node
@@ -180,35 +185,67 @@ def settings_from(values: dict) -> SimSettings:
         start_offset=float(v['disturbance.start_offset']))
 
 
-@dataclass
-class _Turn:
-    """One turn as the simulator drives it, from its pass end to the next pass."""
+def field_settings(cfg: SimSettings) -> FieldSettings:
+    """Return what the field model needs of the simulator's settings."""
+    return FieldSettings(
+        vehicle=cfg.vehicle, actuator=cfg.actuator, passes=cfg.passes,
+        pass_length=cfg.pass_length, speed=cfg.speed, start=cfg.start,
+        control_period_ns=cfg.control_period_ns, step_ns=cfg.step_ns,
+        lockstep=cfg.publish_clock, speed_scale=cfg.speed_scale, slip=cfg.slip,
+        start_offset=cfg.start_offset)
 
-    number: int
-    pass_end: Pose2D
-    pass_end_ns: int
-    asked_wall: float
-    planned: dict | None = None
-    start: tuple | None = None          # the next pass's start (x, y, yaw), world
-    start_ns: int | None = None         # stamp of the stream's first setpoint
-    started_ns: int | None = None       # the planner's time zero ('started' event)
-    next_tick_ns: int | None = None     # the next control period's start (lockstep)
-    setpoints: int = 0
-    last_setpoint_ns: int | None = None  # when the last one was applied (the sim's clock)
-    max_gap_ns: int = 0                  # longest time one setpoint was held
-    last_zero: bool = False             # the last setpoint was the straight-ahead one
-    completed: bool = False             # the planner said 'completed'
-    stream_done: bool = False
-    stream_end_odometer: float = 0.0
-    missed: int = 0
-    crossed: dict | None = None
-    off_schedule: bool = False
-    stream_end_error: object = None     # ClosingError when the planner's stream ended
 
-    @property
-    def origin_ns(self) -> int:
-        """Return the planner's time zero of the stream, ns (its clock)."""
-        return self.started_ns if self.started_ns is not None else self.start_ns
+def planner_event(event: dict):
+    """Decode one of the planner's turn_status events (JSON fields); None if not one of ours."""
+    kind, number = event.get('event'), event.get('turn_number')
+    if kind == 'rejected':
+        return Rejected(event.get('reason'))
+    if kind == 'planned':
+        return Planned(number, event['turn'], event['side'], event['length'],
+                       event['duration'], tuple(event['end_pose']))
+    if kind == 'started':
+        stamp = event['start_stamp']
+        return Started(number, stamp['sec'] * 10**9 + stamp['nanosec'])
+    if kind == 'completed':
+        return Completed(number)
+    if kind in ('aborted', 'replaced'):
+        ended = Aborted if kind == 'aborted' else Replaced
+        return ended(number, event.get('reason', 'a new pass end'))
+    return None
+
+
+class _SetpointPairs:
+    """
+    The planner's setpoints as they arrive, one message per topic per setpoint.
+
+    The wheel topics and ``reference`` are not ordered with each other: the
+    i-th message of each belong together.
+    """
+
+    def __init__(self, wheels: tuple):
+        self._wheels = wheels
+        self.reset()
+
+    def reset(self):
+        """Forget every message so far (a new turn's stream starts)."""
+        self._buffers = {key: [] for key in self._wheels + ('reference',)}
+        self._consumed = 0
+
+    def add(self, key: str, msg) -> list:
+        """Keep ``msg`` of topic ``key``; return the setpoints it completes, in order."""
+        self._buffers[key].append(msg)
+        complete = min(len(b) for b in self._buffers.values())
+        setpoints = []
+        while self._consumed < complete:
+            i = self._consumed
+            self._consumed += 1
+            angles = [0.0, 0.0, 0.0, 0.0]
+            for w in self._wheels:
+                angles[WHEELS.index(w)] = float(self._buffers[w][i].data)
+            ref = self._buffers['reference'][i]
+            setpoints.append(Setpoint(tuple(angles), float(ref.twist.linear.x),
+                                      float(ref.twist.angular.z), _stamp_ns(ref.header.stamp)))
+        return setpoints
 
 
 def _stamp_ns(stamp) -> int:
@@ -231,26 +268,47 @@ def _pose_message(frame_id, ns, state) -> PoseStamped:
     return msg
 
 
+def _pose_list(pose) -> list:
+    return [pose.x, pose.y, wrap_angle(pose.yaw)]
+
+
+def turn_fields(r: TurnResult) -> dict:
+    """Return a turn's result as sim_status publishes it (the 'turn' event's fields)."""
+    return {
+        'turn_number': r.turn_number, 'turn': r.kind, 'side': r.side, 'width': r.width,
+        'length': r.length, 'duration': r.duration, 'lateral_error': r.lateral_error,
+        'heading_error': r.heading_error, 'time_error': r.time_error,
+        'start_offset': r.start_offset, 'setpoints': r.setpoints,
+        'missed_setpoints': r.missed_setpoints, 'max_setpoint_gap': r.max_setpoint_gap,
+        'pass_end': _pose_list(r.pass_end), 'next_pass_start': _pose_list(r.next_pass_start),
+    }
+
+
+def failed_fields(failed: Failed) -> dict:
+    """Return a failure as sim_status publishes it: the reason, and a missed turn's miss."""
+    m = failed.missed
+    if m is None:
+        return {'reason': failed.reason}
+    miss = m.miss
+    return {
+        'reason': failed.reason, 'turn_number': m.turn_number, 'turn': m.kind, 'side': m.side,
+        'width': m.width, 'duration': m.duration,
+        'miss': {'along': miss.along, 'lateral': miss.lateral, 'heading': miss.heading}
+        if miss else None,
+        'pass_end': _pose_list(m.pass_end), 'next_pass_start': _pose_list(m.next_pass_start),
+    }
+
+
 class FieldSim(Node):
     """Drive passes and, between them, the planner's turns with a kinematic tractor."""
 
     def __init__(self, **kwargs):
         super().__init__('field_sim', **kwargs)
         declare_all(self, PARAMETERS)
-        self._cfg = settings_from(self._values())
+        self._cfg = cfg = settings_from(self._values())
+        self._field = Field(field_settings(cfg))
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        cfg = self._cfg
-        self._state = SimState(cfg.start.x, cfg.start.y, cfg.start.yaw)
-        self._kappa = 0.0                     # of the actual wheel angles, 1/m
-        self._command = (0.0, 0.0, 0.0, 0.0)  # wheel angles held, WHEELS order
-        self._speed = cfg.speed
-        self._t_ns = 0                        # simulated time (node clock in wall time)
-        self._odometer = 0.0                  # m driven since the start
-        self._pass = 1
-        self._pass_end_at = cfg.pass_length   # odometer reading of the next pass end
-        self._phase = 'connecting'            # pass, await_turn, turn, ..., done | failed
-        self._turn = None
-        self._results = []
+        self._pairs = _SetpointPairs(cfg.vehicle.steered_wheels)
         self._blocked_since = None            # wall time the lockstep started waiting
         self._clock_sent_wall = 0.0
         self._next_pose_ns = 0
@@ -258,11 +316,8 @@ class FieldSim(Node):
         self._connect_logged = 0.0
         self._ready_at = None
         self._wall_start = None
-        self._t0_ns = 0
+        self._asked_wall = None               # wall time the last pass end was sent
         self._pace = None                     # (wall, sim ns) the real-time factor counts from
-        self._last_step_ns = None
-        self._buffers = {}
-        self._consumed = 0
 
         self._odom_pub = self.create_publisher(Odometry, 'odom', POSES)
         self._pose_pub = self.create_publisher(PoseStamped, 'sim_pose', POSES)
@@ -278,7 +333,6 @@ class FieldSim(Node):
                                                  self._buffer('reference'), SETPOINTS)
         self._status_sub = self.create_subscription(String, 'turn_status', self._on_turn_status,
                                                     LATCHED_EVENTS)
-        self._reset_buffers()
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._watchdog = self.create_timer(0.01, self._on_watchdog, clock=self._steady)
         self._kick = self.create_guard_condition(self._advance)
@@ -293,7 +347,7 @@ class FieldSim(Node):
     @property
     def results(self) -> list:
         """Return the per-turn results so far (dicts as published on sim_status)."""
-        return list(self._results)
+        return [turn_fields(r) for r in self._field.results]
 
     # -- parameters -------------------------------------------------------
 
@@ -314,6 +368,7 @@ class FieldSim(Node):
         except ValueError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self._cfg = cfg
+        self._field.set_actuator(cfg.actuator)
         self._pace = None
         self.get_logger().info(f'actuator now {self._actuator_text()}')
         return SetParametersResult(successful=True)
@@ -326,138 +381,43 @@ class FieldSim(Node):
 
     # -- the planner's stream and events ------------------------------------
 
-    def _reset_buffers(self):
-        self._buffers = {key: [] for key in self._cfg.vehicle.steered_wheels + ('reference',)}
-        self._consumed = 0
-
     def _buffer(self, key):
         def store(msg):
-            if self._phase in ('await_turn', 'turn'):
-                self._buffers[key].append(msg)
-                self._collect()
+            if not self._field.expects_setpoints:
+                return
+            for setpoint in self._pairs.add(key, msg):
+                self._handle(self._field.setpoint(setpoint))
+                self._blocked_since = None
+                self._kick.trigger()
         return store
 
-    def _collect(self):
-        """Apply every setpoint whose wheel angles and reference have all arrived."""
-        # One message per topic per setpoint, on topics that are not ordered
-        # with each other: the i-th of each belong together.
-        complete = min(len(b) for b in self._buffers.values())
-        while self._consumed < complete:
-            i = self._consumed
-            self._consumed += 1
-            angles = [0.0, 0.0, 0.0, 0.0]
-            for w in self._cfg.vehicle.steered_wheels:
-                angles[WHEELS.index(w)] = float(self._buffers[w][i].data)
-            ref = self._buffers['reference'][i]
-            self._on_setpoint(tuple(angles), float(ref.twist.linear.x),
-                              float(ref.twist.angular.z), _stamp_ns(ref.header.stamp))
-
-    def _on_setpoint(self, angles, speed, yaw_rate, stamp_ns):
-        turn, cfg = self._turn, self._cfg
-        if turn is None or turn.stream_done:
-            return
-        if turn.start_ns is None:
-            if cfg.publish_clock and not (self._t_ns - 10**9 <= stamp_ns <= self._t_ns):
-                self._fail(f'the first setpoint is stamped {stamp_ns * 1e-9:.3f} s but the '
-                           f'simulated time is {self._t_ns * 1e-9:.3f} s: run the planner '
-                           'with use_sim_time:=true')
-                return
-            turn.start_ns = stamp_ns
-        elif cfg.publish_clock and stamp_ns != turn.next_tick_ns and not turn.off_schedule:
-            turn.off_schedule = True
-            self.get_logger().warning(
-                f'setpoint stamped {stamp_ns * 1e-9:.4f} s, expected '
-                f'{turn.next_tick_ns * 1e-9:.4f} s: is stream.control_rate the planner\'s?')
-        turn.setpoints += 1
-        if turn.last_setpoint_ns is not None:
-            turn.max_gap_ns = max(turn.max_gap_ns, self._t_ns - turn.last_setpoint_ns)
-        turn.last_setpoint_ns = self._t_ns
-        turn.last_zero = yaw_rate == 0.0 and not any(angles)
-        self._command, self._speed = angles, speed
-        # The planner's timer fires at start + n period and skips missed periods (rcl).
-        period = cfg.control_period_ns
-        turn.next_tick_ns = turn.start_ns + ((stamp_ns - turn.start_ns) // period + 1) * period
-        self._blocked_since = None
-        self._maybe_begin_turn()
-        self._kick.trigger()
-
     def _on_turn_status(self, msg):
-        turn = self._turn
-        if self._phase not in ('await_turn', 'turn') or turn is None:
+        if not self._field.expects_setpoints:
             return
         try:
-            event = json.loads(msg.data)
+            event = planner_event(json.loads(msg.data))
         except ValueError:
             return
-        kind = event.get('event')
-        if kind == 'rejected' and self._phase == 'await_turn':
-            self._fail(f'the planner rejected pass end {turn.number}: {event.get("reason")}')
-        elif kind == 'planned' and turn.planned is None:
-            turn.planned = event
-            ex, ey, eh = event['end_pose']
-            x, y, yaw = turn.pass_end.apply(ex, ey, eh)
-            turn.start = (float(x), float(y), float(yaw))
-            self._maybe_begin_turn()
+        if event is not None:
+            self._handle(self._field.event(event))
             self._kick.trigger()
-        elif turn.planned is None or event.get('turn_number') != turn.planned['turn_number']:
-            return
-        elif kind == 'started':
-            # The planner's own time zero: on the wall clock its first setpoint's
-            # stamp is a few microseconds later.
-            stamp = event['start_stamp']
-            turn.started_ns = stamp['sec'] * 10**9 + stamp['nanosec']
-        elif kind == 'completed':
-            turn.completed = True
-            if not self._cfg.publish_clock:
-                self._end_stream(turn)
-            self._kick.trigger()
-        elif kind in ('aborted', 'replaced'):
-            self._fail(f'the planner {kind} turn {turn.number}: '
-                       f'{event.get("reason", "a new pass end")}')
-
-    def _maybe_begin_turn(self):
-        turn = self._turn
-        if self._phase == 'await_turn' and turn.planned and turn.start_ns is not None:
-            self._phase = 'turn'
-
-    def _end_stream(self, turn):
-        """Take over from the planner: wheels straight, the pass speed."""
-        if not turn.stream_done:
-            turn.stream_done = True
-            turn.stream_end_odometer = self._odometer
-            if turn.start is not None:
-                s = self._state
-                turn.stream_end_error = closing_error(turn.start, s.x, s.y, s.yaw)
-            self._command = (0.0, 0.0, 0.0, 0.0)
-            self._speed = self._cfg.speed
 
     # -- getting going ------------------------------------------------------
 
     def _on_watchdog(self):
-        if self._phase == 'connecting':
+        phase = self._field.phase
+        if phase is Phase.CONNECTING:
             self._try_connect()
-        elif self._phase == 'await_turn':
-            if time.monotonic() - self._turn.asked_wall > TURN_START_TIMEOUT:
-                self._fail(f'the planner did not answer pass end {self._turn.number} within '
-                           f'{TURN_START_TIMEOUT:g} s: is it running in this namespace'
-                           + (' with use_sim_time:=true?' if self._cfg.publish_clock else '?'))
-        elif self._cfg.publish_clock and self._phase in ('pass', 'turn'):
+        elif phase is Phase.AWAIT_TURN:
+            if time.monotonic() - self._asked_wall > TURN_START_TIMEOUT:
+                self._handle(self._field.planner_silent(TURN_START_TIMEOUT))
+        elif self._cfg.publish_clock and phase in (Phase.PASS, Phase.TURN):
             self._check_blocked()
             if self._cfg.real_time_factor > 0.0:
                 self._advance()
 
     def _try_connect(self):
-        missing = []
-        if self._pass_end_pub.get_subscription_count() == 0:
-            missing.append('a pass_end subscriber')
-        for sub in self._wheel_subs + [self._ref_sub, self._status_sub]:
-            if sub.get_publisher_count() == 0:
-                missing.append(sub.topic_name)
-        if self._clock_pub is not None and not self._clock_follower():
-            missing.append(f'a /clock subscriber in {self.get_namespace()} (the planner with '
-                           'use_sim_time:=true)')
-        if self._cfg.wait_for_observer and self._pose_pub.get_subscription_count() == 0:
-            missing.append('a sim_pose subscriber (sim.wait_for_observer is true)')
+        missing = self._missing()
         now = time.monotonic()
         if missing:
             self._ready_at = None
@@ -471,6 +431,21 @@ class FieldSim(Node):
         if now >= self._ready_at:
             self._start()
 
+    def _missing(self) -> list:
+        """Name what the handshake still waits for: the planner's ends of every topic."""
+        missing = []
+        if self._pass_end_pub.get_subscription_count() == 0:
+            missing.append('a pass_end subscriber')
+        for sub in self._wheel_subs + [self._ref_sub, self._status_sub]:
+            if sub.get_publisher_count() == 0:
+                missing.append(sub.topic_name)
+        if self._clock_pub is not None and not self._clock_follower():
+            missing.append(f'a /clock subscriber in {self.get_namespace()} (the planner with '
+                           'use_sim_time:=true)')
+        if self._cfg.wait_for_observer and self._pose_pub.get_subscription_count() == 0:
+            missing.append('a sim_pose subscriber (sim.wait_for_observer is true)')
+        return missing
+
     def _clock_follower(self) -> bool:
         # /clock is global: a sim-time node elsewhere does not mean our planner follows it.
         ns = self.get_namespace()
@@ -480,7 +455,7 @@ class FieldSim(Node):
 
     def _start(self):
         cfg = self._cfg
-        self._phase = 'pass'
+        self._field.start(0 if cfg.publish_clock else self.get_clock().now().nanoseconds)
         self._wall_start = time.monotonic()
         self._status('ready', model=cfg.vehicle.model, passes=cfg.passes,
                      pass_length=cfg.pass_length, speed=cfg.speed,
@@ -493,28 +468,16 @@ class FieldSim(Node):
         self.get_logger().info('planner found: driving pass 1')
         if cfg.publish_clock:
             self._publish_clock()
-            self._publish_pose(force=True)
+            self._publish_pose(self._field.reading(), force=True)
             self._kick.trigger()
         else:
-            self._t_ns = self._last_step_ns = self._t0_ns = self.get_clock().now().nanoseconds
-            self._publish_pose(force=True)
+            self._publish_pose(self._field.reading(), force=True)
             self._step_timer = self.create_timer(cfg.step_ns * 1e-9, self._on_wall_step)
 
     # -- stepping in lockstep (sim time) ----------------------------------------
 
-    def _blocked(self) -> bool:
-        """Tell whether the lockstep must wait for the planner before integrating on."""
-        turn = self._turn
-        if self._phase == 'await_turn':
-            return True
-        if self._phase != 'turn' or turn.stream_done or self._t_ns < turn.next_tick_ns:
-            return False
-        # At a control period's start: wait for its setpoint, unless the planner
-        # has finished (its 'completed' and its straight-ahead setpoint, both).
-        return not (turn.completed and turn.last_zero)
-
     def _check_blocked(self):
-        if not self._blocked():
+        if not self._field.blocked:
             self._blocked_since = None
             return
         now = time.monotonic()
@@ -524,141 +487,75 @@ class FieldSim(Node):
         if now - self._clock_sent_wall > 0.25:
             self._publish_clock()   # /clock is best effort at the planner: say it again
         if now - self._blocked_since > self._cfg.setpoint_timeout:
-            turn = self._turn
-            turn.missed += 1
+            tick_ns = self._field.miss_setpoint()
             self.get_logger().warning(
-                f'no setpoint for {turn.next_tick_ns * 1e-9:.3f} s within '
+                f'no setpoint for {tick_ns * 1e-9:.3f} s within '
                 f'{self._cfg.setpoint_timeout:g} s: holding the last one')
-            turn.next_tick_ns += self._cfg.control_period_ns
             self._blocked_since = None
             self._kick.trigger()
 
     def _advance(self):
         """Integrate in lockstep until a setpoint is due (sim time only)."""
-        cfg = self._cfg
+        cfg, field = self._cfg, self._field
         if not cfg.publish_clock:
             return
         if cfg.real_time_factor > 0.0:
             now = time.monotonic()
-            if self._pace is None or self._blocked():
-                self._pace = (now, self._t_ns)
+            if self._pace is None or field.blocked:
+                self._pace = (now, field.time_ns)
             allowed = self._pace[1] + (now - self._pace[0]) * cfg.real_time_factor * 1e9
-            while (self._phase in ('pass', 'turn') and not self._blocked()
-                   and self._t_ns < allowed):
-                self._step_lockstep()
+            while field.can_step and field.time_ns < allowed:
+                self._handle(field.step())
             return
         for _ in range(BATCH):
-            if self._phase not in ('pass', 'turn') or self._blocked():
+            if not field.can_step:
                 return
-            self._step_lockstep()
+            self._handle(field.step())
         self._kick.trigger()
-
-    def _step_lockstep(self):
-        cfg, turn = self._cfg, self._turn
-        dt_ns = cfg.step_ns
-        if self._phase == 'turn':
-            if self._t_ns >= turn.next_tick_ns:
-                self._end_stream(turn)   # not blocked here: the planner has finished
-            while turn.next_tick_ns <= self._t_ns:
-                # Steps keep ending on control periods, whenever the events came.
-                turn.next_tick_ns += cfg.control_period_ns
-            dt_ns = min(dt_ns, turn.next_tick_ns - self._t_ns)
-        dt_ns = min(dt_ns, self._ns_to_pass_end())
-        self._integrate(dt_ns)
-        if self._phase == 'turn' and self._t_ns == turn.next_tick_ns:
-            # Odometry for this instant before the clock that fires the planner.
-            self._publish_pose(force=True)
-        self._publish_clock()
-        self._after_step()
 
     # -- stepping on the wall clock -----------------------------------------------
 
     def _on_wall_step(self):
-        if self._phase not in ('pass', 'await_turn', 'turn'):
+        self._handle(self._field.run_to(self.get_clock().now().nanoseconds))
+
+    # -- what the field reports ---------------------------------------------------
+
+    def _handle(self, outputs):
+        for out in outputs:
+            match out:
+                case Moved():
+                    self._on_moved(out)
+                case PassEndReached():
+                    self._on_pass_end(out)
+                case TurnResult():
+                    self._on_turn(out)
+                case FieldDone():
+                    self._on_done(out)
+                case Failed():
+                    self._on_failed(out)
+                case OffSchedule():
+                    self.get_logger().warning(
+                        f'setpoint stamped {out.stamp_ns * 1e-9:.4f} s, expected '
+                        f'{out.expected_ns * 1e-9:.4f} s: is stream.control_rate the '
+                        'planner\'s?')
+
+    def _on_moved(self, moved: Moved):
+        if moved.control_tick:
+            # Odometry for this instant before the clock that fires the planner.
+            self._publish_pose(moved.reading, force=True)
+        self._publish_clock()
+        self._publish_pose(moved.reading)
+
+    def _on_pass_end(self, reached: PassEndReached):
+        cfg, r = self._cfg, reached.reading
+        self._status('pass_end', pass_number=reached.number, pose=_pose_list(r.state),
+                     time=reached.time)
+        self._publish_pose(r, force=True)
+        if reached.last:
             return
-        now = self.get_clock().now().nanoseconds
-        dt_ns = max(0, min(now - self._last_step_ns, 10 * self._cfg.step_ns))
-        self._last_step_ns = now
-        while dt_ns > 0 and self._phase in ('pass', 'await_turn', 'turn'):
-            part = min(dt_ns, self._ns_to_pass_end())
-            self._integrate(part)
-            dt_ns -= part
-            self._after_step()
-        self._t_ns = now
-
-    # -- both ---------------------------------------------------------------------
-
-    def _ns_to_pass_end(self) -> int:
-        """Return the time to the pass end at the present speed, ns (large if not due)."""
-        if self._phase != 'pass':
-            return 10**15
-        remaining = self._pass_end_at - self._odometer
-        return max(1, round(remaining / self._actual_speed() * 1e9)) if remaining > 0.0 else 0
-
-    def _actual_speed(self):
-        """Return the speed the tractor really drives: the commanded one, disturbed."""
-        return self._speed * self._cfg.speed_scale
-
-    def _integrate(self, dt_ns):
-        cfg = self._cfg
-        before, t0 = self._state, self._t_ns
-        dt = dt_ns * 1e-9
-        v = self._actual_speed()
-        self._state = step(cfg.vehicle, cfg.actuator, before, self._command, v, dt, cfg.slip)
-        self._kappa = (1.0 - cfg.slip) * curvature_from_wheels(cfg.vehicle, self._state.angles)
-        self._odometer += v * dt
-        self._t_ns = t0 + dt_ns
-        turn = self._turn
-        if turn is not None and turn.start is not None and turn.crossed is None:
-            hit = crossing(turn.start, before, self._state)
-            if hit is not None:
-                f, error = hit
-                turn.crossed = {'lateral': error.lateral, 'heading': error.heading,
-                                'time_ns': t0 + f * dt_ns,
-                                'odometer': self._odometer - (1.0 - f) * v * dt}
-
-    def _after_step(self):
-        self._publish_pose()
-        turn = self._turn
-        if self._phase == 'pass' and self._odometer >= self._pass_end_at - 1e-9:
-            self._odometer = max(self._odometer, self._pass_end_at)
-            self._on_pass_end()
-        elif self._phase != 'turn' or not turn.stream_done:
-            return
-        elif turn.crossed is not None:
-            self._finish_turn()
-        elif self._odometer > turn.stream_end_odometer + max(self._cfg.pass_length, 10.0):
-            miss = turn.stream_end_error
-            self._fail(f'turn {turn.number} never reached the start line of the next pass',
-                       miss={'along': miss.along, 'lateral': miss.lateral,
-                             'heading': miss.heading} if miss else None,
-                       turn_number=turn.number, turn=turn.planned['turn'],
-                       side=turn.planned['side'], width=abs(turn.planned['end_pose'][1]),
-                       duration=turn.planned['duration'], pass_end=[
-                           turn.pass_end.x, turn.pass_end.y, wrap_angle(turn.pass_end.yaw)],
-                       next_pass_start=[turn.start[0], turn.start[1],
-                                        wrap_angle(turn.start[2])] if turn.start else None)
-
-    # -- pass ends and turns ---------------------------------------------
-
-    def _on_pass_end(self):
-        cfg, s = self._cfg, self._state
-        self._status('pass_end', pass_number=self._pass, pose=[s.x, s.y, wrap_angle(s.yaw)],
-                     time=(self._t_ns - self._t0_ns) * 1e-9)
-        self._publish_pose(force=True)
-        if self._pass >= cfg.passes:
-            self._done()
-            return
-        self._command = (0.0, 0.0, 0.0, 0.0)
-        self._reset_buffers()
-        self._turn = _Turn(number=self._pass, pass_end=Pose2D(s.x, s.y, s.yaw),
-                           pass_end_ns=self._t_ns, asked_wall=time.monotonic())
-        self._phase = 'await_turn'
-        msg = _pose_message(cfg.frame_id, self._t_ns, s)
-        if cfg.start_offset:
-            # The tractor is not quite where the pass end it reports says.
-            self._state = SimState(s.x - cfg.start_offset * math.sin(s.yaw),
-                                   s.y + cfg.start_offset * math.cos(s.yaw), s.yaw, s.angles)
+        self._pairs.reset()
+        self._asked_wall = time.monotonic()
+        msg = _pose_message(cfg.frame_id, r.t_ns, r.state)
         if not cfg.publish_clock:
             self._pass_end_pub.publish(msg)
             return
@@ -670,61 +567,34 @@ class FieldSim(Node):
             self.destroy_timer(self._settle_timer)
             self._settle_timer = None
             self._publish_clock()
-            self._turn.asked_wall = time.monotonic()
+            self._asked_wall = time.monotonic()
             self._pass_end_pub.publish(msg)
 
         self._settle_timer = self.create_timer(CLOCK_SETTLE, ask, clock=self._steady)
 
-    def _finish_turn(self):
-        turn, cfg = self._turn, self._cfg
-        planned, crossed = turn.planned, turn.crossed
-        result = {
-            'turn_number': turn.number,
-            'turn': planned['turn'],
-            'side': planned['side'],
-            'width': abs(planned['end_pose'][1]),
-            'length': planned['length'],
-            'duration': planned['duration'],
-            'lateral_error': crossed['lateral'],
-            'heading_error': crossed['heading'],
-            'time_error': (crossed['time_ns'] - turn.origin_ns) * 1e-9 - planned['duration'],
-            'start_offset': (turn.pass_end_ns - turn.origin_ns) * 1e-9,
-            'setpoints': turn.setpoints,
-            'missed_setpoints': turn.missed,
-            'max_setpoint_gap': turn.max_gap_ns * 1e-9,
-            'pass_end': [turn.pass_end.x, turn.pass_end.y, wrap_angle(turn.pass_end.yaw)],
-            'next_pass_start': [turn.start[0], turn.start[1], wrap_angle(turn.start[2])],
-        }
-        self._results.append(result)
-        self._status('turn', **result)
+    def _on_turn(self, result: TurnResult):
+        self._status('turn', **turn_fields(result))
         self.get_logger().info(
-            f'turn {turn.number}: {planned["turn"]} to the {planned["side"]}, closing error '
-            f'{crossed["lateral"] * 1e3:+.3f} mm, {math.degrees(crossed["heading"]):+.5f} deg')
-        self._pass += 1
-        self._pass_end_at = crossed['odometer'] + cfg.pass_length
-        self._turn = None
-        self._phase = 'pass'
+            f'turn {result.turn_number}: {result.kind} to the {result.side}, closing error '
+            f'{result.lateral_error * 1e3:+.3f} mm, '
+            f'{math.degrees(result.heading_error):+.5f} deg')
 
-    def _done(self):
-        self._phase = 'done'
-        worst_lat = max((abs(r['lateral_error']) for r in self._results), default=0.0)
-        worst_head = max((abs(r['heading_error']) for r in self._results), default=0.0)
-        self._status('field_done', passes=self._pass, turns=len(self._results),
-                     worst_lateral_error=worst_lat, worst_heading_error=worst_head,
-                     sim_time=(self._t_ns - self._t0_ns) * 1e-9,
+    def _on_done(self, done: FieldDone):
+        self._status('field_done', passes=done.passes, turns=done.turns,
+                     worst_lateral_error=done.worst_lateral_error,
+                     worst_heading_error=done.worst_heading_error, sim_time=done.sim_time,
                      wall_time=time.monotonic() - self._wall_start)
         self.get_logger().info(
-            f'field done: {len(self._results)} turns, worst closing error {worst_lat:.6f} m, '
-            f'{math.degrees(worst_head):.5f} deg')
-        if self._step_timer is not None:
-            self._step_timer.cancel()
+            f'field done: {done.turns} turns, worst closing error '
+            f'{done.worst_lateral_error:.6f} m, {math.degrees(done.worst_heading_error):.5f} deg')
+        self._stop_stepping()
 
-    def _fail(self, reason, **fields):
-        if self._phase in ('failed', 'done'):
-            return
-        self._phase = 'failed'
-        self.get_logger().error(reason)
-        self._status('failed', reason=reason, **fields)
+    def _on_failed(self, failed: Failed):
+        self.get_logger().error(failed.reason)
+        self._status('failed', **failed_fields(failed))
+        self._stop_stepping()
+
+    def _stop_stepping(self):
         if self._step_timer is not None:
             self._step_timer.cancel()
 
@@ -736,22 +606,22 @@ class FieldSim(Node):
 
     def _publish_clock(self):
         if self._clock_pub is not None:
-            self._clock_pub.publish(_time_msg(self._t_ns))
+            self._clock_pub.publish(_time_msg(self._field.time_ns))
             self._clock_sent_wall = time.monotonic()
 
-    def _publish_pose(self, force=False):
-        if not force and self._t_ns < self._next_pose_ns:
+    def _publish_pose(self, reading: Reading, force=False):
+        if not force and reading.t_ns < self._next_pose_ns:
             return
         period = self._cfg.publish_period_ns
-        self._next_pose_ns = (self._t_ns // period + 1) * period
+        self._next_pose_ns = (reading.t_ns // period + 1) * period
         cfg = self._cfg
-        pose = _pose_message(cfg.frame_id, self._t_ns, self._state)
+        pose = _pose_message(cfg.frame_id, reading.t_ns, reading.state)
         odom = Odometry()
         odom.header = pose.header
         odom.child_frame_id = cfg.base_frame
         odom.pose.pose = pose.pose
-        odom.twist.twist.linear.x = self._actual_speed()
-        odom.twist.twist.angular.z = self._actual_speed() * self._kappa
+        odom.twist.twist.linear.x = reading.speed
+        odom.twist.twist.angular.z = reading.yaw_rate
         self._odom_pub.publish(odom)
         self._pose_pub.publish(pose)
 
