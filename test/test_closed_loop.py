@@ -20,8 +20,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
-from headland_turns.field_sim import FieldSim, LATCHED_EVENTS
+from headland_turns.core.field import TurnResult
+from headland_turns.field_sim import FieldSim, LATCHED_EVENTS, turn_fields
 from headland_turns.node import PlannerNode
+from test_field_model import of, worked
 
 pytestmark = pytest.mark.ros
 
@@ -182,3 +184,21 @@ def test_a_planner_told_the_lag_streams_its_inverse_and_the_error_is_gone(
     assert worst['compensated'] < 0.5e-3
     for t in compensated:
         assert abs(math.degrees(t['heading_error'])) < 0.01
+
+
+@pytest.mark.parametrize('lag', [0.0, LAG])
+@pytest.mark.parametrize('model', MODELS)
+@pytest.mark.parametrize('kind, width', TURNS)
+def test_the_field_model_alone_closes_each_turn_as_the_two_nodes_do(
+        field, kind, width, model, lag):
+    # core.field driven by test_field_model's pure-Python stand-in for the
+    # planner, without DDS: in lockstep nothing else is left to differ.
+    nodes = [{k: v for k, v in t.items() if k != 'event'} for t in field(kind, width, model, lag)]
+    alone = [turn_fields(r) for r in of(TurnResult, worked(kind, width, model, lag))]
+    assert [a.keys() for a in alone] == [n.keys() for n in nodes]
+    for a, n in zip(alone, nodes):
+        for key, value in n.items():
+            if isinstance(value, (float, list)):
+                assert a[key] == pytest.approx(value, rel=0.0, abs=1e-12), (key, a, n)
+            else:
+                assert a[key] == value, (key, a, n)
