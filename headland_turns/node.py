@@ -25,7 +25,7 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from headland_turns import messages
-from headland_turns.entry import spin_node
+from headland_turns.entry import run_node
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
@@ -220,7 +220,7 @@ class PlannerNode(Node):
         self._event('planned', turn_number=self._turns, turn=turn.kind, frame_id=frame_id,
                     length=turn.length, duration=turn.duration,
                     side='left' if y > 0 else 'right', end_pose=[x, y, h],
-                    params=dict(turn.params))
+                    params=turn.info.as_dict())
 
     def _wheel_columns(self, s, kappa, dkappa_dt):
         """Angles and rates of the steered wheels, in joint_names order."""
@@ -384,8 +384,8 @@ _WHEEL_TOPIC = {'fl': 'front_left', 'fr': 'front_right', 'rl': 'rear_left', 'rr'
 
 def main(args=None):
     """Run the planner until Ctrl-C or shutdown; exit 2 on invalid parameters."""
-    return spin_node(PlannerNode, 'planner', args)
+    run_node(PlannerNode, 'planner', args)
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    main()

@@ -5,7 +5,9 @@ The turn lives in the *turn frame* (see EQUATIONS.md): the pass end P0 at the
 origin, heading 0 along +x, y to the left.  Headings are continuous and never
 wrapped inside a turn.  A turn is evaluated at arc length s or at time t = s/v
 (constant speed, section 2.3 of the paper), and placed in a fixed world frame
-by a rigid transform from the pass-end pose (see ``frames``).
+by a rigid transform from the pass-end pose (see ``frames``).  ``chain`` is
+the one place where segments are driven end to end: the turn's joints, the
+width solves and the families' sizes all come from it.
 """
 
 from dataclasses import dataclass, field
@@ -14,6 +16,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from headland_turns.core.limits import CurvatureBounds
 from headland_turns.core.validation import require_positive
 
 #: Joints closer than this (m) are the same point; protects searchsorted
@@ -36,14 +39,120 @@ class TurnSamples:
 
 
 @dataclass(frozen=True)
+class Joints:
+    """
+    Where the segments of a chain meet, driven on from the origin at heading 0.
+
+    Each field holds one value where each segment starts and one where the
+    last one ends, plain floats: the arc length ``s`` (m), the ``heading``
+    (rad, continuous, never wrapped) and the position ``x``, ``y`` (m).
+    """
+
+    s: tuple
+    heading: tuple
+    x: tuple
+    y: tuple
+
+    @property
+    def end(self) -> tuple:
+        """Return (x, y, heading) where the chain ends."""
+        return self.x[-1], self.y[-1], self.heading[-1]
+
+
+def chain(segments) -> Joints:
+    """
+    Drive ``segments`` one after another from the origin at heading 0; return the joints.
+
+    Every segment starts where the one before it ends, at its heading, so
+    that the chain is continuous in position and heading.
+    """
+    # Plain floats while chaining: numpy element access would cost more than
+    # the quadrature itself on chains of a handful of segments, and the width
+    # solves chain inside their root finders.
+    s = heading = x = y = 0.0
+    joints = [(s, heading, x, y)]
+    for seg in segments:
+        dx, dy = seg.end_displacement(heading)
+        s, heading, x, y = s + seg.length, heading + seg.heading_change, x + dx, y + dy
+        joints.append((s, heading, x, y))
+    return Joints(*zip(*joints))
+
+
+#: TurnInfo's numbers that describe the shape, in the order they are published.
+_SHAPE_FIELDS = ('l3', 'theta', 'alpha', 'dip_ratio', 'phi', 'kappa_lobe', 'rmin',
+                 'kappa_peak', 'kappa_apex')
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A family the auto planner could drive: its whole turn's length and headland depth, m."""
+
+    family: str
+    length: float
+    depth: float
+
+
+@dataclass(frozen=True)
+class TurnInfo:
+    """
+    What was solved for a turn, for reports; None where it does not apply.
+
+    The free parameter of its shape: ``l3`` (m, the straight of a U-turn or a
+    u-arc), ``theta`` (rad, the Omega-turn's swing-out), ``alpha`` (rad, the
+    classical Omega-turn's first arc), ``dip_ratio`` (the dip's apex curvature
+    over its peak) or ``phi`` (rad, the Omega lobe's swing-out); the
+    curvatures it reaches, ``kappa_lobe``, ``kappa_peak`` and ``kappa_apex``
+    (1/m, magnitudes); ``rmin`` (m) for the paper's turns.  A family's turn
+    names its ``family`` (``families.FAMILIES``); the auto planner adds the
+    curvature ``bounds`` it planned within (``limits.CurvatureBounds``) and
+    the ``candidates``, every family that fitted them, in the order tried.
+    """
+
+    l3: float | None = None
+    theta: float | None = None
+    alpha: float | None = None
+    dip_ratio: float | None = None
+    phi: float | None = None
+    kappa_lobe: float | None = None
+    rmin: float | None = None
+    kappa_peak: float | None = None
+    kappa_apex: float | None = None
+    bounds: CurvatureBounds | None = None
+    candidates: tuple | None = None
+    family: str | None = None
+
+    def as_dict(self) -> dict:
+        """
+        Return what applies as the JSON object of the planner's ``planned`` event.
+
+        Shape numbers by name, then the bounds as kappa_max, sigma,
+        kappa_source and sigma_source, the candidates as {family: {length,
+        depth}} and the family.
+        """
+        out = {name: getattr(self, name) for name in _SHAPE_FIELDS
+               if getattr(self, name) is not None}
+        if self.bounds is not None:
+            b = self.bounds
+            out.update(kappa_max=b.kappa_max, sigma=b.sigma, kappa_source=b.kappa_source,
+                       sigma_source=b.sigma_source)
+        if self.candidates is not None:
+            out['candidates'] = {c.family: {'length': c.length, 'depth': c.depth}
+                                 for c in self.candidates}
+        if self.family is not None:
+            out['family'] = self.family
+        return out
+
+
+@dataclass(frozen=True)
 class Turn:
     """
     A planned headland turn in the turn frame.
 
     ``segments`` are driven in order at constant ``speed`` (m/s).  ``points``
     maps each characteristic point's name (P0, P1, ..., H, ..., E) to its arc
-    length.  ``kind`` names the manoeuvre and ``params`` keeps what was solved
-    for it (L3 of a U-turn, theta of an Omega-turn), for reports.
+    length.  ``kind`` names the manoeuvre and ``info`` keeps what was solved
+    for it (``TurnInfo``: L3 of a U-turn, theta of an Omega-turn, the auto
+    planner's family and candidates), for reports.
     ``symmetric`` says that the second half of ``segments`` mirrors the first
     (as ``mirror_half`` builds it), so its joints are reflections of the first
     half's and the end pose is exact by construction.
@@ -53,7 +162,7 @@ class Turn:
     segments: tuple
     points: dict
     speed: float
-    params: dict = field(default_factory=dict)
+    info: TurnInfo = TurnInfo()
     symmetric: bool = False
     _s0: np.ndarray = field(init=False, repr=False, compare=False)
     _theta0: np.ndarray = field(init=False, repr=False, compare=False)
@@ -70,25 +179,22 @@ class Turn:
                 b.length == a.length and b.k1 == a.k2 and b.k2 == a.k1
                 for a, b in zip(reversed(segments[:n]), segments[n:]))):
             raise ValueError('a symmetric turn needs its second half to mirror its first')
-        # Plain floats while chaining: numpy element access would cost more
-        # than the quadrature itself on turns of a handful of segments.
-        s0, theta0, xy0 = [0.0], [0.0], [(0.0, 0.0)]
-        for seg in segments[:n]:
-            dx, dy = seg.end_displacement(theta0[-1])
-            s0.append(s0[-1] + seg.length)
-            theta0.append(theta0[-1] + seg.heading_change)
-            xy0.append((xy0[-1][0] + dx, xy0[-1][1] + dy))
+        joints = chain(segments[:n])
         if self.symmetric:
-            _reflect_joints(s0, theta0, xy0)
-        s0, theta0, xy0 = np.array(s0), np.array(theta0), np.array(xy0)
-        object.__setattr__(self, '_s0', s0)
-        object.__setattr__(self, '_theta0', theta0)
-        object.__setattr__(self, '_xy0', xy0)
+            joints = _reflected(joints)
+        object.__setattr__(self, '_s0', np.array(joints.s))
+        object.__setattr__(self, '_theta0', np.array(joints.heading))
+        object.__setattr__(self, '_xy0', np.column_stack((joints.x, joints.y)))
 
     @property
     def length(self) -> float:
         """Total arc length, m."""
         return float(self._s0[-1])
+
+    @property
+    def family(self) -> str:
+        """Return the family of a family's or the auto planner's turn, else its kind."""
+        return self.kind if self.info.family is None else self.info.family
 
     @property
     def duration(self) -> float:
@@ -162,7 +268,7 @@ class Turn:
     def mirrored(self) -> 'Turn':
         """Mirror the turn across the pass line: y -> -y, a left turn becomes right."""
         return Turn(self.kind, tuple(seg.mirrored() for seg in self.segments),
-                    dict(self.points), self.speed, dict(self.params), self.symmetric)
+                    dict(self.points), self.speed, self.info, self.symmetric)
 
     def x_range(self) -> tuple:
         """
@@ -198,24 +304,24 @@ class Turn:
         return found
 
 
-def _reflect_joints(s0, theta0, xy0):
+def _reflected(half: Joints) -> Joints:
     """
-    Append the mirrored half's joints to the first half's (lists, in place).
+    Return the joints of a whole symmetric turn from those of its first half.
 
     The mirror is the line through H perpendicular to the heading there: a
     point p maps to p - 2 ((p - H) . t) t, and the heading, driven onwards,
     to 2 theta_H - theta.
     """
-    n = len(s0) - 1
-    hx, hy = xy0[n]
-    th = theta0[n]
+    hx, hy, th = half.end
     tx, ty = math.cos(th), math.sin(th)
-    for i in range(n - 1, -1, -1):
-        px, py = xy0[i]
-        d = 2.0 * ((px - hx) * tx + (py - hy) * ty)
-        xy0.append((px - d * tx, py - d * ty))
-        theta0.append(2.0 * th - theta0[i])
-        s0.append(2.0 * s0[n] - s0[i])
+    s, heading, x, y = list(half.s), list(half.heading), list(half.x), list(half.y)
+    for i in range(len(half.s) - 2, -1, -1):
+        d = 2.0 * ((half.x[i] - hx) * tx + (half.y[i] - hy) * ty)
+        x.append(half.x[i] - d * tx)
+        y.append(half.y[i] - d * ty)
+        heading.append(2.0 * th - half.heading[i])
+        s.append(2.0 * half.s[-1] - half.s[i])
+    return Joints(tuple(s), tuple(heading), tuple(x), tuple(y))
 
 
 def mirror_half(half: tuple) -> tuple:
