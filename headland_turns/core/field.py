@@ -359,6 +359,56 @@ class _Turn:
         """Return the planner's time zero of the stream, ns (its clock)."""
         return self.started_ns if self.started_ns is not None else self.start_ns
 
+    def waits_at(self, t_ns: int) -> bool:
+        """Tell whether the lockstep must wait at ``t_ns`` for this turn's next setpoint."""
+        if self.stream_done or t_ns < self.next_tick_ns:
+            return False
+        # At a control period's start: wait for its setpoint, unless the planner
+        # has finished (its Completed and its straight-ahead setpoint, both).
+        return not (self.completed and self.last_zero)
+
+    def take(self, sp: Setpoint, t_ns: int, period_ns: int):
+        """Count setpoint ``sp``, applied at ``t_ns``, and schedule the next control tick."""
+        self.setpoints += 1
+        if self.last_setpoint_ns is not None:
+            self.max_gap_ns = max(self.max_gap_ns, t_ns - self.last_setpoint_ns)
+        self.last_setpoint_ns = t_ns
+        self.last_zero = sp.straight_ahead
+        # The planner's timer fires at start + n period and skips missed periods (rcl).
+        self.next_tick_ns = (self.start_ns
+                             + ((sp.stamp_ns - self.start_ns) // period_ns + 1) * period_ns)
+
+    def cross(self, before: SimState, after: SimState, t0_ns: int, dt_ns: int,
+              odometer: float, v: float):
+        """Note where the step from ``before`` to ``after`` crossed the next pass's start line."""
+        if self.start is None or self.crossed is not None:
+            return
+        hit = crossing(self.start, before, after)
+        if hit is not None:
+            f, error = hit
+            dt = dt_ns * 1e-9
+            self.crossed = _Crossing(error, t0_ns + f * dt_ns, odometer - (1.0 - f) * v * dt)
+
+    def result(self) -> TurnResult:
+        """Return the result of this turn, which crossed the next pass's start line."""
+        planned, crossed, origin = self.planned, self.crossed, self.origin_ns
+        return TurnResult(
+            turn_number=self.number, kind=planned.kind, side=planned.side,
+            width=abs(planned.end_pose[1]), length=planned.length, duration=planned.duration,
+            lateral_error=crossed.error.lateral, heading_error=crossed.error.heading,
+            time_error=(crossed.time_ns - origin) * 1e-9 - planned.duration,
+            start_offset=(self.pass_end_ns - origin) * 1e-9,
+            setpoints=self.setpoints, missed_setpoints=self.missed,
+            max_setpoint_gap=self.max_gap_ns * 1e-9,
+            pass_end=self.pass_end, next_pass_start=Pose2D(*self.start))
+
+    def missed_turn(self) -> MissedTurn:
+        """Return this turn as one that never reached the next pass."""
+        planned = self.planned
+        return MissedTurn(self.number, planned.kind, planned.side, abs(planned.end_pose[1]),
+                          planned.duration, self.stream_end_error, self.pass_end,
+                          Pose2D(*self.start))
+
 
 @dataclass
 class _Motion:
@@ -426,15 +476,9 @@ class Field:
     @property
     def blocked(self) -> bool:
         """Tell whether the lockstep must wait for the planner before integrating on."""
-        turn = self._turn
         if self._phase is Phase.AWAIT_TURN:
             return True
-        if (self._phase is not Phase.TURN or turn.stream_done
-                or self._motion.t_ns < turn.next_tick_ns):
-            return False
-        # At a control period's start: wait for its setpoint, unless the planner
-        # has finished (its Completed and its straight-ahead setpoint, both).
-        return not (turn.completed and turn.last_zero)
+        return self._phase is Phase.TURN and self._turn.waits_at(self._motion.t_ns)
 
     @property
     def can_step(self) -> bool:
@@ -522,7 +566,8 @@ class Field:
               and not turn.off_schedule):
             turn.off_schedule = True
             out = (OffSchedule(sp.stamp_ns, turn.next_tick_ns),)
-        self._apply(turn, sp)
+        turn.take(sp, self._motion.t_ns, self._settings.control_period_ns)
+        self._motion.command, self._motion.speed = sp.angles, sp.speed
         self._maybe_begin_turn()
         return out
 
@@ -591,7 +636,7 @@ class Field:
             return (self._finish_turn(),)
         if m.odometer > turn.stream_end_odometer + max(self._settings.pass_length, MIN_SEARCH):
             return (self._fail(f'turn {turn.number} never reached the start line of the next '
-                               'pass', self._missed(turn)),)
+                               'pass', turn.missed_turn()),)
         return ()
 
     def _pass_end(self) -> tuple:
@@ -614,7 +659,7 @@ class Field:
 
     def _finish_turn(self) -> TurnResult:
         turn, progress = self._turn, self._progress
-        result = _result(turn)
+        result = turn.result()
         progress.results.append(result)
         progress.number += 1
         progress.pass_end_at = turn.crossed.odometer + self._settings.pass_length
@@ -644,19 +689,6 @@ class Field:
         return (self._fail(f'the first setpoint is stamped {stamp_ns * 1e-9:.3f} s but the '
                            f'simulated time is {t_ns * 1e-9:.3f} s: run the planner '
                            'with use_sim_time:=true'),)
-
-    def _apply(self, turn: _Turn, sp: Setpoint):
-        m = self._motion
-        turn.setpoints += 1
-        if turn.last_setpoint_ns is not None:
-            turn.max_gap_ns = max(turn.max_gap_ns, m.t_ns - turn.last_setpoint_ns)
-        turn.last_setpoint_ns = m.t_ns
-        turn.last_zero = sp.straight_ahead
-        m.command, m.speed = sp.angles, sp.speed
-        # The planner's timer fires at start + n period and skips missed periods (rcl).
-        period = self._settings.control_period_ns
-        turn.next_tick_ns = (turn.start_ns
-                             + ((sp.stamp_ns - turn.start_ns) // period + 1) * period)
 
     def _plan(self, turn: _Turn, planned: Planned):
         turn.planned = planned
@@ -729,30 +761,5 @@ class Field:
         m.kappa = (1.0 - s.slip) * curvature_from_wheels(s.vehicle, m.state.angles)
         m.odometer += v * dt
         m.t_ns = t0_ns + dt_ns
-        turn = self._turn
-        if turn is not None and turn.start is not None and turn.crossed is None:
-            hit = crossing(turn.start, before, m.state)
-            if hit is not None:
-                f, error = hit
-                turn.crossed = _Crossing(error, t0_ns + f * dt_ns,
-                                         m.odometer - (1.0 - f) * v * dt)
-
-    def _missed(self, turn: _Turn) -> MissedTurn:
-        planned = turn.planned
-        return MissedTurn(turn.number, planned.kind, planned.side, abs(planned.end_pose[1]),
-                          planned.duration, turn.stream_end_error, turn.pass_end,
-                          Pose2D(*turn.start))
-
-
-def _result(turn: _Turn) -> TurnResult:
-    """Return the result of a turn that crossed the next pass's start line."""
-    planned, crossed, origin = turn.planned, turn.crossed, turn.origin_ns
-    return TurnResult(
-        turn_number=turn.number, kind=planned.kind, side=planned.side,
-        width=abs(planned.end_pose[1]), length=planned.length, duration=planned.duration,
-        lateral_error=crossed.error.lateral, heading_error=crossed.error.heading,
-        time_error=(crossed.time_ns - origin) * 1e-9 - planned.duration,
-        start_offset=(turn.pass_end_ns - origin) * 1e-9,
-        setpoints=turn.setpoints, missed_setpoints=turn.missed,
-        max_setpoint_gap=turn.max_gap_ns * 1e-9,
-        pass_end=turn.pass_end, next_pass_start=Pose2D(*turn.start))
+        if self._turn is not None:
+            self._turn.cross(before, m.state, t0_ns, dt_ns, m.odometer, v)
