@@ -63,14 +63,15 @@ class StatusRecorder(Node):
 _counter = itertools.count()
 
 
-def drive_field(ros, planner=None, sim=None, extra_nodes=(), timeout=300.0, linger=0.0):
+def drive_field(ros, planner=None, sim=None, extra_nodes=(), timeout=300.0, until=None):
     """
     Work a field with a planner and a simulator in sim time; return (events, nodes).
 
     ``planner`` and ``sim`` are parameter overrides (name -> value) on top of
     a short field: three passes of 4 m, alternate sides.  ``extra_nodes``
-    are factories (context, namespace) of more nodes to spin alongside, which
-    get ``linger`` seconds after the end for the last messages.  The lockstep
+    are factories (context, namespace) of more nodes to spin alongside; after
+    the end they keep spinning until ``until(nodes)`` is true (the last
+    messages they wait for have arrived; at most 30 s).  The lockstep
     waits for every setpoint however loaded the machine is (a simulator that
     gave up after its default 10 s of real time would hold the last one and
     spoil the figures); ``timeout`` (s, real) only bounds a run that hangs.
@@ -94,7 +95,9 @@ def drive_field(ros, planner=None, sim=None, extra_nodes=(), timeout=300.0, ling
         ros.add(node)
     try:
         events = nodes[2].wait_for_end(timeout)
-        time.sleep(linger)
+        deadline = time.monotonic() + 30.0
+        while until is not None and not until(nodes) and time.monotonic() < deadline:
+            time.sleep(0.02)
         return events, nodes
     finally:
         for node in nodes:

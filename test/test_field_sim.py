@@ -207,9 +207,19 @@ def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(
         recorders.append(Recorder(context, ns))
         return recorders[-1]
 
+    def recorded_all(nodes):
+        # The last /clock is the field's end: everything before it has come
+        # too (one publisher's messages arrive in order; odom, sim_pose and
+        # /clock are published together at the end).
+        done = [e for e in list(nodes[2].events) if e['event'] == 'field_done']
+        with recorders[0].lock:
+            got = recorders[0].got
+            return done and got['/clock'] and got['odom'] and got['sim_pose'] and (
+                _ns(got['/clock'][-1].clock) == round(done[0]['sim_time'] * 1e9))
+
     events, nodes = drive_field(ros, planner={'turn.type': 'u', 'turn.width': 16.0},
                                 sim={'sim.wait_for_observer': True}, extra_nodes=[recorder],
-                                linger=0.5)
+                                until=recorded_all)
     turns = turns_of(events)
     assert [e['event'] for e in events] == ['ready', 'pass_end', 'turn', 'pass_end', 'turn',
                                             'pass_end', 'field_done']

@@ -65,8 +65,10 @@ def _closing(ros, kind, width, model, planner, sim):
                'follow.odometry': True, 'vehicle.steering_lag': LAG,
                'follow.max_offset': 3.0, **planner}
     sim = {'actuator.time_constant': LAG, 'field.passes': 2, **sim}
-    events, nodes = drive_field(ros, planner=planner, sim=sim, linger=0.3, extra_nodes=[
-        lambda context, ns: Probe(context, namespace=ns, name='grip_probe')])
+    events, nodes = drive_field(
+        ros, planner=planner, sim=sim,
+        extra_nodes=[lambda context, ns: Probe(context, namespace=ns, name='grip_probe')],
+        until=lambda nodes: any(e['event'] == 'completed' for e in nodes[-1].events()))
     (turn,) = [e for e in events if e['event'] == 'turn']
     return abs(turn['lateral_error']), abs(turn['heading_error']), nodes[-1].events()
 
