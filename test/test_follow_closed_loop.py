@@ -40,8 +40,13 @@ def _miss(ros, kind, width, model, scale, follow):
     return abs(failed['miss']['lateral']), abs(failed['miss']['heading'])
 
 
-@pytest.mark.parametrize('model', ['I', 'II'])
-@pytest.mark.parametrize('kind, width', [('u', 16.0), ('omega', 2.0), ('auto', 8.0)])
+#: Through the nodes, the half of the (turn, model) matrix that test_follow's
+#: pure closed loop (the same physics and follower, the same figures to the
+#: last printed digit) does not drive: u I, omega II and auto II run there.
+CASES = [('u', 16.0, 'II'), ('omega', 2.0, 'I'), ('auto', 8.0, 'I')]
+
+
+@pytest.mark.parametrize('kind, width, model', CASES)
 @pytest.mark.parametrize('scale', [0.7, 1.3])
 def test_odometry_indexed_reaches_the_next_pass_where_time_indexed_misses(
         ros, kind, width, model, scale):
@@ -73,8 +78,7 @@ def _closing(ros, kind, width, model, planner, sim):
     return abs(turn['lateral_error']), abs(turn['heading_error']), nodes[-1].events()
 
 
-@pytest.mark.parametrize('model', ['I', 'II'])
-@pytest.mark.parametrize('kind, width', [('u', 16.0), ('omega', 2.0), ('auto', 8.0)])
+@pytest.mark.parametrize('kind, width, model', CASES)
 def test_a_grip_estimate_and_a_curvature_margin_take_wheel_slip_out(ros, kind, width, model):
     # Tyres that slip sideways drive 10 % less curvature than their wheels
     # steer, at 130 % of the planned speed.
