@@ -17,6 +17,11 @@ Transition Curves", Appl. Sci. 2025, 15, 8817.  One module per concept:
 - ``auto``        the shortest (or fastest) turn of any family within the limits
 - ``plan``        requests in, turns out
 - ``analysis``    sampled profiles and peaks
+- ``tracking``    projection on a turn, curvature feedback, grip, lag inversion
+- ``follow``      the follower: a time or odometry sample in, a setpoint out
+- ``kinematic_model``  the simulated tractor: wheel angles and speed in, pose out
+- ``field``       the simulated field: passes, pass ends, turns, closing errors,
+                  as a state machine
 
 Nothing here imports rclpy or any message package (test_core_is_ros_free).
 """
