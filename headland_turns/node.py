@@ -215,6 +215,9 @@ class PlannerNode(Node):
             self.destroy_timer(self._timer)
         self._active = _ActiveTurn(settings, self._turns, follower)
         self._pending_ns = None   # a tick of the turn replaced waits no more
+        # The first tick, at the pass end's instant, waits too: a lockstep
+        # simulator published that instant's odometry before the pass end.
+        self._last_step_ns = 0
         self._timer = self.create_timer(1.0 / settings.control_rate, self._tick)
         self._event('started', turn_number=self._turns, start_time=now_ns * 1e-9,
                     start_stamp={'sec': now_ns // 10**9, 'nanosec': now_ns % 10**9})
@@ -240,15 +243,18 @@ class PlannerNode(Node):
         # a loaded machine: 3 mm at the next pass instead of 0.02 mm).  So the
         # tick waits for it, once: the next tick goes on with what there is,
         # and on the wall clock (a real machine) no tick ever waits.
-        # A lockstep source is known by its odometry stamped exactly at the
-        # last tick's instant; any other (a simulator at its own rate) is
-        # never waited for.
+        # Only a source that keeps up is waited for: one whose latest odometry
+        # is from since the last tick (a lockstep simulator publishes at every
+        # tick, and at its own 50 Hz grid between them).  One at a lower rate
+        # (stamped before the last tick) never is; one at its own higher rate
+        # costs at most the wait for its next message, and the setpoint is then
+        # stamped when it is sent.
         pending, self._pending_ns = self._pending_ns, None
         if (pending is not None or not active.follower.options.odometry
                 or not self.get_clock().ros_time_is_active):
             return False
-        odom = self._odom
-        return odom is not None and odom.stamp_ns == self._last_step_ns < now_ns
+        odom, last = self._odom, self._last_step_ns
+        return odom is not None and last is not None and last <= odom.stamp_ns < now_ns
 
     def _step(self, active, now_ns):
         """Stream the follower's setpoint for ``now_ns``; end the turn when it says so."""
