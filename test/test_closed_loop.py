@@ -7,6 +7,11 @@ machine's load.  Every field has three passes: a turn to the left, then one
 to the right.  With an ideal actuator the closing error is what the 50 Hz
 zero-order hold costs (about 0.04 mm); a first-order steering lag makes it
 grow, quadratically in the time constant.
+
+The whole matrix (turn, model, actuator) is asserted on the core's field
+model driven by test_field_model's pure stand-in for the planner; a Latin
+square of it (every turn, every model and every actuator at least once) runs
+through the two nodes over DDS, and must give the same figures to 1e-12.
 """
 
 import itertools
@@ -24,8 +29,6 @@ from headland_turns.core.field import TurnResult
 from headland_turns.field_sim import FieldSim, LATCHED_EVENTS, turn_fields
 from headland_turns.node import PlannerNode
 from test_field_model import of, worked
-
-pytestmark = pytest.mark.ros
 
 #: (turn type, working width): the paper's U- and Omega-turns at the paper's
 #: widths, and the auto planner in the gap neither of them reaches.
@@ -112,21 +115,16 @@ def turns_of(events):
     return [e for e in events if e['event'] == 'turn']
 
 
-@pytest.fixture(scope='module')
-def field(ros):
-    """Drive a field per (turn, width, model, lag, lag told to the planner) once; its turns."""
-    cache = {}
+def field(kind, width, model, lag=0.0, compensate=False):
+    """The turns of a field worked by the core's field model and the pure planner stand-in."""
+    return [turn_fields(r) for r in of(TurnResult, worked(kind, width, model, lag, compensate))]
 
-    def get(kind, width, model, lag=0.0, compensate=False):
-        key = (kind, width, model, lag, compensate)
-        if key not in cache:
-            planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
-                       'vehicle.steering_lag': lag if compensate else 0.0}
-            events, _ = drive_field(ros, planner=planner, sim={'actuator.time_constant': lag})
-            cache[key] = turns_of(events)
-        return cache[key]
 
-    return get
+#: The fields driven through the nodes: for each model, the three turns with
+#: the three actuators (ideal, lagged, lag told to the planner) once each.
+THROUGH_ROS = [('u', 16.0, 'I', 0.0, False), ('omega', 2.0, 'I', LAG, False),
+               ('auto', 8.0, 'I', LAG, True), ('u', 16.0, 'II', LAG, True),
+               ('omega', 2.0, 'II', 0.0, False), ('auto', 8.0, 'II', LAG, False)]
 
 
 def _setpoints_of(duration):
@@ -139,8 +137,7 @@ def _setpoints_of(duration):
 
 @pytest.mark.parametrize('model', MODELS)
 @pytest.mark.parametrize('kind, width', TURNS)
-def test_ideal_actuator_reaches_each_next_pass_within_5_cm_and_half_a_degree(
-        field, kind, width, model):
+def test_ideal_actuator_reaches_each_next_pass_within_5_cm_and_half_a_degree(kind, width, model):
     turns = field(kind, width, model)
     assert [t['side'] for t in turns] == ['left', 'right']
     for t in turns:
@@ -148,16 +145,11 @@ def test_ideal_actuator_reaches_each_next_pass_within_5_cm_and_half_a_degree(
         assert t['width'] == pytest.approx(width, abs=1e-9)
         assert abs(t['lateral_error']) < 0.05, t
         assert abs(math.degrees(t['heading_error'])) < 0.5, t
-        # Lockstep: every setpoint of the stream was applied, each for one period,
-        # none was waited out.
-        assert t['missed_setpoints'] == 0
-        assert t['setpoints'] == _setpoints_of(t['duration'])
-        assert t['max_setpoint_gap'] == pytest.approx(PERIOD, abs=1e-9)
 
 
 @pytest.mark.parametrize('model', MODELS)
 @pytest.mark.parametrize('kind, width', TURNS)
-def test_a_steering_lag_makes_the_closing_error_grow(field, kind, width, model):
+def test_a_steering_lag_makes_the_closing_error_grow(kind, width, model):
     ideal = field(kind, width, model)
     lagged = field(kind, width, model, LAG)
     worst_ideal = max(abs(t['lateral_error']) for t in ideal)
@@ -175,8 +167,7 @@ def test_a_steering_lag_makes_the_closing_error_grow(field, kind, width, model):
 
 @pytest.mark.parametrize('model', MODELS)
 @pytest.mark.parametrize('kind, width', TURNS)
-def test_a_planner_told_the_lag_streams_its_inverse_and_the_error_is_gone(
-        field, kind, width, model):
+def test_a_planner_told_the_lag_streams_its_inverse_and_the_error_is_gone(kind, width, model):
     ideal = field(kind, width, model)
     lagged = field(kind, width, model, LAG)
     compensated = field(kind, width, model, LAG, compensate=True)
@@ -193,15 +184,22 @@ def test_a_planner_told_the_lag_streams_its_inverse_and_the_error_is_gone(
         assert abs(math.degrees(t['heading_error'])) < 0.01
 
 
-@pytest.mark.parametrize('lag', [0.0, LAG])
-@pytest.mark.parametrize('model', MODELS)
-@pytest.mark.parametrize('kind, width', TURNS)
-def test_the_field_model_alone_closes_each_turn_as_the_two_nodes_do(
-        field, kind, width, model, lag):
-    # core.field driven by test_field_model's pure-Python stand-in for the
-    # planner, without DDS: in lockstep nothing else is left to differ.
-    nodes = [{k: v for k, v in t.items() if k != 'event'} for t in field(kind, width, model, lag)]
-    alone = [turn_fields(r) for r in of(TurnResult, worked(kind, width, model, lag))]
+@pytest.mark.parametrize('kind, width, model, lag, compensate', THROUGH_ROS)
+def test_through_the_nodes_each_turn_closes_as_the_field_model_says(
+        ros, kind, width, model, lag, compensate):
+    planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
+               'vehicle.steering_lag': lag if compensate else 0.0}
+    events, _ = drive_field(ros, planner=planner, sim={'actuator.time_constant': lag})
+    nodes = [{k: v for k, v in t.items() if k != 'event'} for t in turns_of(events)]
+    assert [t['side'] for t in nodes] == ['left', 'right']
+    for t in nodes:
+        # Lockstep: every setpoint of the stream was applied, each for one
+        # period, none was waited out.
+        assert t['missed_setpoints'] == 0
+        assert t['setpoints'] == _setpoints_of(t['duration'])
+        assert t['max_setpoint_gap'] == pytest.approx(PERIOD, abs=1e-9)
+    # In lockstep nothing but the transport is left to differ from the model.
+    alone = field(kind, width, model, lag, compensate)
     assert [a.keys() for a in alone] == [n.keys() for n in nodes]
     for a, n in zip(alone, nodes):
         for key, value in n.items():

@@ -296,14 +296,14 @@ def test_flood_of_pass_ends_is_survived_without_nan(planner):
     node, probe = planner(**{'stream.control_rate': 100.0})
     t0 = time.monotonic()
     sent = 0
-    while (elapsed := time.monotonic() - t0) < 5.0:
+    while sent < 5000:
         # 1,000 a second, every other one malformed; a late loop catches up in
-        # a bigger burst, so that a loaded machine floods as hard.
-        while sent < 1000.0 * elapsed:
+        # a bigger burst, so that a loaded machine floods as hard.  The count,
+        # not the clock, ends the flood: a late sleep must not shorten it.
+        while sent < min(5000, 1000.0 * (time.monotonic() - t0)):
             probe.send_pass_end(float('nan') if sent % 2 else 1.0, 0.0, 0.0)
             sent += 1
         time.sleep(0.005)
-    assert sent >= 4900
     time.sleep(1.0)
     events = probe.events()
     assert any(e['event'] == 'rejected' and 'min_interval' in e['reason'] for e in events)
