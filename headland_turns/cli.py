@@ -6,14 +6,22 @@ smooth turn within Rmin, the steering limits and the headland depth, and
 prints a summary, JSON, a CSV of the sampled profiles, or a figure sheet.
 ``sweep`` tabulates and plots length, depth, duration and peak steering rate
 against the working width for the auto turn, the paper's and the classical
-turns.  ``algorithm1`` runs the paper's Algorithm 1.  The defaults are the
-paper's data (section 3); a ROS parameter file such as ``config/planner.yaml``
-can supply the vehicle, its steering limits and the turn, and explicit
-options override it.
+turns.  ``algorithm1`` runs the paper's Algorithm 1.
+
+The machine and the turn are configured as the planner node is, through
+``core.config``: its defaults (the paper's tractor, section 3, with its
+steering limits of 0.6 rad and 1.0 rad/s), then a ROS parameter file such as
+``config/planner.yaml`` (``--config``, read as the node reads it: margin,
+lag and limits included), then explicit options.  So ``plan --config FILE``
+plans the turn the node plans for that file.  ``plan``'s own conveniences
+without --config, for what no option gives: the paper's U-turn, its working
+width for the turn type and its side (see CLI_TURN); ``--no-limits`` and
+``--min-speed`` have no node parameter.
 """
 
 import argparse
 import csv
+from dataclasses import replace
 import json
 import math
 import sys
@@ -25,28 +33,41 @@ from headland_turns import sweep as sw
 from headland_turns.core import width as width_solve
 from headland_turns.core.analysis import profiles
 from headland_turns.core.auto import max_auto_speed
+from headland_turns.core.config import (
+    DEFAULTS, first_side, node_parameters, PLANNER_NODE, request, Settings, settings_from,
+    with_defaults)
 from headland_turns.core.frames import Pose2D
-from headland_turns.core.limits import (
-    advise_speed, curvature_bounds, peak_curvature, SteeringLimits)
-from headland_turns.core.plan import SIDES, TURN_KINDS, TurnRequest, plan_turn
-from headland_turns.core.steering import Vehicle
+from headland_turns.core.limits import advise_speed, curvature_bounds, peak_curvature
+from headland_turns.core.plan import SIDES, TURN_KINDS, plan_turn
 from headland_turns.report import CSV_COLUMNS, format_summary, profile_table, summary
 
-#: The paper's data (section 3).
-PAPER = {'rmin': 3.25, 'speed': 2.0 * math.pi / 3.0, 'model': 'II',
-         'ltf': 0.65, 'ltr': 0.8, 'btf': 1.65, 'btr': 0.8}
+#: The paper's Rmin and speed (section 3) for ``algorithm1``, from the one table.
+PAPER = {'rmin': DEFAULTS['vehicle.rmin'], 'speed': DEFAULTS['turn.speed']}
+#: Option (argparse dest) -> the planner parameter it sets.
+OPTIONS = {'turn': 'turn.type', 'width': 'turn.width', 'rmin': 'vehicle.rmin',
+           'speed': 'turn.speed', 'side': 'turn.side', 'skip': 'turn.skip',
+           'model': 'vehicle.model', 'ltf': 'vehicle.ltf', 'ltr': 'vehicle.ltr',
+           'btf': 'vehicle.btf', 'btr': 'vehicle.btr', 'max_angle': 'vehicle.max_steering_angle',
+           'max_rate': 'vehicle.max_steering_rate', 'max_depth': 'turn.max_depth'}
+
+# CLI-only conveniences of ``plan`` without --config, for what no option
+# gives: the paper's U-turn rather than the node's 'auto', the paper's working
+# width for the turn type, and the side the paper draws it on.  With --config
+# the file and the node's defaults decide, so the CLI plans the node's turn;
+# ``sweep`` always takes the node's defaults.  Everything else, limits
+# included, is always the node's default.
+#: Turn type of ``plan`` when none is given.
+CLI_TURN = 'u'
 #: The paper's working widths for each turn type (U-turn 16 m, Omega-turn 2 m).
 PAPER_WIDTH = {'u': 16.0, 'omega': 2.0, 'classic-u': 16.0, 'classic-omega': 2.0,
                'auto': 16.0}
-#: Keys of the resolved values that a ROS parameter file or an option may set.
-VEHICLE_KEYS = ('model', 'rmin', 'ltf', 'ltr', 'btf', 'btr')
-LIMIT_KEYS = ('max_angle', 'max_rate')
-TURN_KEYS = ('speed', 'side', 'skip', 'max_depth', 'min_speed')
+#: The paper's side for each turn type: the Omega-turn ends on the right.
+PAPER_SIDE = {'omega': 'right', 'classic-omega': 'right'}
 
 
 def _add_machine_options(p):
     """Add the options that describe the machine, its limits and the turn."""
-    p.add_argument('--config', help='ROS parameter file (vehicle.*, turn.*)')
+    p.add_argument('--config', help="ROS parameter file, read as the planner node reads it")
     p.add_argument('--rmin', type=float, help='minimum turning radius, m')
     p.add_argument('--speed', type=float, help='turn speed, m/s')
     p.add_argument('--side', choices=SIDES, help='side of the next pass')
@@ -61,7 +82,8 @@ def _add_machine_options(p):
     rate.add_argument('--max-rate', type=float, help='largest wheel steering rate, rad/s')
     rate.add_argument('--max-rate-deg', type=float, help='the same in deg/s')
     p.add_argument('--no-limits', action='store_true',
-                   help='ignore the steering limits of --config')
+                   help="plan without steering limits (default: the node's, 0.6 rad and "
+                        "1.0 rad/s, or those of --config)")
     p.add_argument('--max-depth', type=float,
                    help='headland depth available past the pass-end line, m')
 
@@ -73,8 +95,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest='command', required=True)
 
     plan = sub.add_parser('plan', help='plan a headland turn')
-    plan.add_argument('--turn', choices=TURN_KINDS, help='turn type (default u)')
-    plan.add_argument('--width', type=float, help='working width Wset, m')
+    plan.add_argument('--turn', choices=TURN_KINDS,
+                      help="turn type (default u without --config, unlike the node's auto)")
+    plan.add_argument('--width', type=float,
+                      help="working width Wset, m (default without --config: the paper's, "
+                           "16 m, omega 2 m)")
     _add_machine_options(plan)
     plan.add_argument('--min-speed', type=float,
                       help='auto: may slow down to this speed to fit --max-depth, m/s')
@@ -106,72 +131,71 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def load_config(path: str) -> dict:
-    """Vehicle, limit and turn values from a ROS parameter file, flattened to CLI names."""
+    """
+    Return the planner's dotted names from a ROS parameter file.
+
+    The file is read as the planner node reads it (``core.config``): its
+    ``/**`` sections, then a ``headland_planner`` section, which wins.
+    """
     with open(path, encoding='utf-8') as f:
-        doc = yaml.safe_load(f) or {}
-    params = {}
-    for node in doc.values():
-        params.update((node or {}).get('ros__parameters', {}))
-    vehicle, turn = params.get('vehicle', {}), params.get('turn', {})
-    out = {k: vehicle[k] for k in VEHICLE_KEYS if k in vehicle}
-    for src, dst in (('max_steering_angle', 'max_angle'), ('max_steering_rate', 'max_rate')):
-        if src in vehicle:
-            out[dst] = vehicle[src]
-    for src, dst in (('type', 'turn'), ('width', 'width'), ('speed', 'speed'), ('side', 'side'),
-                     ('skip', 'skip'), ('max_depth', 'max_depth'), ('min_speed', 'min_speed')):
-        if src in turn and turn[src] != 'alternate':
-            out[dst] = turn[src]
-    if not out.get('max_depth'):
-        out.pop('max_depth', None)  # the node's 0: no depth limit
-    return out
+        return node_parameters(yaml.safe_load(f), PLANNER_NODE)
 
 
-def resolve(args) -> dict:
-    """Explicit options, then the config file, then the paper's data."""
-    values = dict(PAPER, turn='u', side=None, skip=1, max_angle=None, max_rate=None,
-                  max_depth=None, min_speed=None)
-    if args.config:
-        values.update(load_config(args.config))
-    if getattr(args, 'no_limits', False):
-        values.update(max_angle=None, max_rate=None)
+def parameter_values(args, conveniences=False) -> dict:
+    """
+    Return the planner's parameter values: options, then --config, then the defaults.
+
+    With ``conveniences`` (``plan``) and no --config, a turn type, width and
+    side that no option gives are the paper's (CLI_TURN, PAPER_WIDTH,
+    PAPER_SIDE) rather than the node's defaults.
+    """
+    given = load_config(args.config) if args.config else {}
+    given = {k: v for k, v in given.items() if k in DEFAULTS}
     if getattr(args, 'max_angle_deg', None) is not None:
-        values['max_angle'] = math.radians(args.max_angle_deg)
+        given['vehicle.max_steering_angle'] = math.radians(args.max_angle_deg)
     if getattr(args, 'max_rate_deg', None) is not None:
-        values['max_rate'] = math.radians(args.max_rate_deg)
-    for key in ('turn', 'width') + VEHICLE_KEYS + LIMIT_KEYS + TURN_KEYS:
-        if getattr(args, key, None) is not None:
-            values[key] = getattr(args, key)
-    if values.get('width') is None:
-        values['width'] = PAPER_WIDTH[values['turn']]
-    if values['side'] is None:
-        values['side'] = 'right' if values['turn'] in ('omega', 'classic-omega') else 'left'
-    return values
+        given['vehicle.max_steering_rate'] = math.radians(args.max_rate_deg)
+    for dest, name in OPTIONS.items():
+        if getattr(args, dest, None) is not None:
+            given[name] = getattr(args, dest)
+    if conveniences and not args.config:
+        kind = given.setdefault('turn.type', CLI_TURN)
+        given.setdefault('turn.width', PAPER_WIDTH.get(kind, DEFAULTS['turn.width']))
+        given.setdefault('turn.side', PAPER_SIDE.get(kind, 'left'))
+    return with_defaults(given)
 
 
-def _limits(v):
-    """Return the SteeringLimits of the resolved values, or None if there are none."""
-    if v['max_angle'] is None and v['max_rate'] is None:
-        return None
-    return SteeringLimits(v['max_angle'], v['max_rate'])
+def resolve(args, conveniences=False) -> Settings:
+    """Return the validated Settings of ``args``, as the node would have them."""
+    if args.no_limits and any(getattr(args, k, None) is not None for k in
+                              ('max_angle', 'max_angle_deg', 'max_rate', 'max_rate_deg')):
+        raise ValueError('--no-limits plans without steering limits; give it or '
+                         '--max-angle/--max-rate, not both')
+    return settings_from(parameter_values(args, conveniences), limited=not args.no_limits,
+                         trial=conveniences)
 
 
-def _vehicle(v):
-    return Vehicle(v['model'], v['ltf'], v['ltr'], v['btf'], v['btr'])
+def _inputs(s: Settings, side: str) -> dict:
+    """Return the inputs echoed by the JSON summary, in the CLI's short names."""
+    v, lim = s.vehicle, s.limits
+    return {'width': s.width, 'rmin': s.rmin, 'speed': s.speed, 'side': side,
+            'model': v.model, 'ltf': v.ltf, 'ltr': v.ltr, 'btf': v.btf, 'btr': v.btr,
+            'skip': s.skip, 'max_angle': lim.max_angle if lim else None,
+            'max_rate': lim.max_rate if lim else None, 'max_depth': s.max_depth,
+            'curvature_margin': s.curvature_margin, 'steering_lag': s.steering_lag}
 
 
 def run_plan(args) -> int:
     """Run the ``plan`` command."""
-    v = resolve(args)
-    vehicle, limits = _vehicle(v), _limits(v)
-    request = TurnRequest(v['turn'], v['width'], v['rmin'], v['speed'], v['side'],
-                          skip=v['skip'], max_depth=v['max_depth'], vehicle=vehicle,
-                          limits=limits, min_speed=v['min_speed'])
-    turn = plan_turn(request)
+    s = resolve(args, conveniences=True)
+    side = first_side(s)
+    # The node's request; --min-speed is the CLI's own.
+    req = replace(request(s, side), min_speed=args.min_speed)
+    turn = plan_turn(req)
+    vehicle = s.vehicle
     vehicle.check_curvature(peak_curvature(turn.segments))
-    inputs = {k: v[k] for k in ('width', 'rmin', 'speed', 'side', 'model', 'ltf', 'ltr', 'btf',
-                                'btr', 'skip', 'max_angle', 'max_rate', 'max_depth')}
-    data = summary(turn, vehicle, inputs)
-    data.update(_limit_report(turn, request))
+    data = summary(turn, vehicle, _inputs(s, side))
+    data.update(_limit_report(turn, req, s.rmin))
     print(json.dumps(data, indent=2) if args.json else
           format_summary(data) + _format_limit_report(data))
     if args.csv:
@@ -185,13 +209,14 @@ def run_plan(args) -> int:
     return 0
 
 
-def _limit_report(turn, request) -> dict:
+def _limit_report(turn, request, rmin) -> dict:
     """Return the family, bounds and speed advice added to the JSON summary."""
     out = {}
     if turn.info.family is not None:
         published = turn.info.as_dict()
         out['family'], out['candidates'] = published['family'], published['candidates']
-    bounds = curvature_bounds(request.rmin, turn.speed, request.vehicle, request.limits)
+    # The machine's bounds: its Rmin, not the margin's (as the node's kappa_max).
+    bounds = curvature_bounds(rmin, turn.speed, request.vehicle, request.limits)
     out['bounds'] = {'kappa_max': bounds.kappa_max, 'kappa_source': bounds.kappa_source,
                      'sigma': bounds.sigma, 'sigma_source': bounds.sigma_source}
     limits = request.limits
@@ -226,16 +251,18 @@ def _format_limit_report(data) -> str:
 
 def run_sweep(args) -> int:
     """Run the ``sweep`` command."""
-    v = resolve(args)
-    vehicle, limits = _vehicle(v), _limits(v)
+    s = resolve(args)
+    vehicle, limits = s.vehicle, s.limits
     kinds = tuple(k.strip() for k in args.kinds.split(',') if k.strip())
     for kind in kinds:
         if kind not in sw.SWEEP_KINDS:
             raise ValueError(f'sweep kinds must be among {", ".join(sw.SWEEP_KINDS)}, '
                              f'got {kind!r}')
     widths = sw.parse_widths(args.widths)
-    settings = sw.SweepSettings(v['rmin'], v['speed'], vehicle, limits, v['side'], v['skip'],
-                                v['max_depth'])
+    # The node's request (its margin included) sets what every width shares.
+    req = request(s, first_side(s))
+    settings = sw.SweepSettings(req.rmin, req.speed, vehicle, limits, req.side, req.skip,
+                                req.max_depth)
     rows = sw.sweep(widths, settings, kinds)
     verdict = sw.summarise(rows) if 'auto' in kinds else {}
     changes = sw.family_changes(rows, settings) if 'auto' in kinds else []
@@ -243,10 +270,11 @@ def run_sweep(args) -> int:
         print(json.dumps({'rows': [_row_dict(r) for r in rows], 'summary': verdict,
                           'family_changes': changes}, indent=2))
     else:
-        bounds = curvature_bounds(v['rmin'], v['speed'], vehicle, limits)
-        print(f"Rmin {v['rmin']:g} m, v {v['speed']:.6g} m/s, model {v['model']}, "
-              f"max angle {_opt(v['max_angle'], 'rad')}, max rate {_opt(v['max_rate'], 'rad/s')}"
-              f", max depth {_opt(v['max_depth'], 'm')}; |kappa| <= {bounds.kappa_max:.4f} 1/m "
+        bounds = curvature_bounds(s.rmin, s.speed, vehicle, limits)
+        angle, rate = (limits.max_angle, limits.max_rate) if limits else (None, None)
+        print(f"Rmin {s.rmin:g} m, v {s.speed:.6g} m/s, model {vehicle.model}, "
+              f"max angle {_opt(angle, 'rad')}, max rate {_opt(rate, 'rad/s')}"
+              f", max depth {_opt(s.max_depth, 'm')}; |kappa| <= {bounds.kappa_max:.4f} 1/m "
               f"({bounds.kappa_source}), |dkappa/dl| <= {bounds.sigma:.4f} 1/m^2 "
               f"({bounds.sigma_source})\n")
         print(sw.format_table(rows, kinds))
@@ -258,8 +286,8 @@ def run_sweep(args) -> int:
     if args.csv:
         _write_rows(args.csv, rows)
     if args.plot:
-        sw.plot_sweep(rows, args.plot, rate_limit=v['max_rate'],
-                      title=f"Rmin {v['rmin']:g} m, v {v['speed']:.4g} m/s, model {v['model']}")
+        sw.plot_sweep(rows, args.plot, rate_limit=limits.max_rate if limits else None,
+                      title=f"Rmin {s.rmin:g} m, v {s.speed:.4g} m/s, model {vehicle.model}")
     return 0
 
 

@@ -28,9 +28,10 @@ Two clocks:
 - ``false`` (wall time): a timer at ``sim.rate`` integrates the latest
   setpoints over the elapsed time of the node's clock.
 
-Load the planner's parameter file too: the vehicle (``vehicle.*``) and the
-control rate are declared here under the planner's names, so one file
-describes one machine.
+Load the planner's parameter file too: the vehicle's geometry
+(``vehicle.*``), the control rate and ``base_frame`` are declared here from
+the planner's own table (``core.config``), names, defaults and ranges, so
+one file describes one machine.
 """
 
 from dataclasses import dataclass
@@ -48,6 +49,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, String
 
+from headland_turns.core.config import check_all, GEOMETRY, parameters, vehicle_from
 from headland_turns.core.field import (
     Aborted, Completed, Failed, Field, FieldDone, FieldSettings, Moved, OffSchedule,
     PassEndReached, Phase, Planned, Reading, Rejected, Replaced, Setpoint, Started, TurnResult)
@@ -58,16 +60,11 @@ from headland_turns.core.validation import require_positive
 from headland_turns.entry import run_node
 from headland_turns.parameters import declare_all
 
+#: The planner's names the simulator shares, with the planner's defaults: one
+#: parameter file describes one machine.
+SHARED = GEOMETRY + ('stream.control_rate', 'base_frame')
 #: (name, default, description, (min, max) or None).  Lengths in m, angles in rad.
-PARAMETERS = (
-    ('vehicle.model', 'II', 'steering model: I (front axle) or II (all wheels); '
-     "the planner's", None),
-    ('vehicle.ltf', 0.65, 'reference point to front axle (LTF), m', (0.001, 50.0)),
-    ('vehicle.ltr', 0.8, 'reference point to rear axle (LTR), m', (0.001, 50.0)),
-    ('vehicle.btf', 1.65, 'front track width (BTF), m', (0.001, 20.0)),
-    ('vehicle.btr', 0.8, 'rear track width (BTR), m', (0.001, 20.0)),
-    ('stream.control_rate', 50.0, "the planner's setpoints per second, Hz: with "
-     'sim.publish_clock the simulator waits for one per period', (1.0, 1000.0)),
+PARAMETERS = parameters(SHARED) + (
     ('sim.rate', 200.0, 'integration steps per second (of simulated time), Hz',
      (1.0, 10000.0)),
     ('sim.publish_clock', True, 'own the time: publish /clock and step in lockstep with '
@@ -92,7 +89,6 @@ PARAMETERS = (
     ('field.start_y', 0.0, 'start of the first pass in field.frame_id, m', None),
     ('field.start_yaw', 0.0, 'direction of the first pass, rad', None),
     ('field.frame_id', 'odom', 'fixed frame of odom, sim_pose and pass_end', None),
-    ('base_frame', 'base_link', 'child_frame_id of odom', None),
     ('disturbance.speed_scale', 1.0, 'the tractor drives at this times the commanded speed '
      '(load, slope, an operator\'s throttle)', (0.1, 3.0)),
     ('disturbance.slip', 0.0, 'fraction of the wheels\' curvature lost to sideways slip',
@@ -152,8 +148,8 @@ def _period_ns(rate: float) -> int:
 def settings_from(values: dict) -> SimSettings:
     """Validate parameter ``values`` (name -> value) into SimSettings, or raise ValueError."""
     v = values
-    vehicle = Vehicle(v['vehicle.model'], v['vehicle.ltf'], v['vehicle.ltr'],
-                      v['vehicle.btf'], v['vehicle.btr'])
+    check_all(v, SHARED)
+    vehicle = vehicle_from(v)
     max_rate = float(v['actuator.max_rate'])
     frame_id = str(v['field.frame_id']).strip()
     if not frame_id:

@@ -26,13 +26,14 @@ from visualization_msgs.msg import MarkerArray
 
 from headland_turns import messages
 from headland_turns.entry import run_node
+from headland_turns.core.config import (
+    follow_options, PLANNER_NODE, request, Settings, settings_from)
 from headland_turns.core.follow import (
     ABORTED, Follower, OdometrySample, Setpoint, start as start_following, STREAMING)
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
-from headland_turns.parameters import (
-    declare_all, follow_options, request, Settings, settings_from)
+from headland_turns.parameters import declare_all
 
 #: Latched: RViz and late subscribers get the latest turn.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -55,7 +56,7 @@ class PlannerNode(Node):
     """Plan a headland turn at each pass end and stream its wheel steering setpoints."""
 
     def __init__(self, **kwargs):
-        super().__init__('headland_planner', **kwargs)
+        super().__init__(PLANNER_NODE, **kwargs)
         declare_all(self)
         self._settings = settings_from(self._values())
         self.add_on_set_parameters_callback(self._on_set_parameters)
