@@ -134,8 +134,8 @@ def load_config(path: str) -> dict:
     """
     Return the planner's dotted names from a ROS parameter file.
 
-    The file is read as the planner node reads it (``core.config``): its
-    ``/**`` sections, then a ``headland_planner`` section, which wins.
+    The file is read as rclpy reads it for the planner node
+    ``/headland_planner`` (``core.config.node_parameters``).
     """
     with open(path, encoding='utf-8') as f:
         return node_parameters(yaml.safe_load(f), PLANNER_NODE)
@@ -171,8 +171,10 @@ def resolve(args, conveniences=False) -> Settings:
                               ('max_angle', 'max_angle_deg', 'max_rate', 'max_rate_deg')):
         raise ValueError('--no-limits plans without steering limits; give it or '
                          '--max-angle/--max-rate, not both')
+    # No trial plan: ``plan`` plans at once (with --min-speed, which the trial
+    # lacks), and ``sweep`` plans many widths, each failing on its own.
     return settings_from(parameter_values(args, conveniences), limited=not args.no_limits,
-                         trial=conveniences)
+                         trial=False)
 
 
 def _inputs(s: Settings, side: str) -> dict:

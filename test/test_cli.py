@@ -107,3 +107,56 @@ def test_module_entry_point_runs():
     out = subprocess.run([sys.executable, '-m', 'headland_turns', 'algorithm1'],
                          capture_output=True, text=True, cwd=ROOT, check=True, timeout=60)
     assert '7 iterations' in out.stdout and '16.000 deg' in out.stdout
+
+
+def test_the_default_limits_are_the_nodes(capsys):
+    # Issue 10: the CLI planned without limits by default (24.49 m at W = 16 m),
+    # the node within 0.6 rad and 1.0 rad/s (20.80 m); both now plan the latter.
+    data = _json(capsys, 'plan', '--turn', 'auto', '--json')
+    assert (data['inputs']['max_angle'], data['inputs']['max_rate']) == (0.6, 1.0)
+    assert data['length'] == pytest.approx(20.7955, abs=1e-4)
+    free = _json(capsys, 'plan', '--turn', 'auto', '--no-limits', '--json')
+    assert free['inputs']['max_angle'] is None
+    assert free['length'] == pytest.approx(24.487, abs=1e-3)
+
+
+def test_the_classical_turns_need_no_limits(capsys):
+    assert main(['plan', '--turn', 'classic-u']) == 2
+    assert 'infinite steering rate' in capsys.readouterr().err
+    assert _json(capsys, 'plan', '--turn', 'classic-u', '--no-limits', '--json')['turn'] == (
+        'classic-u')
+
+
+def test_no_limits_and_a_limit_together_are_refused(capsys):
+    assert main(['plan', '--no-limits', '--max-rate', '2']) == 2
+    assert 'not both' in capsys.readouterr().err
+
+
+def test_a_config_file_margin_plans_the_nodes_turn(tmp_path, capsys):
+    cfg = tmp_path / 'margin.yaml'
+    cfg.write_text('/**:\n  ros__parameters:\n    turn:\n      curvature_margin: 0.2\n',
+                   encoding='utf-8')
+    data = _json(capsys, 'plan', '--config', str(cfg), '--json')
+    # The node's default auto turn with the margin (issue 10: 21.43 m, 4.46 m deep).
+    assert data['turn'].startswith('auto')
+    assert (data['length'], data['headland_depth']) == pytest.approx((21.4271, 4.4645),
+                                                                     abs=1e-4)
+    assert data['inputs']['curvature_margin'] == 0.2 and data['inputs']['rmin'] == 3.25
+    rows = _json(capsys, 'sweep', '--config', str(cfg), '--widths', '16:16:1', '--kinds',
+                 'auto', '--json')['rows']
+    assert rows[0]['length'] == pytest.approx(data['length'], abs=1e-9)
+
+
+def test_a_config_file_for_another_node_is_refused(tmp_path, capsys):
+    cfg = tmp_path / 'sim.yaml'
+    cfg.write_text('field_sim:\n  ros__parameters:\n    sim:\n      rate: 100.0\n',
+                   encoding='utf-8')
+    assert main(['plan', '--config', str(cfg)]) == 2
+    assert 'no section for /headland_planner' in capsys.readouterr().err
+
+
+def test_a_value_the_node_would_refuse_is_refused(tmp_path, capsys):
+    cfg = tmp_path / 'int.yaml'
+    cfg.write_text('/**:\n  ros__parameters:\n    turn:\n      width: 16\n', encoding='utf-8')
+    assert main(['plan', '--config', str(cfg)]) == 2
+    assert 'turn.width must be a floating-point number' in capsys.readouterr().err

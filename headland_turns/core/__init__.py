@@ -22,6 +22,8 @@ Transition Curves", Appl. Sci. 2025, 15, 8817.  One module per concept:
 - ``kinematic_model``  the simulated tractor: wheel angles and speed in, pose out
 - ``field``       the simulated field: passes, pass ends, turns, closing errors,
                   as a state machine
+- ``config``      the one parameter table (the paper's defaults), parameter
+                  files, validation into Settings for node, simulator and CLI
 
 Nothing here imports rclpy or any message package (test_core_is_ros_free).
 """

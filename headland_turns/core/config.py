@@ -8,10 +8,9 @@ everywhere.  ``PARAMETERS`` is the only table of what the planner accepts
 section 3) lives only here, as its defaults.
 
 - ``node_parameters`` picks a node's dotted names out of a parsed ROS 2
-  parameter file (``node: {ros__parameters: {...}}``), as rclpy does: the
-  ``/**`` sections first, in file order, then the node's own (its fully
-  qualified name, with or without the leading slash), which win.  Other
-  wildcards (``/*``, ``/**/name``) are ignored, as rclpy ignores them.
+  parameter file (``node: {ros__parameters: {...}}``), as rclpy (Jazzy)
+  does: every section naming the node (its own name or a wildcard such as
+  ``/**``) applies, in file order, so the last one wins.
 - ``with_defaults`` lays known names over the defaults and ignores the rest,
   as a node ignores parameters it does not declare.
 - ``settings_from`` checks every value (type as ROS types it, range, meaning)
@@ -146,27 +145,39 @@ def flatten(tree: dict, prefix: str = '') -> dict:
     return out
 
 
+def _matches(pattern: str, fqn: str) -> bool:
+    """Tell whether a section key names node ``fqn``; ``*`` is one token, ``**`` any number."""
+    def match(p, n):
+        if not p:
+            return not n
+        if p[0] == '**':
+            return any(match(p[1:], n[i:]) for i in range(len(n) + 1))
+        return bool(n) and p[0] in ('*', n[0]) and match(p[1:], n[1:])
+    return match([t for t in pattern.split('/') if t], [t for t in fqn.split('/') if t])
+
+
 def node_parameters(document, node: str = PLANNER_NODE, namespace: str = '/') -> dict:
     """
     Return the dotted names a parsed parameter file gives node ``namespace``/``node``.
 
-    ``document`` is the file as ``yaml.safe_load`` returns it.  As in rclpy,
-    every ``/**`` section applies, then the node's own section (key
-    ``/ns/node``, or ``node`` in the root namespace, with or without the
-    leading slash), whose values win; other wildcards are ignored.  Raises
-    ValueError if the file is malformed or no section applies to the node,
-    which in the CLI is a mistake (the node itself would take its defaults).
+    ``document`` is the file as ``yaml.safe_load`` returns it.  As rclpy reads
+    it, every section whose key names the node applies, in file order, a later
+    one overriding an earlier one: the node's fully qualified name (``/ns/node``,
+    or ``node`` in the root namespace, with or without the leading slash, or
+    nested as ``ns: {node: ...}``) and wildcards, where ``*`` stands for one
+    name and ``**`` for any number (``/**`` for every node).  Raises ValueError
+    if the file is malformed or no section names the node, which in the CLI is
+    a mistake (the node itself would take its defaults).
     """
     fqn = '/' + '/'.join(p for p in (namespace.strip('/'), node.strip('/')) if p)
     sections = list(_sections(document if document is not None else {}))
-    wild = [flatten(p) for name, p in sections if name == WILDCARD]
-    own = [flatten(p) for name, p in sections if name == fqn]
-    if not wild and not own:
+    applying = [flatten(p) for name, p in sections if _matches(name, fqn)]
+    if not applying:
         found = ', '.join(name for name, _ in sections) or 'none'
         raise ValueError(f'parameter file has no section for {fqn} (sections: {found}); '
                          f'key it {WILDCARD} or {fqn}')
     values = {}
-    for part in wild + own:
+    for part in applying:
         values.update(part)
     return values
 
@@ -268,7 +279,8 @@ def settings_from(values: dict, limited: bool = True, trial: bool = True) -> Set
     ``limited=False`` plans without the steering limits (the CLI's
     ``--no-limits``: the paper's turns as printed); the node always has them.
     ``trial`` plans the first turn, so that a width the turn cannot reach is
-    refused at start-up; a sweep, which plans many widths, turns it off.
+    refused at the node's start-up, not at its first pass end; the CLI, which
+    plans at once, turns it off.
     """
     check_all(values)
     v = values
