@@ -70,7 +70,7 @@ def params_file(tmp_path):
 
 
 def _core(path):
-    """The core's reading of the file: Settings and the first turn."""
+    """Read the file as the core does: return its Settings and the first turn."""
     settings = settings_from(with_defaults(node_parameters(yaml.safe_load(path.read_text()))))
     return settings, plan_turn(request(settings, first_side(settings)))
 
