@@ -19,9 +19,11 @@ export MPLBACKEND := Agg
 
 venv: $(STAMP)
 
+# --no-compile: byte-compiling every installed module (scipy, matplotlib, ...)
+# costs more than compiling, on first import, the few that are used.
 $(STAMP): requirements.txt requirements-dev.txt
 	$(SYSTEM_PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet -r requirements-dev.txt
+	$(PY) -m pip install --quiet --no-compile -r requirements-dev.txt
 	touch $@
 
 ## run: the field demo: the planner and a simulated tractor work 6 passes in sim time,
@@ -32,7 +34,7 @@ run: $(STAMP)
 
 ## test: the whole test suite (unit, property, node through real topics, colcon)
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 --dist loadfile test
+	$(PY) -m pytest -q -n 2 --dist loadfile --durations=15 test
 
 ## bench: timing figures, measured side by side (never asserted in tests)
 bench: $(STAMP)

@@ -40,14 +40,16 @@ def _miss(ros, kind, width, model, scale, follow):
     return abs(failed['miss']['lateral']), abs(failed['miss']['heading'])
 
 
-#: Through the nodes, the half of the (turn, model) matrix that test_follow's
-#: pure closed loop (the same physics and follower, the same figures to the
-#: last printed digit) does not drive: u I, omega II and auto II run there.
+#: Through the nodes, half of the (turn, model) matrix; test_follow's pure
+#: closed loop (the same physics and follower, the same figures to the last
+#: printed digit) drives all of it, at both speed scales.
 CASES = [('u', 16.0, 'II'), ('omega', 2.0, 'I'), ('auto', 8.0, 'I')]
+#: Each case at one speed scale: too slow for u, too fast for the others
+#: (auto I at 1.3 is the run that found the lockstep's race in follow mode).
+SCALED = [case + (scale,) for case, scale in zip(CASES, (0.7, 1.3, 1.3))]
 
 
-@pytest.mark.parametrize('kind, width, model', CASES)
-@pytest.mark.parametrize('scale', [0.7, 1.3])
+@pytest.mark.parametrize('kind, width, model, scale', SCALED)
 def test_odometry_indexed_reaches_the_next_pass_where_time_indexed_misses(
         ros, kind, width, model, scale):
     lat_time, head_time = _miss(ros, kind, width, model, scale, follow=False)
