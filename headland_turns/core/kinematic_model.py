@@ -27,6 +27,9 @@ dataclasses, no ROS: the ``field_sim`` node is their adapter.
 from dataclasses import dataclass
 import math
 
+from headland_turns.core.curves import chord
+# wrap_angle is also this module's name for it: field_sim and its tests import it from here.
+from headland_turns.core.frames import wrap_angle
 from headland_turns.core.steering import _wheel_terms, Vehicle, WHEELS
 from headland_turns.core.validation import require_finite, require_non_negative
 
@@ -172,11 +175,10 @@ def step(vehicle: Vehicle, actuator: Actuator, state: SimState, command, speed: 
 def arc(x: float, y: float, yaw: float, kappa: float, length: float) -> tuple:
     """Return the pose after driving ``length`` m on an arc of curvature ``kappa`` (exact)."""
     turn = kappa * length
-    # The chord has length L sinc(turn / 2) and points along the mean heading.
-    half = 0.5 * turn
-    chord = length * (math.sin(half) / half if abs(half) > 1e-8 else 1.0 - half * half / 6.0)
-    mean = yaw + half
-    return x + chord * math.cos(mean), y + chord * math.sin(mean), yaw + turn
+    # The chord points along the mean heading, half the turn on from the start.
+    c = chord(length, kappa)
+    mean = yaw + 0.5 * turn
+    return x + c * math.cos(mean), y + c * math.sin(mean), yaw + turn
 
 
 @dataclass(frozen=True)
@@ -200,12 +202,6 @@ def closing_error(start: tuple, x: float, y: float, yaw: float) -> ClosingError:
     c, s = math.cos(syaw), math.sin(syaw)
     dx, dy = x - sx, y - sy
     return ClosingError(c * dx + s * dy, -s * dx + c * dy, wrap_angle(yaw - syaw))
-
-
-def wrap_angle(angle: float) -> float:
-    """Return ``angle`` wrapped to (-pi, pi], rad."""
-    wrapped = math.remainder(angle, 2.0 * math.pi)
-    return math.pi if wrapped == -math.pi else wrapped
 
 
 def crossing(start: tuple, before: SimState, after: SimState):

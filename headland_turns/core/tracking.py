@@ -37,6 +37,7 @@ import math
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from headland_turns.core.frames import wrap_angle
 from headland_turns.core.validation import require_finite, require_non_negative, require_positive
 
 #: Spacing of the coarse search along the window, m.
@@ -51,7 +52,7 @@ class Progress:
     ``s`` is the arc length of the nearest path point, ``lateral_error`` the
     signed distance to it (m, positive with the machine left of the path,
     REP-103), ``heading_error`` the machine's heading minus the path's (rad,
-    wrapped to [-pi, pi)), ``kappa`` and ``dkappa_ds`` the plan there.
+    wrapped to (-pi, pi] by ``frames.wrap_angle``), ``kappa`` and ``dkappa_ds`` the plan there.
     """
 
     s: float
@@ -95,7 +96,7 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
     p = turn.at_s(np.array([s]))
     px, py, ph = float(p.x[0]), float(p.y[0]), float(p.heading[0])
     lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
-    heading_error = (heading - ph + math.pi) % (2.0 * math.pi) - math.pi
+    heading_error = wrap_angle(float(heading) - ph)
     return Progress(s, lateral, heading_error, float(p.kappa[0]), float(p.dkappa_ds[0]))
 
 
