@@ -30,7 +30,7 @@ from headland_turns.core.follow import (
     ABORTED, Follower, OdometrySample, Setpoint, start as start_following, STREAMING)
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
-from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
+from headland_turns.core.steering import steered_wheel_columns
 from headland_turns.parameters import (
     declare_all, follow_options, request, Settings, settings_from)
 
@@ -206,9 +206,7 @@ class PlannerNode(Node):
 
     def _wheel_columns(self, s, kappa, dkappa_dt):
         """Angles and rates of the steered wheels, in joint_names order."""
-        idx = [WHEELS.index(w) for w in s.vehicle.steered_wheels]
-        return (wheel_angles(s.vehicle, kappa)[:, idx],
-                wheel_rates(s.vehicle, kappa, dkappa_dt)[:, idx])
+        return steered_wheel_columns(s.vehicle, kappa, dkappa_dt)
 
     def _start(self, follower, settings, now_ns):
         if self._timer is not None:

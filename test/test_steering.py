@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from headland_turns.core.steering import (
-    max_rate_per_curvature_rate, Vehicle, wheel_angles, wheel_rates)
+    max_rate_per_curvature_rate, steered_wheel_columns, Vehicle, wheel_angles, wheel_rates)
 from paper import RMIN, VEHICLE_I, VEHICLE_II
 
 
@@ -28,6 +28,14 @@ def test_model_i_steers_the_front_axle_only():
     assert np.all(a[:, 2:] == 0.0)
     assert np.all(a[:, :2] == wheel_angles(VEHICLE_II, np.array([0.1, -0.2]))[:, :2])
     assert VEHICLE_I.steered_wheels == ('fl', 'fr')
+
+
+def test_steered_wheel_columns_are_the_steered_wheels_in_their_order():
+    kappa, dk_dt = np.array([0.1, -0.2]), np.array([0.3, 0.05])
+    for vehicle, columns in ((VEHICLE_I, [0, 1]), (VEHICLE_II, [0, 1, 2, 3])):
+        angles, rates = steered_wheel_columns(vehicle, kappa, dk_dt)
+        assert np.array_equal(angles, wheel_angles(vehicle, kappa)[:, columns])
+        assert np.array_equal(rates, wheel_rates(vehicle, kappa, dk_dt)[:, columns])
 
 
 def test_straight_gives_zero_angles_exactly():

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field, replace
 import math
 
 from headland_turns.core.frames import LEVEL_TOLERANCE, Pose2D, yaw_from_quaternion
-from headland_turns.core.steering import Vehicle, WHEELS, wheel_angles, wheel_rates
+from headland_turns.core.steering import steered_wheel_columns, Vehicle
 from headland_turns.core.tracking import (
     commanded_curvature, FeedbackGains, feedforward, GripEstimate, lag_compensated, project,
     Progress, update_grip)
@@ -161,13 +161,11 @@ def setpoint(options: FollowOptions, kappa: float, dkappa_dt: float, speed: floa
     """Return the setpoint for path curvature ``kappa``; the wheels steer to kappa / grip."""
     vehicle = options.vehicle
     kappa_wheels, dkappa_wheels = kappa / grip, dkappa_dt / grip
-    idx = [WHEELS.index(w) for w in vehicle.steered_wheels]
-    angles = wheel_angles(vehicle, [kappa_wheels])[0, idx]
-    rates = wheel_rates(vehicle, [kappa_wheels], [dkappa_wheels])[0, idx]
+    angles, rates = steered_wheel_columns(vehicle, [kappa_wheels], [dkappa_wheels])
     # The wheels get what their lagging actuators need to be at the plan;
     # the path curvature stays the motion wanted of the body.
     lag, limit = options.steering_lag, options.max_angle
-    commands = lag_compensated(angles, rates, lag, limit)
+    commands = lag_compensated(angles[0], rates[0], lag, limit)
     # The bicycle-model angle at the front axle's centre.
     a = vehicle.ltf
     steer_rate = a * dkappa_wheels / (1.0 + (a * kappa_wheels) ** 2)

@@ -115,6 +115,19 @@ def wheel_rates(vehicle: Vehicle, kappa, dkappa_dt) -> np.ndarray:
     return out
 
 
+def steered_wheel_columns(vehicle: Vehicle, kappa, dkappa_dt) -> tuple:
+    """
+    Return (angles, rates) of the steered wheels only, each shape (N, steered).
+
+    The columns are ``vehicle.steered_wheels`` in that order (rad, rad/s):
+    what a setpoint or a trajectory sends, since an unsteered wheel has no
+    joint to command.
+    """
+    idx = [WHEELS.index(w) for w in vehicle.steered_wheels]
+    return (wheel_angles(vehicle, kappa)[:, idx],
+            wheel_rates(vehicle, kappa, dkappa_dt)[:, idx])
+
+
 def max_rate_per_curvature_rate(vehicle: Vehicle, kappa_max: float) -> float:
     """
     Largest |d delta / d kappa| over |kappa| <= kappa_max and steered wheels, m.
