@@ -17,12 +17,13 @@ from headland_turns.core.field import (
     Aborted, Completed, Failed, Field, FieldDone, FieldSettings, Moved, OffSchedule,
     PassEndReached, Phase, Planned, Rejected, Replaced, Setpoint, Started, TRANSITIONS,
     TurnResult)
+from headland_turns.core.follow import COMPLETED, start
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.kinematic_model import Actuator
 from headland_turns.core.limits import SteeringLimits
 from headland_turns.core.plan import plan_turn, TurnRequest
-from headland_turns.core.steering import Vehicle, WHEELS, wheel_angles, wheel_rates
-from headland_turns.core.tracking import lag_compensated
+from headland_turns.core.steering import Vehicle, wheel_angles
+from tractor_driver import follow_options, wheel_command
 
 V = 2.0 * math.pi / 3.0     # the paper's speed, m/s
 PERIOD_NS = 20_000_000      # the planner's 50 Hz
@@ -47,13 +48,15 @@ class PlannerStandIn:
 
     At a pass end it plans the next turn (alternate sides, from the left),
     says planned and started, and streams its first setpoint; at every tick
-    after that, the plan at the time since the start (the lag inverted, as
-    ``vehicle.steering_lag`` does), and at the end the straight-ahead setpoint
-    and completed.
+    after that, what the core follower streams at the time since the start
+    (the lag inverted, as ``vehicle.steering_lag`` does), and at the end the
+    straight-ahead setpoint and completed.
     """
 
     def __init__(self, kind, width, vehicle, steering_lag=0.0):
-        self.kind, self.width, self.vehicle, self.lag = kind, width, vehicle, steering_lag
+        self.kind, self.width, self.vehicle = kind, width, vehicle
+        self.options = follow_options(vehicle.model, V, 1e9 / PERIOD_NS, RMIN, LIMITS,
+                                      steering_lag=steering_lag)
         self.turns = 0
         self.side = 'left'
         self.active = None
@@ -64,7 +67,7 @@ class PlannerStandIn:
                                      vehicle=self.vehicle, limits=LIMITS))
         self.side = 'right' if self.side == 'left' else 'left'
         self.turns += 1
-        self.active = (turn, now_ns, self.turns)
+        self.active = (start(turn, Pose2D(), 'odom', now_ns, self.options), self.turns)
         x, y, heading = turn.end_pose
         planned = Planned(self.turns, turn.kind, 'left' if y > 0 else 'right', turn.length,
                           turn.duration, (x, y, heading))
@@ -72,25 +75,14 @@ class PlannerStandIn:
 
     def tick(self, now_ns):
         """Return what the planner's timer sends at ``now_ns``."""
-        turn, start_ns, number = self.active
-        t = (now_ns - start_ns) * 1e-9
-        if t >= turn.duration:
+        follower, number = self.active
+        follower, sp = follower.at_time(now_ns)
+        self.active = (follower, number)
+        out = [Setpoint(wheel_command(sp), sp.speed, sp.speed * sp.kappa, now_ns)]
+        if sp.status == COMPLETED:
             self.active = None
-            return [self._setpoint(now_ns, 0.0, 0.0), Completed(number)]
-        smp = turn.at_t([t])
-        return [self._setpoint(now_ns, float(smp.kappa[0]),
-                               float(smp.dkappa_ds[0]) * turn.speed)]
-
-    def _setpoint(self, now_ns, kappa, dkappa_dt):
-        steered = self.vehicle.steered_wheels
-        idx = [WHEELS.index(w) for w in steered]
-        angles = wheel_angles(self.vehicle, [kappa])[:, idx]
-        rates = wheel_rates(self.vehicle, [kappa], [dkappa_dt])[:, idx]
-        commands = lag_compensated(angles[0], rates[0], self.lag, LIMITS.max_angle)
-        full = [0.0] * 4
-        for wheel, command in zip(steered, commands):
-            full[WHEELS.index(wheel)] = float(command)
-        return Setpoint(tuple(full), V, V * kappa, now_ns)
+            out.append(Completed(number))
+        return out
 
 
 def feed(field, inputs):

@@ -15,14 +15,15 @@ import numpy as np
 import pytest
 
 from headland_turns.core.follow import (
-    ABORTED, COMPLETED, END_TOLERANCE, FollowOptions, OdometrySample, start, STREAMING)
+    ABORTED, COMPLETED, END_TOLERANCE, OdometrySample, start, STREAMING)
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.kinematic_model import (
     Actuator, closing_error, crossing, curvature_from_wheels, SimState, step)
-from headland_turns.core.limits import curvature_bounds, SteeringLimits
+from headland_turns.core.limits import SteeringLimits
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, WHEELS, wheel_angles, wheel_rates
 from headland_turns.core.tracking import MIN_GRIP
+from tractor_driver import follow_options, wheel_command
 
 RMIN = 3.25
 SPEED = 2.0 * math.pi / 3.0
@@ -35,11 +36,7 @@ T0 = 7 * 10**9   # the turn's start on the node clock, ns
 
 
 def _options(model='II', **kwargs):
-    vehicle = Vehicle(model)
-    options = {'vehicle': vehicle, 'speed': SPEED, 'control_rate': RATE,
-               'max_angle': LIMITS.max_angle,
-               'kappa_max': curvature_bounds(RMIN, SPEED, vehicle, LIMITS).kappa_max}
-    return FollowOptions(**{**options, **kwargs})
+    return follow_options(model, SPEED, RATE, RMIN, LIMITS, **kwargs)
 
 
 def _odometry_options(**kwargs):
@@ -382,13 +379,6 @@ def _sim_odometry(state, speed, yaw_rate, now_ns):
                                 now_ns, now_ns)
 
 
-def _wheel_command(sp):
-    command = [0.0] * 4
-    for wheel, value in zip(sp.wheels, sp.commands):
-        command[WHEELS.index(wheel)] = value
-    return tuple(command)
-
-
 def _drive_turn(turn, options, scale=1.0, slip=0.0, start_offset=0.0, odom_steps=ODOM_STEPS):
     """
     Drive one turn as field_sim does in lockstep; return (ClosingError, follower).
@@ -412,7 +402,7 @@ def _drive_turn(turn, options, scale=1.0, slip=0.0, start_offset=0.0, odom_steps
         if follower.status == STREAMING:
             follower, sp = (follower.at_odometry(now, odom) if options.odometry
                             else follower.at_time(now))
-            command, v = _wheel_command(sp), sp.speed * scale
+            command, v = wheel_command(sp), sp.speed * scale
         elif stream_end is None:
             # The simulator takes over: wheels straight, the pass speed.
             stream_end = (closing_error(target, state.x, state.y, state.yaw), odometer)

@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from headland_turns.core.kinematic_model import Actuator
+from headland_turns.core.kinematic_model import Actuator, arc
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.tracking import (commanded_curvature, FeedbackGains, feedforward,
                                           GripEstimate, lag_compensated, MAX_GRIP, MIN_GRIP,
@@ -52,7 +52,7 @@ def test_a_tight_omega_loop_cannot_capture_the_projection():
 
 
 def _drive(turn, speed_scale, offset, gains, dt=0.01, lag=0.0):
-    """Drive a kinematic point with exact arc steps under odometry-indexed control."""
+    """Drive a kinematic point with the simulator's exact arc steps, odometry-indexed."""
     x, y, th = 0.0, offset, 0.0
     s, kappa_applied, t = 0.0, 0.0, 0.0
     v = turn.speed * speed_scale
@@ -64,12 +64,7 @@ def _drive(turn, speed_scale, offset, gains, dt=0.01, lag=0.0):
         # Curvature lags like the wheels here, so the same inverse applies.
         cmd = float(lag_compensated(cmd, v * dkappa_ff, lag))
         kappa_applied += (cmd - kappa_applied) * (1.0 if lag == 0 else min(1.0, dt / lag))
-        ds = v * dt
-        half = 0.5 * kappa_applied * ds
-        chord = ds * np.sinc(half / np.pi)
-        x += chord * math.cos(th + half)
-        y += chord * math.sin(th + half)
-        th += kappa_applied * ds
+        x, y, th = arc(x, y, th, kappa_applied, v * dt)
         t += dt
     return x, y, th, s
 
