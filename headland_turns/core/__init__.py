@@ -15,6 +15,7 @@ Transition Curves", Appl. Sci. 2025, 15, 8817.  One module per concept:
 - ``limits``      steering limits -> curvature and curvature-rate bounds, checks
 - ``families``    smooth turn families sized by those bounds (u-arc, dip, ...)
 - ``auto``        the shortest (or fastest) turn of any family within the limits
+- ``request``     what to plan: the validated ``TurnRequest``
 - ``plan``        requests in, turns out
 - ``analysis``    sampled profiles and peaks
 - ``tracking``    projection on a turn, curvature feedback, grip, lag inversion

@@ -24,19 +24,15 @@ lengthen with speed under a steering-rate limit, and so does the depth.
 
 from dataclasses import replace
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 
 from headland_turns.core import families as fam
 from headland_turns.core.limits import curvature_bounds
+from headland_turns.core.request import TurnRequest
 from headland_turns.core.turn import Candidate, Turn
 from headland_turns.core.validation import require_positive
-
-if TYPE_CHECKING:
-    # Only to annotate: plan imports this module to dispatch its 'auto' requests.
-    from headland_turns.core.plan import TurnRequest
 
 #: Relative length difference below which two candidates count as equal.
 _TIE_RTOL = 1e-12
@@ -100,7 +96,7 @@ def _plan_at(request, speed):
     return shortest(halves, request.max_depth), halves, bounds
 
 
-def plan_auto(request: 'TurnRequest') -> Turn:
+def plan_auto(request: TurnRequest) -> Turn:
     """
     Plan the shortest smooth turn to the next pass that ``request`` asks for.
 
@@ -164,7 +160,7 @@ def _fastest(request):
     return (v,) + _plan_at(request, v)
 
 
-def max_auto_speed(request: 'TurnRequest') -> float:
+def max_auto_speed(request: TurnRequest) -> float:
     """
     Return the highest constant speed at which the planner fits the request's depth, m/s.
 

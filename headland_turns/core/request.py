@@ -1,0 +1,71 @@
+"""
+What to plan: the request the planners take, validated on construction.
+
+A ``TurnRequest`` names the manoeuvre, the working width, Rmin, the turn speed
+and the side of the next pass, with the optional skip, headland depth,
+steering geometry, limits and minimum speed.  ``plan`` plans one and ``auto``
+searches for one; both import it from here, so neither imports the other for
+its type.
+"""
+
+from dataclasses import dataclass
+import numbers
+
+from headland_turns.core.limits import SteeringLimits
+from headland_turns.core.steering import Vehicle
+from headland_turns.core.validation import require_choice, require_positive
+
+#: The paper's manoeuvres by name, then the automatic planner.
+TURN_KINDS = ('u', 'omega', 'classic-u', 'classic-omega', 'auto')
+SIDES = ('left', 'right')
+
+
+@dataclass(frozen=True)
+class TurnRequest:
+    """
+    What to plan: manoeuvre, working width (m), Rmin (m), speed (m/s), side.
+
+    Optional: ``skip`` (int >= 1), ``max_depth`` (m), ``vehicle``
+    (``Vehicle``, default the paper's), ``limits`` (``SteeringLimits``) and
+    ``min_speed`` (m/s, auto only, <= speed).
+    """
+
+    kind: str
+    width: float
+    rmin: float
+    speed: float
+    side: str = 'left'
+    skip: int = 1
+    max_depth: float | None = None
+    vehicle: Vehicle | None = None
+    limits: SteeringLimits | None = None
+    min_speed: float | None = None
+
+    def __post_init__(self):
+        require_choice('turn type', self.kind, TURN_KINDS)
+        require_choice('side', self.side, SIDES)
+        object.__setattr__(self, 'width', require_positive('working width', self.width))
+        object.__setattr__(self, 'rmin', require_positive('Rmin', self.rmin))
+        object.__setattr__(self, 'speed', require_positive('turn speed', self.speed))
+        if (isinstance(self.skip, bool) or not isinstance(self.skip, numbers.Integral)
+                or self.skip < 1):
+            raise ValueError(f'skip must be a whole number of passes >= 1, got {self.skip!r}')
+        object.__setattr__(self, 'skip', int(self.skip))
+        if self.max_depth is not None:
+            object.__setattr__(self, 'max_depth',
+                               require_positive('max headland depth', self.max_depth))
+        if self.vehicle is not None and not isinstance(self.vehicle, Vehicle):
+            raise ValueError(f'vehicle must be a Vehicle, got {self.vehicle!r}')
+        if self.limits is not None and not isinstance(self.limits, SteeringLimits):
+            raise ValueError(f'limits must be SteeringLimits, got {self.limits!r}')
+        if self.min_speed is not None:
+            v = require_positive('minimum turn speed', self.min_speed)
+            if v > self.speed:
+                raise ValueError(f'minimum turn speed {v!r} m/s exceeds the turn speed '
+                                 f'{self.speed!r} m/s')
+            object.__setattr__(self, 'min_speed', v)
+
+    @property
+    def span(self) -> float:
+        """Return the lateral distance to the next pass, skip * working width, m."""
+        return self.skip * self.width
