@@ -35,8 +35,6 @@ STOP_POLL = 0.25
 TEARDOWN_DEADLINE = 3.0
 #: Longest the callback running at a signal may take to return, s.
 STOP_DEADLINE = 3.0
-#: Exit status when the teardown overran its deadline (stacks are on stderr).
-TEARDOWN_HUNG = 1
 
 
 def _stop_on_signals() -> threading.Event:
