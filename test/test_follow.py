@@ -431,9 +431,10 @@ def _closing(kind, width, model, options, margin=0.0, **disturbance):
     return abs(error.lateral), abs(error.heading), follower
 
 
-#: The simulator's turns, each with one model here (test_follow_closed_loop.py
-#: drives every pair through ROS; the model changes the wheels, not the loop).
-TURNS = [('u', 16.0, 'I'), ('omega', 2.0, 'II'), ('auto', 8.0, 'II')]
+#: The simulator's turns with both models: the whole matrix, which
+#: test_follow_closed_loop.py drives in part through the nodes.
+TURNS = [(kind, width, model) for kind, width in (('u', 16.0), ('omega', 2.0), ('auto', 8.0))
+         for model in ('I', 'II')]
 
 
 def _told_the_lag(model, **kwargs):
@@ -470,8 +471,8 @@ def test_closed_loop_a_grip_estimate_and_a_curvature_margin_take_wheel_slip_out(
     print(f'{kind} {model} slip 0.1: plain {lat_plain * 1e3:.1f} mm '
           f'{math.degrees(head_plain):.3f} deg; grip estimate + margin {lat * 1e3:.2f} mm '
           f'{math.degrees(head):.4f} deg')
-    # Measured: plain 25-191 mm and 1.4-5.4 deg; with both at most 1.34 mm and
-    # 0.023 deg, as through ROS.
+    # Measured: plain 26-195 mm and 1.4-5.4 deg; with both at most 2.6 mm and
+    # 0.048 deg (auto), within the bounds that the run through ROS meets too.
     assert lat_plain > 0.02 and head_plain > math.radians(1.0)
     assert lat < 0.01 and head < math.radians(0.1)
     assert follower.status == COMPLETED
