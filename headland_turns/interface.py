@@ -1,0 +1,93 @@
+"""
+The protocol between the planner, the field simulator, the demo and the tests.
+
+One place for what the two nodes and their observers must agree on: the
+topic names, the QoS of each, and the events on ``turn_status`` and
+``sim_status`` (their records and JSON are ``headland_turns.core.events``,
+pure Python, and are re-exported here).  Every topic name is relative, so a
+namespace and remapping work, except the two that ROS makes global.
+"""
+
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from headland_turns.core.events import (  # noqa: F401 - the schema is part of the interface
+    as_dict, decode, encode, Event, KINDS, Miss, MissedPass, Pose, SIM_STATUS, SimActuator,
+    SimDisturbance, SimFailed, SimFieldDone, SimPassEnd, SimReady, SimTurn, Stamp,
+    TURN_STATUS, TurnAborted, TurnCompleted, TurnPlanned, TurnRejected, TurnReplaced,
+    TurnStarted)
+
+# -- topics ---------------------------------------------------------------------
+
+#: Into the planner: where a pass ended (geometry_msgs/PoseStamped), and the machine's
+#: odometry (nav_msgs/Odometry) for the odometry-indexed stream.
+PASS_END = 'pass_end'
+ODOM = 'odom'
+#: Out of the planner, once a turn: its path, markers and whole-turn trajectory.
+TURN_PATH = 'turn_path'
+TURN_MARKERS = 'turn_markers'
+TRAJECTORY = 'steering/trajectory'
+#: Out of the planner at control rate: a Float64 per steered wheel (``WHEEL_TOPICS``),
+#: all of them in joint order, the body's velocity reference and the Ackermann drive.
+COMMANDS = 'steering/commands'
+REFERENCE = 'reference'
+ACKERMANN = 'ackermann_cmd'
+#: The planner's events (TURN_STATUS records) and the simulator's (SIM_STATUS).
+TURN_STATUS_TOPIC = 'turn_status'
+SIM_STATUS_TOPIC = 'sim_status'
+#: The simulated tractor's pose, without TF.
+SIM_POSE = 'sim_pose'
+#: Global by ROS convention.
+DIAGNOSTICS = '/diagnostics'
+CLOCK = '/clock'
+
+#: The per-wheel setpoint topic of each wheel (core.steering.WHEELS).
+WHEEL_TOPICS = {'fl': 'steering/front_left', 'fr': 'steering/front_right',
+                'rl': 'steering/rear_left', 'rr': 'steering/rear_right'}
+
+# -- QoS ------------------------------------------------------------------------
+# The planner's publishers are all reliable, and the latched ones
+# transient-local, so no subscriber's QoS is incompatible with them.
+
+#: Once per turn, the latest kept for a late subscriber (RViz, a controller
+#: that starts later): the turn's path, markers and trajectory.
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Events are said once and each matters: reliable, and the last 100 kept
+#: for a subscriber that joins late (the simulator, the demo, a test).
+EVENTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: The planner's setpoint stream and diagnostics: reliable, since the
+#: simulator pairs the i-th message of every topic and a lost one would
+#: shift the pairs; volatile, since an old setpoint is of no use.
+STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+#: The simulator's side of the stream (its setpoint subscriptions, its odom
+#: and sim_pose): 100 deep, two seconds at 50 Hz, so that none is dropped
+#: while it is busy integrating.
+BUFFERED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+#: ROS's default (reliable, volatile, 10 deep), what a bare depth of 10
+#: means: pass_end, the planner's odom subscription and /clock.
+DEFAULT = QoSProfile(depth=10)
+
+# Observers that record a whole run keep deeper queues than the streams'
+# publishers, so that a burst arriving while they are busy is all kept.
+
+#: A test's recorder of a turn's setpoint topics (500 a 10 s turn at 50 Hz).
+RECORDER = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+#: A recorder of the simulated track (sim_pose, odom): a whole field.
+TRACK_RECORDER = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
+#: A recorder of every turn's path: the latest on joining, then each new one.
+PATH_RECORDER = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+# -- events as messages -------------------------------------------------------------
+
+def status_message(event: Event) -> String:
+    """Wrap an event for turn_status or sim_status: its line of JSON."""
+    return String(data=encode(event))
+
+
+def read_status(msg: String) -> Event:
+    """Read a turn_status or sim_status message into its event; ValueError if it is none."""
+    return decode(msg.data)
