@@ -31,7 +31,8 @@ os.environ.setdefault('ROS_LOG_DIR', str(ROOT / 'log' / 'ros'))
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from ros_harness import LATCHED, Probe, RosFixture, stamp_seconds  # noqa: E402
+from headland_turns.interface import LATCHED  # noqa: E402
+from ros_harness import Probe, RosFixture, stamp_seconds  # noqa: E402
 
 CLK_TCK = os.sysconf('SC_CLK_TCK')
 

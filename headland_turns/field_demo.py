@@ -23,7 +23,6 @@ failure; the odometry-indexed run must work the whole field.
 """
 
 import argparse
-import json
 import math
 import os
 import pathlib
@@ -41,16 +40,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
+from headland_turns import interface  # noqa: E402
 from headland_turns.core.plan import TURN_KINDS  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-EVENT_DEPTH = 100
 #: Time for a stopped process's departure to be discovered by the others, s.
 SETTLE = 0.3
 
@@ -220,30 +218,31 @@ class FieldRun:
     One working of the field: its turns, the driven track, and how it ended.
 
     ``results`` are the simulator's ``turn`` events (closing errors).
-    ``missed`` is its ``failed`` event when a turn never reached the start line
-    of the next pass (the error then is where the planner's stream ended).
-    ``failure`` says why the run itself broke (a process exited, a timeout, the
-    planner refused), and is None when the simulator got to an end.
+    ``missed`` is the turn of its ``failed`` event that never reached the
+    start line of the next pass (its miss is where the planner's stream
+    ended), ``missed_reason`` the event's reason.  ``failure`` says why the run
+    itself broke (a process exited, a timeout, the planner refused), and is
+    None when the simulator got to an end.
     """
 
     mode: str
     results: list = field(default_factory=list)
-    missed: dict | None = None
+    missed: interface.MissedPass | None = None
+    missed_reason: str = ''
     failure: str | None = None
     track: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     paths: list = field(default_factory=list)
-    ready: dict | None = None
-    done: dict | None = None
+    ready: interface.SimReady | None = None
+    done: interface.SimFieldDone | None = None
     wall: float = 0.0
     codes: tuple = ()
 
     def closing(self) -> list:
         """Return (turn number, lateral m, heading rad, reached) per turn, the missed one last."""
-        rows = [(r['turn_number'], r['lateral_error'], r['heading_error'], True)
-                for r in self.results]
-        miss = (self.missed or {}).get('miss')
+        rows = [(r.turn_number, r.lateral_error, r.heading_error, True) for r in self.results]
+        miss = self.missed.miss if self.missed else None
         if miss:
-            rows.append((self.missed['turn_number'], miss['lateral'], miss['heading'], False))
+            rows.append((self.missed.turn_number, miss.lateral, miss.heading, False))
         return rows
 
 
@@ -253,37 +252,37 @@ def format_table(results) -> str:
             f'{"lateral":>10} {"heading":>11}')
     lines = [head, f'{"":>4}  {"":<16} {"":<5} {"[m]":>7} {"[s]":>9} {"[mm]":>10} {"[deg]":>11}']
     for r in results:
-        lines.append(f'{r["turn_number"]:>4}  {r["turn"]:<16} {r["side"]:<5} '
-                     f'{r["width"]:>7.2f} {r["duration"]:>9.2f} '
-                     f'{r["lateral_error"] * 1e3:>+10.3f} '
-                     f'{math.degrees(r["heading_error"]):>+11.5f}')
+        lines.append(f'{r.turn_number:>4}  {r.turn:<16} {r.side:<5} '
+                     f'{r.width:>7.2f} {r.duration:>9.2f} '
+                     f'{r.lateral_error * 1e3:>+10.3f} '
+                     f'{math.degrees(r.heading_error):>+11.5f}')
     return '\n'.join(lines)
 
 
-def missed_line(missed) -> str:
+def missed_line(missed: interface.MissedPass | None) -> str:
     """Return the line for a turn that never reached the next pass ('' for none)."""
     if not missed:
         return ''
-    line = (f'{missed["turn_number"]:>4}  {missed["turn"]:<16} {missed["side"]:<5} '
-            f'{missed["width"]:>7.2f} {missed["duration"]:>9.2f}  never reached the next pass')
-    miss = missed.get('miss')
+    line = (f'{missed.turn_number:>4}  {missed.turn:<16} {missed.side:<5} '
+            f'{missed.width:>7.2f} {missed.duration:>9.2f}  never reached the next pass')
+    miss = missed.miss
     if miss:
-        line += (f'; where the stream ended: {miss["lateral"]:+.3f} m off its line, '
-                 f'{math.degrees(miss["heading"]):+.2f} deg')
+        line += (f'; where the stream ended: {miss.lateral:+.3f} m off its line, '
+                 f'{math.degrees(miss.heading):+.2f} deg')
     return line
 
 
 def worst(results) -> tuple:
     """Return the largest |lateral error| (m) and |heading error| (deg) over the turns."""
-    lateral = max((abs(r['lateral_error']) for r in results), default=0.0)
-    heading = max((abs(r['heading_error']) for r in results), default=0.0)
+    lateral = max((abs(r.lateral_error) for r in results), default=0.0)
+    heading = max((abs(r.heading_error) for r in results), default=0.0)
     return lateral, math.degrees(heading)
 
 
 def worst_line(results, missed=None) -> str:
     """Return the summary line, ``worst closing error: <m> m, <deg> deg``."""
     if missed:
-        return f'worst closing error: none, turn {missed["turn_number"]} missed the next pass'
+        return f'worst closing error: none, turn {missed.turn_number} missed the next pass'
     lateral, heading = worst(results)
     return f'worst closing error: {lateral:.6f} m, {heading:.5f} deg'
 
@@ -297,15 +296,14 @@ def _draw_field(ax, run, title):
     if len(track):
         ax.plot(track[:, 0], track[:, 1], 'k-', lw=1.0, label='driven track (sim_pose)')
         ax.plot(track[0, 0], track[0, 1], 'o', color='tab:green', ms=7, label='start')
-    ends = run.results + ([run.missed] if run.missed and run.missed.get('next_pass_start')
-                          else [])
+    ends = run.results + ([run.missed] if run.missed else [])
     for i, r in enumerate(ends):
-        px, py, _ = r['pass_end']
-        sx, sy, _ = r['next_pass_start']
+        px, py, _ = r.pass_end
+        sx, sy, _ = r.next_pass_start
         ax.plot(px, py, 's', color='tab:blue', ms=5, label='pass end' if i == 0 else None)
         ax.plot(sx, sy, 'x', color='tab:red', ms=8, mew=2,
                 label='next pass starts' if i == 0 else None)
-        ax.annotate(f'{r["turn_number"]}', (px, py), textcoords='offset points',
+        ax.annotate(f'{r.turn_number}', (px, py), textcoords='offset points',
                     xytext=(6, -12), fontsize=9, color='tab:blue')
     ax.set(aspect='equal', xlabel='x [m] (odom)', ylabel='y [m] (odom)', title=title)
     ax.grid(True, alpha=0.3)
@@ -380,7 +378,7 @@ def run_title(run) -> str:
 
 def _outcome(run) -> str:
     if run.missed:
-        return f'turn {run.missed["turn_number"]} never reached the next pass'
+        return f'turn {run.missed.turn_number} never reached the next pass'
     lateral, heading = worst(run.results)
     return f'worst closing error {_mm(lateral)}, {heading:.2g} deg'
 
@@ -399,19 +397,16 @@ class _Observer:
         self.node = rclpy.create_node('field_demo', namespace=namespace, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        latched = QoSProfile(depth=EVENT_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.events, self.track, self.paths = [], [], []
         self.node.create_subscription(
-            String, 'sim_status', lambda m: self.events.append(json.loads(m.data)), latched)
+            String, interface.SIM_STATUS_TOPIC,
+            lambda m: self.events.append(interface.read_status(m)), interface.EVENTS)
         self._paths = self.node.create_subscription(
-            Path, 'turn_path', lambda m: self.paths.append(
+            Path, interface.TURN_PATH, lambda m: self.paths.append(
                 np.array([(p.pose.position.x, p.pose.position.y) for p in m.poses])),
-            QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            interface.PATH_RECORDER)
         self._track = None
-        self._track_args = (PoseStamped, 'sim_pose', QoSProfile(
-            depth=10000, reliability=ReliabilityPolicy.RELIABLE))
+        self._track_args = (PoseStamped, interface.SIM_POSE, interface.TRACK_RECORDER)
 
     def follow_track(self) -> bool:
         """
@@ -444,39 +439,34 @@ class _Observer:
         rclpy.try_shutdown(context=self.context)
 
 
-def progress(event, ready) -> str:
+def progress(event: interface.Event, ready: interface.SimReady | None) -> str:
     """Return the progress line for a sim_status event ('' for none)."""
-    kind = event['event']
-    if kind == 'ready':
-        lag, rate = event['actuator']['time_constant'], event['actuator']['max_rate']
-        act = ', '.join(([f'actuator lag {lag:g} s'] if lag else [])
-                        + ([f'rate limit {rate:g} rad/s'] if rate is not None else []))
-        return (f'connected: model {event["model"]}, {event["passes"]} passes of '
-                f'{event["pass_length"]:g} m at {event["speed"]:.4g} m/s, '
-                f'{act or "ideal actuator"}, {event["clock"]} time'
-                + ''.join(f', {d}' for d in _disturbance_parts(event)))
-    if _is_miss(event):
-        return (f'turn {event["turn_number"]}/{ready["passes"] - 1}: {event["turn"]} to the '
-                f'{event["side"]} never reached the next pass')
-    if kind != 'turn':
-        return ''
-    line = (f'turn {event["turn_number"]}/{ready["passes"] - 1}: {event["turn"]} to the '
-            f'{event["side"]}, closing error {event["lateral_error"] * 1e3:+.3f} mm, '
-            f'{math.degrees(event["heading_error"]):+.5f} deg')
-    if event['max_setpoint_gap'] > 2.0 / ready['control_rate']:
-        line += (f'\n        (the stream stalled: a setpoint was held '
-                 f'{event["max_setpoint_gap"]:.3f} s; wall time depends on the load)')
-    return line
+    match event:
+        case interface.SimReady(actuator=interface.SimActuator(time_constant=lag,
+                                                               max_rate=rate)):
+            act = ', '.join(([f'actuator lag {lag:g} s'] if lag else [])
+                            + ([f'rate limit {rate:g} rad/s'] if rate is not None else []))
+            return (f'connected: model {event.model}, {event.passes} passes of '
+                    f'{event.pass_length:g} m at {event.speed:.4g} m/s, '
+                    f'{act or "ideal actuator"}, {event.clock} time'
+                    + ''.join(f', {d}' for d in _disturbance_parts(event)))
+        case interface.SimFailed(missed=interface.MissedPass() as missed):
+            return (f'turn {missed.turn_number}/{ready.passes - 1}: {missed.turn} to the '
+                    f'{missed.side} never reached the next pass')
+        case interface.SimTurn():
+            line = (f'turn {event.turn_number}/{ready.passes - 1}: {event.turn} to the '
+                    f'{event.side}, closing error {event.lateral_error * 1e3:+.3f} mm, '
+                    f'{math.degrees(event.heading_error):+.5f} deg')
+            if event.max_setpoint_gap > 2.0 / ready.control_rate:
+                line += (f'\n        (the stream stalled: a setpoint was held '
+                         f'{event.max_setpoint_gap:.3f} s; wall time depends on the load)')
+            return line
+    return ''
 
 
 def mode_name(follow: bool) -> str:
     """Name the stream: indexed by odometry progress (``follow``) or by time."""
     return 'odometry-indexed' if follow else 'time-indexed'
-
-
-def _is_miss(event) -> bool:
-    # The simulator names the turn only when it never reached the next pass.
-    return event['event'] == 'failed' and 'turn_number' in event
 
 
 def work_field(args, follow: bool, logs: tuple, env: dict) -> FieldRun:
@@ -493,13 +483,15 @@ def work_field(args, follow: bool, logs: tuple, env: dict) -> FieldRun:
             observer.follow_track()
             for event in observer.events[seen:]:
                 seen += 1
-                kind = event['event']
-                run.ready = event if kind == 'ready' else run.ready
-                run.done = event if kind == 'field_done' else run.done
-                if _is_miss(event):
-                    run.missed = event
-                elif kind == 'failed':
-                    run.failure = f'the simulator failed: {event["reason"]}'
+                match event:
+                    case interface.SimReady():
+                        run.ready = event
+                    case interface.SimFieldDone():
+                        run.done = event
+                    case interface.SimFailed(missed=None):
+                        run.failure = f'the simulator failed: {event.reason}'
+                    case interface.SimFailed():
+                        run.missed, run.missed_reason = event.missed, event.reason
                 line = progress(event, run.ready)
                 if line:
                     print(f'[{time.monotonic() - t0:5.1f} s] {line}', flush=True)
@@ -519,7 +511,7 @@ def work_field(args, follow: bool, logs: tuple, env: dict) -> FieldRun:
             observer.spin_for(SETTLE)
         run.codes = tuple(codes)
         observer.close()
-    run.results = [e for e in observer.events if e['event'] == 'turn']
+    run.results = [e for e in observer.events if isinstance(e, interface.SimTurn)]
     run.track = np.array(observer.track).reshape(-1, 2)
     run.paths = observer.paths
     run.wall = time.monotonic() - t0
@@ -563,42 +555,42 @@ def run(args) -> int:
         print(f'\n{run_.mode} stream:' if args.compare else '')
         report(run_)
     if args.compare:
-        title = (f'{runs[0].ready["passes"]} passes, model {runs[0].ready["model"]}, '
+        title = (f'{runs[0].ready.passes} passes, model {runs[0].ready.model}, '
                  f'{disturbances(runs[0].ready, args.compensate)}: time- vs '
                  f'odometry-indexed setpoints')
     else:
-        kinds = sorted({r['turn'] for r in runs[0].results})
-        title = (f'{runs[0].ready["passes"]} passes, {len(runs[0].results)} turns '
-                 f'({", ".join(kinds)}), model {runs[0].ready["model"]}, {runs[0].mode}: '
+        kinds = sorted({r.turn for r in runs[0].results})
+        title = (f'{runs[0].ready.passes} passes, {len(runs[0].results)} turns '
+                 f'({", ".join(kinds)}), model {runs[0].ready.model}, {runs[0].mode}: '
                  f'{_outcome(runs[0])}')
     plot_field(out, runs, title)
-    sim_time = sum(r.done['sim_time'] for r in runs if r.done)
+    sim_time = sum(r.done.sim_time for r in runs if r.done)
     print(f'{sim_time:.1f} s of field work simulated in {sum(r.wall for r in runs):.1f} s; '
           f'the field: {out}', flush=True)
     # Compared, the time-indexed stream may miss: that is what the comparison shows.
     must_finish = runs[-1:] if args.compare else runs
     if any(r.missed for r in must_finish):
-        print(f'field demo FAILED: {runs[-1].missed["reason"]}', file=sys.stderr, flush=True)
+        print(f'field demo FAILED: {runs[-1].missed_reason}', file=sys.stderr, flush=True)
         return 1
     return 0
 
 
-def _disturbance_parts(ready) -> list:
+def _disturbance_parts(ready: interface.SimReady) -> list:
     """Return the simulator's disturbances of the plan, as phrases (speed, slip, offset)."""
-    d = ready.get('disturbance', {})
+    d = ready.disturbance
     parts = []
-    if d.get('speed_scale', 1.0) != 1.0:
-        parts.append(f'{d["speed_scale"] * 100:g} % of the planned speed')
-    if d.get('slip'):
-        parts.append(f'{d["slip"] * 100:g} % slip')
-    if d.get('start_offset'):
-        parts.append(f'{d["start_offset"]:g} m start offset')
+    if d.speed_scale != 1.0:
+        parts.append(f'{d.speed_scale * 100:g} % of the planned speed')
+    if d.slip:
+        parts.append(f'{d.slip * 100:g} % slip')
+    if d.start_offset:
+        parts.append(f'{d.start_offset:g} m start offset')
     return parts
 
 
 def disturbances(ready, told=False) -> str:
     """Return the actuator's lag (``told``: to the planner) and the disturbances as a phrase."""
-    lag = ready['actuator']['time_constant']
+    lag = ready.actuator.time_constant
     told = ' (told to the planner)' if told else ''
     parts = ([f'{lag:g} s steering lag{told}'] if lag else []) + _disturbance_parts(ready)
     return ', '.join(parts) or 'ideal machine'

@@ -34,13 +34,11 @@ describes one machine.
 """
 
 from dataclasses import dataclass
-import json
 import math
 import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
@@ -48,6 +46,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, String
 
+from headland_turns import interface
 from headland_turns.core.field import (
     Aborted, Completed, Failed, Field, FieldDone, FieldSettings, Moved, OffSchedule,
     PassEndReached, Phase, Planned, Reading, Rejected, Replaced, Setpoint, Started, TurnResult)
@@ -106,12 +105,6 @@ _DECLARED = frozenset(name for name, *_ in PARAMETERS)
 RUNTIME = ('actuator.time_constant', 'actuator.max_rate', 'sim.real_time_factor',
            'sim.setpoint_timeout')
 
-LATCHED_EVENTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
-SETPOINTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-POSES = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-
-_WHEEL_TOPIC = {'fl': 'front_left', 'fr': 'front_right', 'rl': 'rear_left', 'rr': 'rear_right'}
 #: Real time the planner has to answer a pass end with its first setpoint, s.
 TURN_START_TIMEOUT = 10.0
 #: Real time to let /clock settle in the planner before a pass end, s.
@@ -195,22 +188,23 @@ def field_settings(cfg: SimSettings) -> FieldSettings:
         start_offset=cfg.start_offset)
 
 
-def planner_event(event: dict):
-    """Decode one of the planner's turn_status events (JSON fields); None if not one of ours."""
-    kind, number = event.get('event'), event.get('turn_number')
-    if kind == 'rejected':
-        return Rejected(event.get('reason'))
-    if kind == 'planned':
-        return Planned(number, event['turn'], event['side'], event['length'],
-                       event['duration'], tuple(event['end_pose']))
-    if kind == 'started':
-        stamp = event['start_stamp']
-        return Started(number, stamp['sec'] * 10**9 + stamp['nanosec'])
-    if kind == 'completed':
-        return Completed(number)
-    if kind in ('aborted', 'replaced'):
-        ended = Aborted if kind == 'aborted' else Replaced
-        return ended(number, event.get('reason', 'a new pass end'))
+def planner_event(event: interface.Event):
+    """Return what the field model needs of one of the planner's events; None if nothing."""
+    match event:
+        case interface.TurnRejected():
+            return Rejected(event.reason)
+        case interface.TurnPlanned():
+            return Planned(event.turn_number, event.turn, event.side, event.length,
+                           event.duration, event.end_pose)
+        case interface.TurnStarted():
+            stamp = event.start_stamp
+            return Started(event.turn_number, stamp.sec * 10**9 + stamp.nanosec)
+        case interface.TurnCompleted():
+            return Completed(event.turn_number)
+        case interface.TurnAborted():
+            return Aborted(event.turn_number, event.reason)
+        case interface.TurnReplaced():
+            return Replaced(event.turn_number)
     return None
 
 
@@ -268,35 +262,31 @@ def _pose_message(frame_id, ns, state) -> PoseStamped:
     return msg
 
 
-def _pose_list(pose) -> list:
-    return [pose.x, pose.y, wrap_angle(pose.yaw)]
+def _pose(pose) -> interface.Pose:
+    return (pose.x, pose.y, wrap_angle(pose.yaw))
 
 
-def turn_fields(r: TurnResult) -> dict:
-    """Return a turn's result as sim_status publishes it (the 'turn' event's fields)."""
-    return {
-        'turn_number': r.turn_number, 'turn': r.kind, 'side': r.side, 'width': r.width,
-        'length': r.length, 'duration': r.duration, 'lateral_error': r.lateral_error,
-        'heading_error': r.heading_error, 'time_error': r.time_error,
-        'start_offset': r.start_offset, 'setpoints': r.setpoints,
-        'missed_setpoints': r.missed_setpoints, 'max_setpoint_gap': r.max_setpoint_gap,
-        'pass_end': _pose_list(r.pass_end), 'next_pass_start': _pose_list(r.next_pass_start),
-    }
+def turn_event(r: TurnResult) -> interface.SimTurn:
+    """Return a turn's result as sim_status publishes it."""
+    return interface.SimTurn(
+        turn_number=r.turn_number, turn=r.kind, side=r.side, width=r.width, length=r.length,
+        duration=r.duration, lateral_error=r.lateral_error, heading_error=r.heading_error,
+        time_error=r.time_error, start_offset=r.start_offset, setpoints=r.setpoints,
+        missed_setpoints=r.missed_setpoints, max_setpoint_gap=r.max_setpoint_gap,
+        pass_end=_pose(r.pass_end), next_pass_start=_pose(r.next_pass_start))
 
 
-def failed_fields(failed: Failed) -> dict:
-    """Return a failure as sim_status publishes it: the reason, and a missed turn's miss."""
+def failed_event(failed: Failed) -> interface.SimFailed:
+    """Return a failure as sim_status publishes it: the reason, and the turn that missed."""
     m = failed.missed
     if m is None:
-        return {'reason': failed.reason}
-    miss = m.miss
-    return {
-        'reason': failed.reason, 'turn_number': m.turn_number, 'turn': m.kind, 'side': m.side,
-        'width': m.width, 'duration': m.duration,
-        'miss': {'along': miss.along, 'lateral': miss.lateral, 'heading': miss.heading}
-        if miss else None,
-        'pass_end': _pose_list(m.pass_end), 'next_pass_start': _pose_list(m.next_pass_start),
-    }
+        return interface.SimFailed(failed.reason)
+    miss = None if m.miss is None else interface.Miss(
+        along=m.miss.along, lateral=m.miss.lateral, heading=m.miss.heading)
+    return interface.SimFailed(failed.reason, interface.MissedPass(
+        turn_number=m.turn_number, turn=m.kind, side=m.side, width=m.width,
+        duration=m.duration, miss=miss, pass_end=_pose(m.pass_end),
+        next_pass_start=_pose(m.next_pass_start)))
 
 
 class FieldSim(Node):
@@ -319,20 +309,23 @@ class FieldSim(Node):
         self._asked_wall = None               # wall time the last pass end was sent
         self._pace = None                     # (wall, sim ns) the real-time factor counts from
 
-        self._odom_pub = self.create_publisher(Odometry, 'odom', POSES)
-        self._pose_pub = self.create_publisher(PoseStamped, 'sim_pose', POSES)
-        self._pass_end_pub = self.create_publisher(PoseStamped, 'pass_end', 10)
-        self._status_pub = self.create_publisher(String, 'sim_status', LATCHED_EVENTS)
-        self._clock_pub = (self.create_publisher(ClockMsg, '/clock', 10)
+        self._odom_pub = self.create_publisher(Odometry, interface.ODOM, interface.BUFFERED)
+        self._pose_pub = self.create_publisher(PoseStamped, interface.SIM_POSE,
+                                               interface.BUFFERED)
+        self._pass_end_pub = self.create_publisher(PoseStamped, interface.PASS_END,
+                                                   interface.DEFAULT)
+        self._status_pub = self.create_publisher(String, interface.SIM_STATUS_TOPIC,
+                                                 interface.EVENTS)
+        self._clock_pub = (self.create_publisher(ClockMsg, interface.CLOCK, interface.DEFAULT)
                            if cfg.publish_clock else None)
         self._wheel_subs = [
-            self.create_subscription(Float64, f'steering/{_WHEEL_TOPIC[w]}',
-                                     self._buffer(w), SETPOINTS)
+            self.create_subscription(Float64, interface.WHEEL_TOPICS[w], self._buffer(w),
+                                     interface.BUFFERED)
             for w in cfg.vehicle.steered_wheels]
-        self._ref_sub = self.create_subscription(TwistStamped, 'reference',
-                                                 self._buffer('reference'), SETPOINTS)
-        self._status_sub = self.create_subscription(String, 'turn_status', self._on_turn_status,
-                                                    LATCHED_EVENTS)
+        self._ref_sub = self.create_subscription(TwistStamped, interface.REFERENCE,
+                                                 self._buffer('reference'), interface.BUFFERED)
+        self._status_sub = self.create_subscription(
+            String, interface.TURN_STATUS_TOPIC, self._on_turn_status, interface.EVENTS)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._watchdog = self.create_timer(0.01, self._on_watchdog, clock=self._steady)
         self._kick = self.create_guard_condition(self._advance)
@@ -346,8 +339,8 @@ class FieldSim(Node):
 
     @property
     def results(self) -> list:
-        """Return the per-turn results so far (dicts as published on sim_status)."""
-        return [turn_fields(r) for r in self._field.results]
+        """Return the per-turn results so far, as published on sim_status."""
+        return [turn_event(r) for r in self._field.results]
 
     # -- parameters -------------------------------------------------------
 
@@ -395,7 +388,7 @@ class FieldSim(Node):
         if not self._field.expects_setpoints:
             return
         try:
-            event = planner_event(json.loads(msg.data))
+            event = planner_event(interface.read_status(msg))
         except ValueError:
             return
         if event is not None:
@@ -457,14 +450,14 @@ class FieldSim(Node):
         cfg = self._cfg
         self._field.start(0 if cfg.publish_clock else self.get_clock().now().nanoseconds)
         self._wall_start = time.monotonic()
-        self._status('ready', model=cfg.vehicle.model, passes=cfg.passes,
-                     pass_length=cfg.pass_length, speed=cfg.speed,
-                     clock='sim' if cfg.publish_clock else 'wall',
-                     actuator={'time_constant': cfg.actuator.time_constant,
-                               'max_rate': cfg.actuator.max_rate},
-                     disturbance={'speed_scale': cfg.speed_scale, 'slip': cfg.slip,
-                                  'start_offset': cfg.start_offset},
-                     control_rate=1e9 / cfg.control_period_ns, rate=1e9 / cfg.step_ns)
+        self._status(interface.SimReady(
+            model=cfg.vehicle.model, passes=cfg.passes, pass_length=cfg.pass_length,
+            speed=cfg.speed, clock='sim' if cfg.publish_clock else 'wall',
+            actuator=interface.SimActuator(time_constant=cfg.actuator.time_constant,
+                                           max_rate=cfg.actuator.max_rate),
+            disturbance=interface.SimDisturbance(speed_scale=cfg.speed_scale, slip=cfg.slip,
+                                                 start_offset=cfg.start_offset),
+            control_rate=1e9 / cfg.control_period_ns, rate=1e9 / cfg.step_ns))
         self.get_logger().info('planner found: driving pass 1')
         if cfg.publish_clock:
             self._publish_clock()
@@ -548,8 +541,8 @@ class FieldSim(Node):
 
     def _on_pass_end(self, reached: PassEndReached):
         cfg, r = self._cfg, reached.reading
-        self._status('pass_end', pass_number=reached.number, pose=_pose_list(r.state),
-                     time=reached.time)
+        self._status(interface.SimPassEnd(pass_number=reached.number, pose=_pose(r.state),
+                                          time=reached.time))
         self._publish_pose(r, force=True)
         if reached.last:
             return
@@ -573,17 +566,17 @@ class FieldSim(Node):
         self._settle_timer = self.create_timer(CLOCK_SETTLE, ask, clock=self._steady)
 
     def _on_turn(self, result: TurnResult):
-        self._status('turn', **turn_fields(result))
+        self._status(turn_event(result))
         self.get_logger().info(
             f'turn {result.turn_number}: {result.kind} to the {result.side}, closing error '
             f'{result.lateral_error * 1e3:+.3f} mm, '
             f'{math.degrees(result.heading_error):+.5f} deg')
 
     def _on_done(self, done: FieldDone):
-        self._status('field_done', passes=done.passes, turns=done.turns,
-                     worst_lateral_error=done.worst_lateral_error,
-                     worst_heading_error=done.worst_heading_error, sim_time=done.sim_time,
-                     wall_time=time.monotonic() - self._wall_start)
+        self._status(interface.SimFieldDone(
+            passes=done.passes, turns=done.turns, worst_lateral_error=done.worst_lateral_error,
+            worst_heading_error=done.worst_heading_error, sim_time=done.sim_time,
+            wall_time=time.monotonic() - self._wall_start))
         self.get_logger().info(
             f'field done: {done.turns} turns, worst closing error '
             f'{done.worst_lateral_error:.6f} m, {math.degrees(done.worst_heading_error):.5f} deg')
@@ -591,7 +584,7 @@ class FieldSim(Node):
 
     def _on_failed(self, failed: Failed):
         self.get_logger().error(failed.reason)
-        self._status('failed', **failed_fields(failed))
+        self._status(failed_event(failed))
         self._stop_stepping()
 
     def _stop_stepping(self):
@@ -600,9 +593,8 @@ class FieldSim(Node):
 
     # -- output -----------------------------------------------------------
 
-    def _status(self, event, **fields):
-        self._status_pub.publish(String(data=json.dumps(dict(event=event, **fields),
-                                                        sort_keys=True)))
+    def _status(self, event: interface.Event):
+        self._status_pub.publish(interface.status_message(event))
 
     def _publish_clock(self):
         if self._clock_pub is not None:

@@ -6,14 +6,13 @@ setpoint of it) into a message.  Nothing here plans or decides: the node
 calls these and publishes the result.  Angles are radians (REP-103).
 """
 
-import json
 import math
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PoseStamped, Quaternion, TwistStamped
 from nav_msgs.msg import Path
 import numpy as np
-from std_msgs.msg import ColorRGBA, Float64, Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import ColorRGBA, Float64, Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -128,8 +127,3 @@ def ackermann(header, steering_angle, steering_rate, speed, acceleration=0.0, je
     msg.drive.acceleration = float(acceleration)
     msg.drive.jerk = float(jerk)
     return msg
-
-
-def status(event: str, **fields) -> String:
-    """Encode one turn event as a line of JSON."""
-    return String(data=json.dumps(dict(event=event, **fields), sort_keys=True))

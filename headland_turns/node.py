@@ -14,7 +14,6 @@ import rclpy
 import rclpy.time
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -24,7 +23,7 @@ from std_msgs.msg import Float64, Float64MultiArray, Header, String
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from headland_turns import messages
+from headland_turns import interface, messages
 from headland_turns.entry import run_node
 from headland_turns.core.follow import (
     ABORTED, Follower, OdometrySample, Setpoint, start as start_following, STREAMING)
@@ -33,13 +32,6 @@ from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import WHEELS, wheel_angles, wheel_rates
 from headland_turns.parameters import (
     declare_all, follow_options, request, Settings, settings_from)
-
-#: Latched: RViz and late subscribers get the latest turn.
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-EVENTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @dataclass
@@ -66,27 +58,29 @@ class PlannerNode(Node):
         self._last_event = 'idle'
         self._next_side = 'left'
 
-        self._path_pub = self._publisher(Path, 'turn_path', LATCHED)
-        self._marker_pub = self._publisher(MarkerArray, 'turn_markers', LATCHED)
-        self._traj_pub = self._publisher(JointTrajectory, 'steering/trajectory', LATCHED)
-        self._wheel_pubs = {w: self._publisher(Float64, f'steering/{_WHEEL_TOPIC[w]}', STREAM)
-                            for w in self._settings.vehicle.steered_wheels}
-        self._cmd_pub = self._publisher(Float64MultiArray, 'steering/commands', STREAM)
-        self._ref_pub = self._publisher(TwistStamped, 'reference', STREAM)
-        self._status_pub = self._publisher(String, 'turn_status', EVENTS)
-        self._diag_pub = self._publisher(DiagnosticArray, '/diagnostics', STREAM)
+        self._path_pub = self._publisher(Path, interface.TURN_PATH, interface.LATCHED)
+        self._marker_pub = self._publisher(MarkerArray, interface.TURN_MARKERS, interface.LATCHED)
+        self._traj_pub = self._publisher(JointTrajectory, interface.TRAJECTORY, interface.LATCHED)
+        self._wheel_pubs = {
+            w: self._publisher(Float64, interface.WHEEL_TOPICS[w], interface.STREAM)
+            for w in self._settings.vehicle.steered_wheels}
+        self._cmd_pub = self._publisher(Float64MultiArray, interface.COMMANDS, interface.STREAM)
+        self._ref_pub = self._publisher(TwistStamped, interface.REFERENCE, interface.STREAM)
+        self._status_pub = self._publisher(String, interface.TURN_STATUS_TOPIC, interface.EVENTS)
+        self._diag_pub = self._publisher(DiagnosticArray, interface.DIAGNOSTICS, interface.STREAM)
         self._ack_pub = None
         if messages.AckermannDriveStamped is not None:
-            self._ack_pub = self._publisher(messages.AckermannDriveStamped, 'ackermann_cmd',
-                                            STREAM)
+            self._ack_pub = self._publisher(messages.AckermannDriveStamped, interface.ACKERMANN,
+                                            interface.STREAM)
         else:
             self.get_logger().info('ackermann_msgs is not installed: ackermann_cmd is not '
                                    'published (the other topics are)')
-        self.create_subscription(PoseStamped, 'pass_end', self._on_pass_end, 10)
+        self.create_subscription(PoseStamped, interface.PASS_END, self._on_pass_end,
+                                 interface.DEFAULT)
         self._odom = None
         self._pending_ns = None   # a tick waiting for its instant's odometry, ns
         self._last_step_ns = None  # the instant of the last setpoint, ns
-        self.create_subscription(Odometry, 'odom', self._on_odom, 10)
+        self.create_subscription(Odometry, interface.ODOM, self._on_odom, interface.DEFAULT)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
@@ -146,7 +140,7 @@ class PlannerNode(Node):
         if replaced is not None:
             self.get_logger().info(f'turn {replaced.number} replaced by turn {self._turns} '
                                    'after a new pass end')
-            self._event('replaced', turn_number=replaced.number, by=self._turns)
+            self._event(interface.TurnReplaced(turn_number=replaced.number, by=self._turns))
         self._start(follower, settings, now_ns)
         self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing))
         # Stamped with the stream's start, so a joint_trajectory_controller
@@ -186,7 +180,7 @@ class PlannerNode(Node):
 
     def _reject(self, reason, frame_id):
         self.get_logger().warning(f'pass_end rejected: {reason}', throttle_duration_sec=1.0)
-        self._event('rejected', reason=reason, frame_id=frame_id)
+        self._event(interface.TurnRejected(reason=reason, frame_id=frame_id))
 
     # -- publishing -------------------------------------------------------
 
@@ -199,10 +193,10 @@ class PlannerNode(Node):
 
     def _event_planned(self, turn, frame_id):
         x, y, h = turn.end_pose
-        self._event('planned', turn_number=self._turns, turn=turn.kind, frame_id=frame_id,
-                    length=turn.length, duration=turn.duration,
-                    side='left' if y > 0 else 'right', end_pose=[x, y, h],
-                    params=turn.info.as_dict())
+        self._event(interface.TurnPlanned(
+            turn_number=self._turns, turn=turn.kind, frame_id=frame_id, length=turn.length,
+            duration=turn.duration, side='left' if y > 0 else 'right', end_pose=(x, y, h),
+            params=turn.info.as_dict()))
 
     def _wheel_columns(self, s, kappa, dkappa_dt):
         """Angles and rates of the steered wheels, in joint_names order."""
@@ -219,8 +213,9 @@ class PlannerNode(Node):
         # simulator published that instant's odometry before the pass end.
         self._last_step_ns = 0
         self._timer = self.create_timer(1.0 / settings.control_rate, self._tick)
-        self._event('started', turn_number=self._turns, start_time=now_ns * 1e-9,
-                    start_stamp={'sec': now_ns // 10**9, 'nanosec': now_ns % 10**9})
+        self._event(interface.TurnStarted(
+            turn_number=self._turns, start_time=now_ns * 1e-9,
+            start_stamp=interface.Stamp(sec=now_ns // 10**9, nanosec=now_ns % 10**9)))
         self._tick()
 
     def _tick(self):
@@ -278,12 +273,12 @@ class PlannerNode(Node):
         follower = active.follower
         if setpoint.status == ABORTED:
             self.get_logger().error(f'turn {active.number} aborted: {setpoint.reason}')
-            self._event('aborted', turn_number=active.number, reason=setpoint.reason,
-                        progress=follower.s)
+            self._event(interface.TurnAborted(
+                turn_number=active.number, reason=setpoint.reason, progress=follower.s))
             return
-        grip = {'grip': follower.grip.value} if follower.options.estimate_grip else {}
-        self._event('completed', turn_number=active.number, duration=follower.turn.duration,
-                    **grip)
+        grip = follower.grip.value if follower.options.estimate_grip else None
+        self._event(interface.TurnCompleted(
+            turn_number=active.number, duration=follower.turn.duration, grip=grip))
 
     # -- odometry ---------------------------------------------------------
 
@@ -312,14 +307,15 @@ class PlannerNode(Node):
             self._ack_pub.publish(messages.ackermann(header, setpoint.steer,
                                                      setpoint.steer_rate, setpoint.speed))
 
-    def _event(self, event, **fields):
-        self._last_event = event
-        self._status_pub.publish(messages.status(event, **fields))
+    def _event(self, event: interface.Event):
+        self._last_event = event.EVENT
+        self._status_pub.publish(interface.status_message(event))
 
     def _publish_diagnostics(self):
         st = DiagnosticStatus(name='headland_turns: planner', hardware_id=self.get_name())
         streaming = self._active is not None
-        st.level = DiagnosticStatus.WARN if self._last_event == 'rejected' else DiagnosticStatus.OK
+        rejected = self._last_event == interface.TurnRejected.EVENT
+        st.level = DiagnosticStatus.WARN if rejected else DiagnosticStatus.OK
         st.message = 'streaming a turn' if streaming else f'idle (last event: {self._last_event})'
         st.values = [KeyValue(key='turns', value=str(self._turns)),
                      KeyValue(key='streaming', value=str(streaming).lower()),
@@ -327,9 +323,6 @@ class PlannerNode(Node):
         msg = DiagnosticArray(status=[st])
         msg.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(msg)
-
-
-_WHEEL_TOPIC = {'fl': 'front_left', 'fr': 'front_right', 'rl': 'rear_left', 'rr': 'rear_right'}
 
 
 def main(args=None):

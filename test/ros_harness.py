@@ -7,7 +7,6 @@ the time it arrived, and can publish pass-end poses.
 """
 
 import itertools
-import json
 import math
 import threading
 import time
@@ -20,34 +19,26 @@ from nav_msgs.msg import Odometry, Path
 import rclpy
 from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64, Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from headland_turns import messages
+from headland_turns import interface, messages
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-EVENTS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
-STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-
+# What the planner publishes, as the Probe subscribes to it: the latched and
+# event topics as the planner offers them, the stream deeper (a whole turn).
 TOPICS = {
-    'turn_path': (Path, LATCHED),
-    'turn_markers': (MarkerArray, LATCHED),
-    'steering/trajectory': (JointTrajectory, LATCHED),
-    'steering/front_left': (Float64, STREAM),
-    'steering/front_right': (Float64, STREAM),
-    'steering/rear_left': (Float64, STREAM),
-    'steering/rear_right': (Float64, STREAM),
-    'steering/commands': (Float64MultiArray, STREAM),
-    'reference': (TwistStamped, STREAM),
-    'turn_status': (String, EVENTS),
-    '/diagnostics': (DiagnosticArray, QoSProfile(depth=100)),
+    interface.TURN_PATH: (Path, interface.LATCHED),
+    interface.TURN_MARKERS: (MarkerArray, interface.LATCHED),
+    interface.TRAJECTORY: (JointTrajectory, interface.LATCHED),
+    **{topic: (Float64, interface.RECORDER) for topic in interface.WHEEL_TOPICS.values()},
+    interface.COMMANDS: (Float64MultiArray, interface.RECORDER),
+    interface.REFERENCE: (TwistStamped, interface.RECORDER),
+    interface.TURN_STATUS_TOPIC: (String, interface.EVENTS),
+    interface.DIAGNOSTICS: (DiagnosticArray, interface.BUFFERED),
 }
 if messages.AckermannDriveStamped is not None:
-    TOPICS['ackermann_cmd'] = (messages.AckermannDriveStamped, STREAM)
+    TOPICS[interface.ACKERMANN] = (messages.AckermannDriveStamped, interface.RECORDER)
 
 
 #: Time for the last departures to be discovered before the context's DDS
@@ -122,8 +113,9 @@ class Probe(Node):
         self.received = {topic: [] for topic in TOPICS}
         for topic, (msg_type, qos) in TOPICS.items():
             self.create_subscription(msg_type, topic, self._recorder(topic), qos)
-        self.pass_end_pub = self.create_publisher(PoseStamped, 'pass_end', 10)
-        self.odom_pub = self.create_publisher(Odometry, 'odom', 10)
+        self.pass_end_pub = self.create_publisher(PoseStamped, interface.PASS_END,
+                                                  interface.DEFAULT)
+        self.odom_pub = self.create_publisher(Odometry, interface.ODOM, interface.DEFAULT)
         self._repeated = None
         self.create_timer(0.02, self._repeat)
 
@@ -160,8 +152,9 @@ class Probe(Node):
             return list(self.received[topic])
 
     def events(self):
-        """Return the decoded turn_status events so far."""
-        return [json.loads(m.data) for m in self.messages('turn_status')]
+        """Return the turn_status events so far, read by the schema, as their JSON objects."""
+        return [interface.as_dict(interface.read_status(m))
+                for m in self.messages(interface.TURN_STATUS_TOPIC)]
 
     def clear(self):
         """Forget everything received."""
@@ -180,9 +173,9 @@ class Probe(Node):
         return predicate()
 
     def wait_for_event(self, event, count=1, timeout=10.0):
-        """Wait until ``count`` events of kind ``event`` arrived; return them."""
+        """Wait until ``count`` events of record type ``event`` arrived; return them."""
         def ready():
-            found = [e for e in self.events() if e['event'] == event]
+            found = [e for e in self.events() if e['event'] == event.EVENT]
             return found if len(found) >= count else None
         return self.wait_for(ready, timeout) or []
 

@@ -10,7 +10,6 @@ grow, quadratically in the time constant.
 """
 
 import itertools
-import json
 import math
 import threading
 import time
@@ -21,7 +20,9 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from headland_turns.core.field import TurnResult
-from headland_turns.field_sim import FieldSim, LATCHED_EVENTS, turn_fields
+from headland_turns import interface
+from headland_turns.field_sim import FieldSim, turn_event
+from headland_turns.interface import SimFailed, SimFieldDone, SimTurn
 from headland_turns.node import PlannerNode
 from test_field_model import of, worked
 
@@ -36,24 +37,25 @@ PERIOD = 0.02  # s, the planner's stream period (stream.control_rate 50 Hz)
 
 
 class StatusRecorder(Node):
-    """Collect the simulator's sim_status events."""
+    """Collect the simulator's sim_status events, read by the schema, as JSON objects."""
 
     def __init__(self, context, namespace):
         super().__init__('status_recorder', namespace=namespace, context=context)
         self.lock = threading.Lock()
         self.events = []
-        self.create_subscription(String, 'sim_status', self._record, LATCHED_EVENTS)
+        self.create_subscription(String, interface.SIM_STATUS_TOPIC, self._record,
+                                 interface.EVENTS)
 
     def _record(self, msg):
         with self.lock:
-            self.events.append(json.loads(msg.data))
+            self.events.append(interface.as_dict(interface.read_status(msg)))
 
     def wait_for_end(self, timeout):
         """Wait for field_done or failed; return every event so far."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             with self.lock:
-                if any(e['event'] in ('field_done', 'failed') for e in self.events):
+                if any(e['event'] in (SimFieldDone.EVENT, SimFailed.EVENT) for e in self.events):
                     break
             time.sleep(0.02)
         with self.lock:
@@ -106,10 +108,10 @@ def drive_field(ros, planner=None, sim=None, extra_nodes=(), timeout=300.0, unti
 
 def turns_of(events):
     """Return the per-turn results among ``events``, after checking the field ended well."""
-    failed = [e for e in events if e['event'] == 'failed']
+    failed = [e for e in events if e['event'] == SimFailed.EVENT]
     assert not failed, failed
-    assert events and events[-1]['event'] == 'field_done', events[-3:]
-    return [e for e in events if e['event'] == 'turn']
+    assert events and events[-1]['event'] == SimFieldDone.EVENT, events[-3:]
+    return [e for e in events if e['event'] == SimTurn.EVENT]
 
 
 @pytest.fixture(scope='module')
@@ -200,8 +202,9 @@ def test_the_field_model_alone_closes_each_turn_as_the_two_nodes_do(
         field, kind, width, model, lag):
     # core.field driven by test_field_model's pure-Python stand-in for the
     # planner, without DDS: in lockstep nothing else is left to differ.
-    nodes = [{k: v for k, v in t.items() if k != 'event'} for t in field(kind, width, model, lag)]
-    alone = [turn_fields(r) for r in of(TurnResult, worked(kind, width, model, lag))]
+    nodes = field(kind, width, model, lag)
+    alone = [interface.as_dict(turn_event(r))
+             for r in of(TurnResult, worked(kind, width, model, lag))]
     assert [a.keys() for a in alone] == [n.keys() for n in nodes]
     for a, n in zip(alone, nodes):
         for key, value in n.items():

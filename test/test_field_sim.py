@@ -22,15 +22,16 @@ import numpy as np
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from headland_turns import field_demo
+from headland_turns import field_demo, interface
 from headland_turns.core.kinematic_model import (
     Actuator, arc, closing_error, curvature_from_wheels, crossing, SimState, step,
     wheel_curvatures, wrap_angle)
 from headland_turns.core.steering import Vehicle, wheel_angles
 from headland_turns.field_sim import FieldSim, PARAMETERS
+from headland_turns.interface import (
+    MissedPass, Miss, SimFailed, SimFieldDone, SimPassEnd, SimReady, SimTurn)
 from ros_harness import parameter_names
 from test_closed_loop import drive_field, turns_of
 
@@ -180,10 +181,10 @@ class Recorder(Node):
         super().__init__('recorder', namespace=namespace, context=context)
         self.lock = threading.Lock()
         self.got = {'odom': [], 'sim_pose': [], '/clock': [], 'pass_end': []}
-        qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
         for topic, msg_type in (('odom', Odometry), ('sim_pose', PoseStamped),
                                 ('/clock', Clock), ('pass_end', PoseStamped)):
-            self.create_subscription(msg_type, topic, self._keep(topic), qos)
+            self.create_subscription(msg_type, topic, self._keep(topic),
+                                     interface.TRACK_RECORDER)
 
     def _keep(self, topic):
         def keep(msg):
@@ -211,7 +212,7 @@ def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(
         # The last /clock is the field's end: everything before it has come
         # too (one publisher's messages arrive in order; odom, sim_pose and
         # /clock are published together at the end).
-        done = [e for e in list(nodes[2].events) if e['event'] == 'field_done']
+        done = [e for e in list(nodes[2].events) if e['event'] == SimFieldDone.EVENT]
         with recorders[0].lock:
             got = recorders[0].got
             return done and got['/clock'] and got['odom'] and got['sim_pose'] and (
@@ -221,8 +222,8 @@ def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(
                                 sim={'sim.wait_for_observer': True}, extra_nodes=[recorder],
                                 until=recorded_all)
     turns = turns_of(events)
-    assert [e['event'] for e in events] == ['ready', 'pass_end', 'turn', 'pass_end', 'turn',
-                                            'pass_end', 'field_done']
+    assert [e['event'] for e in events] == [k.EVENT for k in (
+        SimReady, SimPassEnd, SimTurn, SimPassEnd, SimTurn, SimPassEnd, SimFieldDone)]
     rec = recorders[0]
     with rec.lock:
         got = {k: list(v) for k, v in rec.got.items()}
@@ -234,7 +235,7 @@ def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(
         assert (msg.pose.position.x, msg.pose.position.y) == pytest.approx((x, y), abs=1e-12)
         assert wrap_angle(_yaw(msg.pose.orientation) - yaw) == pytest.approx(0.0, abs=1e-12)
     # Each pass is 4 m long, measured from where the tractor met the next pass's line.
-    ends = [e['pose'] for e in events if e['event'] == 'pass_end']
+    ends = [e['pose'] for e in events if e['event'] == SimPassEnd.EVENT]
     assert ends[0][:2] == pytest.approx([4.0, 0.0], abs=1e-9)
     for turn, end in zip(turns, ends[1:]):
         sx, sy, syaw = turn['next_pass_start']
@@ -281,8 +282,8 @@ def test_in_wall_time_the_tractor_follows_the_stream_too(ros):
                       'vehicle.max_steering_rate': 5.0},
         sim={'field.passes': 2, 'field.speed': FAST, 'sim.publish_clock': False})
     (turn,) = turns_of(events)
-    assert [e['event'] for e in events] == ['ready', 'pass_end', 'turn', 'pass_end',
-                                            'field_done']
+    assert [e['event'] for e in events] == [k.EVENT for k in (
+        SimReady, SimPassEnd, SimTurn, SimPassEnd, SimFieldDone)]
     assert events[0]['clock'] == 'wall'
     assert all(math.isfinite(turn[k])
                for k in ('lateral_error', 'heading_error', 'time_error', 'max_setpoint_gap'))
@@ -303,10 +304,10 @@ def test_in_wall_time_the_tractor_follows_the_stream_too(ros):
 
 def test_a_pass_end_the_planner_rejects_fails_the_field_with_its_reason(ros):
     events, _ = drive_field(ros, planner={'turn.type': 'u', 'pass_end.min_interval': 1000.0})
-    assert events[-1]['event'] == 'failed'
+    assert events[-1]['event'] == SimFailed.EVENT
     assert 'rejected pass end 2' in events[-1]['reason']
     assert 'min_interval' in events[-1]['reason']
-    assert len([e for e in events if e['event'] == 'turn']) == 1
+    assert len([e for e in events if e['event'] == SimTurn.EVENT]) == 1
 
 
 def test_parameters_are_validated_at_start_and_at_run_time(ros):
@@ -402,9 +403,9 @@ def test_the_demo_compares_time_and_odometry_indexed_setpoints_side_by_side(tmp_
 
 
 def test_a_turn_that_never_reaches_the_next_pass_is_reported_not_hidden():
-    missed = {'event': 'failed', 'turn_number': 2, 'turn': 'u', 'side': 'right',
-              'width': 16.0, 'duration': 11.69, 'reason': 'turn 2 never reached ...',
-              'miss': {'along': -3.0, 'lateral': 1.25, 'heading': -0.5}}
+    missed = MissedPass(turn_number=2, turn='u', side='right', width=16.0, duration=11.69,
+                        miss=Miss(along=-3.0, lateral=1.25, heading=-0.5),
+                        pass_end=(0.0, 0.0, 0.0), next_pass_start=(0.0, 16.0, math.pi))
     line = field_demo.missed_line(missed)
     assert line.split()[:5] == ['2', 'u', 'right', '16.00', '11.69']
     assert 'never reached the next pass' in line and '+1.250 m' in line and '-28.65 deg' in line
@@ -449,10 +450,14 @@ def test_follow_compensate_and_disturbances_reach_the_right_node():
 
 
 def test_the_table_and_the_worst_line():
-    results = [{'turn_number': 1, 'turn': 'u', 'side': 'left', 'width': 16.0,
-                'duration': 11.69, 'lateral_error': -4.2e-5, 'heading_error': 1e-7},
-               {'turn_number': 2, 'turn': 'u', 'side': 'right', 'width': 16.0,
-                'duration': 11.69, 'lateral_error': 0.0123, 'heading_error': -0.002}]
+    def turn(number, side, lateral, heading):
+        return SimTurn(turn_number=number, turn='u', side=side, width=16.0, length=45.0,
+                       duration=11.69, lateral_error=lateral, heading_error=heading,
+                       time_error=0.0, start_offset=0.0, setpoints=585, missed_setpoints=0,
+                       max_setpoint_gap=0.02, pass_end=(0.0, 0.0, 0.0),
+                       next_pass_start=(0.0, 16.0, math.pi))
+
+    results = [turn(1, 'left', -4.2e-5, 1e-7), turn(2, 'right', 0.0123, -0.002)]
     table = field_demo.format_table(results).splitlines()
     assert table[0].split() == ['turn', 'type', 'side', 'width', 'duration', 'lateral',
                                 'heading']

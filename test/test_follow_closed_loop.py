@@ -14,6 +14,7 @@ import math
 
 import pytest
 
+from headland_turns.interface import SimFailed, SimTurn, TurnCompleted
 from ros_harness import Probe
 from test_closed_loop import drive_field
 
@@ -32,10 +33,10 @@ def _miss(ros, kind, width, model, scale, follow):
                                           'front_right_steering_joint']
     sim = {'disturbance.speed_scale': scale, 'actuator.time_constant': LAG, 'field.passes': 2}
     events, _ = drive_field(ros, planner=planner, sim=sim)
-    turns = [e for e in events if e['event'] == 'turn']
+    turns = [e for e in events if e['event'] == SimTurn.EVENT]
     if turns:
         return abs(turns[0]['lateral_error']), abs(turns[0]['heading_error'])
-    (failed,) = [e for e in events if e['event'] == 'failed']
+    (failed,) = [e for e in events if e['event'] == SimFailed.EVENT]
     assert 'never reached the start line' in failed['reason'], failed
     return abs(failed['miss']['lateral']), abs(failed['miss']['heading'])
 
@@ -73,8 +74,8 @@ def _closing(ros, kind, width, model, planner, sim):
     events, nodes = drive_field(
         ros, planner=planner, sim=sim,
         extra_nodes=[lambda context, ns: Probe(context, namespace=ns, name='grip_probe')],
-        until=lambda nodes: any(e['event'] == 'completed' for e in nodes[-1].events()))
-    (turn,) = [e for e in events if e['event'] == 'turn']
+        until=lambda nodes: any(e['event'] == TurnCompleted.EVENT for e in nodes[-1].events()))
+    (turn,) = [e for e in events if e['event'] == SimTurn.EVENT]
     return abs(turn['lateral_error']), abs(turn['heading_error']), nodes[-1].events()
 
 
@@ -92,7 +93,7 @@ def test_a_grip_estimate_and_a_curvature_margin_take_wheel_slip_out(ros, kind, w
     # Measured: plain 25-194 mm and 1.4-5.4 deg; with both at most 1.4 mm and 0.023 deg.
     assert lat_plain > 0.02 and head_plain > math.radians(1.0)
     assert lat < 0.01 and head < math.radians(0.1)
-    (completed,) = [e for e in planner_events if e['event'] == 'completed']
+    (completed,) = [e for e in planner_events if e['event'] == TurnCompleted.EVENT]
     assert completed['grip'] == pytest.approx(0.9, abs=0.01)
 
 

@@ -11,6 +11,8 @@ from rclpy.parameter import Parameter
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
+from headland_turns.interface import (
+    TurnCompleted, TurnPlanned, TurnRejected, TurnReplaced, TurnStarted)
 from headland_turns.parameters import PARAMETERS
 from ros_harness import parameter_names, PlannerStarter
 
@@ -65,9 +67,9 @@ def test_path_in_map_frame_at_arbitrary_yaw_ends_on_the_next_pass(planner):
 def test_streamed_angles_match_the_core_at_their_timestamps(planner):
     node, probe = planner(**{'turn.type': 'omega', 'turn.width': 2.0})
     probe.send_pass_end(1.0, 2.0, 0.3)
-    done = probe.wait_for_event('completed', timeout=15)
+    done = probe.wait_for_event(TurnCompleted, timeout=15)
     assert done
-    start = probe.wait_for_event('started')[0]['start_stamp']
+    start = probe.wait_for_event(TurnStarted)[0]['start_stamp']
     start_ns = start['sec'] * 10**9 + start['nanosec']
     turn = plan_turn(TurnRequest('omega', 2.0, 3.25, FAST, 'left'))
     refs = probe.messages('reference')
@@ -94,14 +96,14 @@ def test_streamed_angles_match_the_core_at_their_timestamps(planner):
 def test_stream_runs_at_the_control_rate_for_the_duration_then_stops(planner):
     node, probe = planner(**{'stream.control_rate': 100.0})
     probe.send_pass_end()
-    assert probe.wait_for_event('completed', timeout=15)
-    duration = probe.wait_for_event('planned')[0]['duration']
-    start_ns = _start_ns(probe.wait_for_event('started')[0])
+    assert probe.wait_for_event(TurnCompleted, timeout=15)
+    duration = probe.wait_for_event(TurnPlanned)[0]['duration']
+    start_ns = _start_ns(probe.wait_for_event(TurnStarted)[0])
     # The stream must fall silent after its final setpoint: a second turn's
     # first setpoint marks the end, and messages of one publisher arrive in
     # order, so nothing of the first turn can come later than it unseen.
     probe.send_pass_end()
-    second = _start_ns(probe.wait_for_event('started', count=2)[1])
+    second = _start_ns(probe.wait_for_event(TurnStarted, count=2)[1])
     assert probe.wait_for(lambda: any(_stamp_ns(m) >= second
                                       for m in probe.messages('reference')))
     arrivals = [(t, m) for t, m in probe.arrivals('reference') if _stamp_ns(m) < second]
@@ -136,9 +138,9 @@ def test_trajectory_and_markers_are_published_once_per_turn(planner):
     assert last.time_from_start.sec + last.time_from_start.nanosec * 1e-9 == pytest.approx(
         turn.duration, abs=1e-6)
     # The planned event publishes what was solved, as the turn's info says.
-    assert probe.wait_for_event('planned')[0]['params'] == turn.info.as_dict()
+    assert probe.wait_for_event(TurnPlanned)[0]['params'] == turn.info.as_dict()
     assert max(abs(p.velocities[0]) for p in traj.points) > 0.0
-    started = probe.wait_for_event('started')[0]['start_stamp']
+    started = probe.wait_for_event(TurnStarted)[0]['start_stamp']
     assert (traj.header.stamp.sec, traj.header.stamp.nanosec) == (started['sec'],
                                                                   started['nanosec'])
     markers = probe.wait_for(lambda: probe.messages('turn_markers'))[-1].markers
@@ -147,7 +149,7 @@ def test_trajectory_and_markers_are_published_once_per_turn(planner):
     assert {'P0', 'P1', 'P2', 'H', 'E'} <= labels
     (line,) = [m for m in markers if m.type == m.LINE_STRIP]
     assert len(line.colors) == len(line.points) > 100
-    assert probe.wait_for_event('completed', timeout=15)
+    assert probe.wait_for_event(TurnCompleted, timeout=15)
     assert len(probe.messages('steering/trajectory')) == 1
     assert len(probe.messages('turn_markers')) == 1
 
@@ -159,7 +161,7 @@ def test_model_i_publishes_no_rear_topics(planner):
     assert node.count_publishers(f'{ns}/steering/rear_left') == 0
     assert node.count_publishers(f'{ns}/steering/rear_right') == 0
     probe.send_pass_end()
-    assert probe.wait_for_event('completed', timeout=15)
+    assert probe.wait_for_event(TurnCompleted, timeout=15)
     assert probe.messages('steering/rear_left') == []
     assert all(len(m.data) == 2 for m in probe.messages('steering/commands'))
 
@@ -167,13 +169,13 @@ def test_model_i_publishes_no_rear_topics(planner):
 def test_a_new_pass_end_replaces_the_running_turn(planner):
     node, probe = planner()
     probe.send_pass_end()
-    assert probe.wait_for_event('started')
+    assert probe.wait_for_event(TurnStarted)
     # Well into the turn (and past pass_end.min_interval): 0.3 s of its stream.
     assert probe.wait_for(lambda: len(probe.messages('reference')) >= 15)
     probe.send_pass_end(5.0, 5.0, 1.0)
-    replaced = probe.wait_for_event('replaced')
+    replaced = probe.wait_for_event(TurnReplaced)
     assert replaced and replaced[0]['turn_number'] == 1 and replaced[0]['by'] == 2
-    done = probe.wait_for_event('completed', timeout=15)
+    done = probe.wait_for_event(TurnCompleted, timeout=15)
     assert [e['turn_number'] for e in done] == [2]
 
 
@@ -182,7 +184,7 @@ def test_alternate_side_flips_every_turn(planner):
     sides = []
     for i in range(3):
         probe.send_pass_end(0.0, 0.0, 0.0)
-        planned = probe.wait_for_event('planned', count=i + 1)
+        planned = probe.wait_for_event(TurnPlanned, count=i + 1)
         sides.append(planned[-1]['side'])
         time.sleep(0.3)
     assert sides == ['left', 'right', 'left']
@@ -203,7 +205,7 @@ def test_alternate_side_flips_every_turn(planner):
 def test_bad_pass_end_is_rejected_and_nothing_streams(planner, kwargs, reason):
     node, probe = planner()
     probe.send_pass_end(**kwargs)
-    rejected = probe.wait_for_event('rejected')
+    rejected = probe.wait_for_event(TurnRejected)
     assert rejected and reason in rejected[0]['reason']
     # The node keeps working; and the good pass end's path and first setpoint
     # are the first on their topics (one publisher's messages arrive in order),
@@ -211,8 +213,8 @@ def test_bad_pass_end_is_rejected_and_nothing_streams(planner, kwargs, reason):
     probe.send_pass_end(1.0, 2.0, 0.0)
     paths = probe.wait_for(lambda: probe.messages('turn_path'))
     assert len(paths) == 1 and _pose_xy(paths[0].poses[0]) == pytest.approx((1.0, 2.0))
-    assert len(probe.wait_for_event('planned')) == 1
-    start_ns = _start_ns(probe.wait_for_event('started')[0])
+    assert len(probe.wait_for_event(TurnPlanned)) == 1
+    start_ns = _start_ns(probe.wait_for_event(TurnStarted)[0])
     refs = probe.wait_for(lambda: probe.messages('reference'))
     assert refs and _stamp_ns(refs[0]) >= start_ns
 
@@ -279,7 +281,7 @@ def test_auto_turns_bridge_the_gap_between_the_paper_turns(planner):
     node, probe = planner(**{'turn.type': 'auto', 'turn.width': 8.0,
                              'vehicle.max_steering_rate': 1.0, 'turn.speed': 2.0})
     probe.send_pass_end(2.0, 1.0, -0.4)
-    planned = probe.wait_for_event('planned')
+    planned = probe.wait_for_event(TurnPlanned)
     assert planned and planned[0]['turn'].startswith('auto:')
     params = planned[0]['params']
     assert planned[0]['turn'] == 'auto:' + params['family']
@@ -306,7 +308,7 @@ def test_flood_of_pass_ends_is_survived_without_nan(planner):
     assert sent >= 4900
     time.sleep(1.0)
     events = probe.events()
-    assert any(e['event'] == 'rejected' and 'min_interval' in e['reason'] for e in events)
+    assert any(e['event'] == TurnRejected.EVENT and 'min_interval' in e['reason'] for e in events)
     values = [v for m in probe.messages('steering/commands') for v in m.data]
     assert values and all(math.isfinite(v) for v in values)
     poses = [c for m in probe.messages('turn_path') for p in m.poses
@@ -327,7 +329,7 @@ def test_flood_of_pass_ends_is_survived_without_nan(planner):
 def test_no_turn_before_the_simulated_clock_starts(planner):
     node, probe = planner(use_sim_time=True)
     probe.send_pass_end()
-    rejected = probe.wait_for_event('rejected')
+    rejected = probe.wait_for_event(TurnRejected)
     assert rejected and 'clock has not started' in rejected[0]['reason']
     assert probe.messages('reference') == []
 
@@ -343,7 +345,7 @@ def test_diagnostics_are_published(planner):
 def test_ackermann_cmd_carries_the_bicycle_angle_and_speed(planner):
     node, probe = planner()
     probe.send_pass_end()
-    assert probe.wait_for_event('completed', timeout=15)
+    assert probe.wait_for_event(TurnCompleted, timeout=15)
     cmds = probe.messages('ackermann_cmd')
     refs = probe.messages('reference')
     assert len(cmds) == len(refs) > 10

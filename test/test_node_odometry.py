@@ -8,6 +8,8 @@ import pytest
 
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
+from headland_turns.interface import (
+    TurnAborted, TurnCompleted, TurnPlanned, TurnRejected, TurnStarted)
 from ros_harness import odometry, PlannerStarter
 
 pytestmark = pytest.mark.ros
@@ -67,7 +69,7 @@ def _show_then_pass_end(probe, turn, retry=('no odometry',), **kwargs):
         _pass_end(probe)
         assert probe.wait_for(lambda: len(probe.events()) >= answered), 'no answer'
         last = probe.events()[answered - 1]
-        if not (last['event'] == 'rejected' and any(r in last['reason'] for r in retry)):
+        if not (last['event'] == TurnRejected.EVENT and any(r in last['reason'] for r in retry)):
             return last
         time.sleep(0.05)
     raise AssertionError(f'refused twenty times: {last}')
@@ -76,8 +78,8 @@ def _show_then_pass_end(probe, turn, retry=('no odometry',), **kwargs):
 def _start_following(probe, turn):
     """Show the machine at the turn's start, send the pass end, wait for the start."""
     # Refused only for odometry not read yet (none, or the last test's pose).
-    assert _show_then_pass_end(probe, turn, retry=('odometry',))['event'] == 'planned'
-    assert probe.wait_for_event('started')
+    assert _show_then_pass_end(probe, turn, retry=('odometry',))['event'] == TurnPlanned.EVENT
+    assert probe.wait_for_event(TurnStarted)
 
 
 @pytest.mark.parametrize('how, reason', [
@@ -91,16 +93,16 @@ def test_refuses_to_start_without_fresh_odometry_on_the_path(planner, how, reaso
     turn = _turn()
     if how == 'none':
         _pass_end(probe)
-        answer = probe.wait_for_event('rejected')[0]
+        answer = probe.wait_for_event(TurnRejected)[0]
     else:
         answer = _show_then_pass_end(probe, turn, offset=2.0 if how == 'far' else 0.0,
                                      frame_id='odom' if how == 'frame' else 'map',
                                      age=2.0 if how == 'stale' else 0.0)
-    assert answer['event'] == 'rejected' and reason in answer['reason']
+    assert answer['event'] == TurnRejected.EVENT and reason in answer['reason']
     # Nothing streams for it: a good start's first setpoint is the first
     # message on reference (one publisher's messages arrive in order).
     _start_following(probe, turn)
-    start = probe.wait_for_event('started')[0]['start_stamp']
+    start = probe.wait_for_event(TurnStarted)[0]['start_stamp']
     refs = probe.wait_for(lambda: probe.messages('reference'))
     assert refs[0].header.stamp.sec * 10**9 + refs[0].header.stamp.nanosec >= (
         start['sec'] * 10**9 + start['nanosec'])
@@ -119,9 +121,9 @@ def test_setpoints_follow_the_measured_progress_and_complete_at_the_end(planner)
         _send_odom_at(probe, turn, s, 0.5 * SPEED)
         time.sleep(0.01)
         if time.monotonic() - t0 > turn.duration * 1.2 and s < turn.length:
-            assert not probe.wait_for_event('completed', timeout=0.01), \
+            assert not probe.wait_for_event(TurnCompleted, timeout=0.01), \
                 'completed by the clock, not by progress'
-    done = probe.wait_for_event('completed', timeout=5)
+    done = probe.wait_for_event(TurnCompleted, timeout=5)
     elapsed = time.monotonic() - t0
     assert done, probe.events()
     assert elapsed > 1.8 * turn.duration
@@ -140,13 +142,13 @@ def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
         _send_odom_at(probe, turn, SPEED * (time.monotonic() - t0), SPEED)
         time.sleep(0.01)
     probe.keep_publishing_odom(None)
-    aborted = probe.wait_for_event('aborted', timeout=3)
+    aborted = probe.wait_for_event(TurnAborted, timeout=3)
     assert aborted and 'old' in aborted[0]['reason']
     # A next turn's first setpoint marks the end of this one's stream: every
     # setpoint before it (one publisher's messages arrive in order) is this
     # turn's, and the last of them is the stop.  Never the rest blind.
     _start_following(probe, turn)
-    second = probe.wait_for_event('started', count=2)[1]['start_stamp']
+    second = probe.wait_for_event(TurnStarted, count=2)[1]['start_stamp']
     second_ns = second['sec'] * 10**9 + second['nanosec']
 
     def before_second(topic):
@@ -172,5 +174,5 @@ def test_leaving_the_path_aborts(planner):
     for i in range(20):
         _send_odom_at(probe, turn, 0.2 + 0.05 * i, SPEED, offset=0.05 * i)
         time.sleep(0.02)
-    aborted = probe.wait_for_event('aborted', timeout=3)
+    aborted = probe.wait_for_event(TurnAborted, timeout=3)
     assert aborted and 'follow.max_offset' in aborted[0]['reason']

@@ -9,6 +9,7 @@ import time
 
 import pytest
 
+from headland_turns.interface import TurnCompleted
 from ros_harness import Probe
 
 pytestmark = pytest.mark.ros
@@ -49,7 +50,7 @@ def answers_a_pass_end(ros, namespace):
         assert probe.wait_for_subscriber(timeout=30), 'planner never subscribed to pass_end'
         probe.send_pass_end(3.0, 4.0, 0.5)
         paths = probe.wait_for(lambda: probe.messages('turn_path'), timeout=15)
-        assert probe.wait_for_event('completed', timeout=20)
+        assert probe.wait_for_event(TurnCompleted, timeout=20)
         return paths[-1]
     finally:
         ros.remove(probe)
