@@ -15,7 +15,6 @@ through the two nodes over DDS, and must give the same figures to 1e-12.
 """
 
 import itertools
-import json
 import math
 import threading
 import time
@@ -26,7 +25,9 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from headland_turns.core.field import TurnResult
-from headland_turns.field_sim import FieldSim, LATCHED_EVENTS, turn_fields
+from headland_turns import interface
+from headland_turns.field_sim import FieldSim, turn_event
+from headland_turns.interface import SimFailed, SimFieldDone, SimTurn
 from headland_turns.node import PlannerNode
 from test_field_model import of, worked
 
@@ -39,24 +40,25 @@ PERIOD = 0.02  # s, the planner's stream period (stream.control_rate 50 Hz)
 
 
 class StatusRecorder(Node):
-    """Collect the simulator's sim_status events."""
+    """Collect the simulator's sim_status events, read by the schema, as JSON objects."""
 
     def __init__(self, context, namespace):
         super().__init__('status_recorder', namespace=namespace, context=context)
         self.lock = threading.Lock()
         self.events = []
-        self.create_subscription(String, 'sim_status', self._record, LATCHED_EVENTS)
+        self.create_subscription(String, interface.SIM_STATUS_TOPIC, self._record,
+                                 interface.EVENTS)
 
     def _record(self, msg):
         with self.lock:
-            self.events.append(json.loads(msg.data))
+            self.events.append(interface.as_dict(interface.read_status(msg)))
 
     def wait_for_end(self, timeout):
         """Wait for field_done or failed; return every event so far."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             with self.lock:
-                if any(e['event'] in ('field_done', 'failed') for e in self.events):
+                if any(e['event'] in (SimFieldDone.EVENT, SimFailed.EVENT) for e in self.events):
                     break
             time.sleep(0.02)
         with self.lock:
@@ -109,15 +111,16 @@ def drive_field(ros, planner=None, sim=None, extra_nodes=(), timeout=300.0, unti
 
 def turns_of(events):
     """Return the per-turn results among ``events``, after checking the field ended well."""
-    failed = [e for e in events if e['event'] == 'failed']
+    failed = [e for e in events if e['event'] == SimFailed.EVENT]
     assert not failed, failed
-    assert events and events[-1]['event'] == 'field_done', events[-3:]
-    return [e for e in events if e['event'] == 'turn']
+    assert events and events[-1]['event'] == SimFieldDone.EVENT, events[-3:]
+    return [e for e in events if e['event'] == SimTurn.EVENT]
 
 
 def field(kind, width, model, lag=0.0, compensate=False):
     """The turns of a field worked by the core's field model and the pure planner stand-in."""
-    return [turn_fields(r) for r in of(TurnResult, worked(kind, width, model, lag, compensate))]
+    return [interface.as_dict(turn_event(r))
+            for r in of(TurnResult, worked(kind, width, model, lag, compensate))]
 
 
 #: The fields driven through the nodes: for each model, the three turns with
@@ -190,7 +193,7 @@ def test_through_the_nodes_each_turn_closes_as_the_field_model_says(
     planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
                'vehicle.steering_lag': lag if compensate else 0.0}
     events, _ = drive_field(ros, planner=planner, sim={'actuator.time_constant': lag})
-    nodes = [{k: v for k, v in t.items() if k != 'event'} for t in turns_of(events)]
+    nodes = turns_of(events)
     assert [t['side'] for t in nodes] == ['left', 'right']
     for t in nodes:
         # Lockstep: every setpoint of the stream was applied, each for one
