@@ -118,7 +118,7 @@ def turns_of(events):
 
 
 def field(kind, width, model, lag=0.0, compensate=False):
-    """The turns of a field worked by the core's field model and the pure planner stand-in."""
+    """Return the turns of a field worked by the field model and the pure planner stand-in."""
     return [interface.as_dict(turn_event(r))
             for r in of(TurnResult, worked(kind, width, model, lag, compensate))]
 

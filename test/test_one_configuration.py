@@ -24,6 +24,7 @@ from headland_turns.core.config import (
     first_side, node_parameters, PLANNER_NODE, request, settings_from, with_defaults)
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn
+from headland_turns.interface import TurnPlanned
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TOL = 1e-9
@@ -130,7 +131,7 @@ def test_cli_node_and_simulator_read_one_machine_and_plan_one_turn(ros, params_f
         assert probe.wait_for_subscriber()
         probe.send_pass_end(PASS_END.x, PASS_END.y, PASS_END.yaw)
         path = probe.wait_for(lambda: probe.messages('turn_path'))[-1]
-        planned = probe.wait_for_event('planned')[0]
+        planned = probe.wait_for_event(TurnPlanned)[0]
     finally:
         ros.remove(probe)
         ros.remove(node)
