@@ -357,11 +357,21 @@ class _Turn:
     @property
     def origin_ns(self) -> int:
         """Return the planner's time zero of the stream, ns (its clock)."""
-        return self.started_ns if self.started_ns is not None else self.start_ns
+        origin = self.started_ns if self.started_ns is not None else self.start_ns
+        # Asked only of a turn that has streamed: its first setpoint set start_ns.
+        assert origin is not None, f'turn {self.number} has not started streaming'
+        return origin
+
+    @property
+    def tick_ns(self) -> int:
+        """Return the next control tick, ns: the stream's first setpoint scheduled it."""
+        # Only a streaming turn (phase TURN, or an off-schedule stamp) has a tick.
+        assert self.next_tick_ns is not None, f'turn {self.number} has no setpoint yet'
+        return self.next_tick_ns
 
     def waits_at(self, t_ns: int) -> bool:
         """Tell whether the lockstep must wait at ``t_ns`` for this turn's next setpoint."""
-        if self.stream_done or t_ns < self.next_tick_ns:
+        if self.stream_done or t_ns < self.tick_ns:
             return False
         # At a control period's start: wait for its setpoint, unless the planner
         # has finished (its Completed and its straight-ahead setpoint, both).
@@ -374,9 +384,11 @@ class _Turn:
             self.max_gap_ns = max(self.max_gap_ns, t_ns - self.last_setpoint_ns)
         self.last_setpoint_ns = t_ns
         self.last_zero = sp.straight_ahead
+        # The caller set start_ns from the stream's first setpoint before taking it.
+        start_ns = self.start_ns
+        assert start_ns is not None, f'turn {self.number} took a setpoint before its first'
         # The planner's timer fires at start + n period and skips missed periods (rcl).
-        self.next_tick_ns = (self.start_ns
-                             + ((sp.stamp_ns - self.start_ns) // period_ns + 1) * period_ns)
+        self.next_tick_ns = start_ns + ((sp.stamp_ns - start_ns) // period_ns + 1) * period_ns
 
     def cross(self, before: SimState, after: SimState, t0_ns: int, dt_ns: int,
               odometer: float, v: float):
@@ -391,7 +403,10 @@ class _Turn:
 
     def result(self) -> TurnResult:
         """Return the result of this turn, which crossed the next pass's start line."""
-        planned, crossed, origin = self.planned, self.crossed, self.origin_ns
+        planned, crossed, start, origin = self.planned, self.crossed, self.start, self.origin_ns
+        # Only a planned turn has a start line (_plan sets both) to cross.
+        assert planned is not None and crossed is not None and start is not None, \
+            f'turn {self.number} has not crossed the next pass\'s start line'
         return TurnResult(
             turn_number=self.number, kind=planned.kind, side=planned.side,
             width=abs(planned.end_pose[1]), length=planned.length, duration=planned.duration,
@@ -400,14 +415,17 @@ class _Turn:
             start_offset=(self.pass_end_ns - origin) * 1e-9,
             setpoints=self.setpoints, missed_setpoints=self.missed,
             max_setpoint_gap=self.max_gap_ns * 1e-9,
-            pass_end=self.pass_end, next_pass_start=Pose2D(*self.start))
+            pass_end=self.pass_end, next_pass_start=Pose2D(*start))
 
     def missed_turn(self) -> MissedTurn:
         """Return this turn as one that never reached the next pass."""
-        planned = self.planned
+        planned, start, miss = self.planned, self.start, self.stream_end_error
+        # A turn streams only once planned (phase TURN), and a planned turn has a
+        # start line, so the end of its stream measured the miss from it.
+        assert planned is not None and start is not None and miss is not None, \
+            f'turn {self.number} was not planned or its stream has not ended'
         return MissedTurn(self.number, planned.kind, planned.side, abs(planned.end_pose[1]),
-                          planned.duration, self.stream_end_error, self.pass_end,
-                          Pose2D(*self.start))
+                          planned.duration, miss, self.pass_end, Pose2D(*start))
 
 
 @dataclass
@@ -444,9 +462,17 @@ class Field:
         self._phase = Phase.CONNECTING
         self._motion = _Motion(SimState(s.start.x, s.start.y, s.start.yaw), speed=s.speed)
         self._progress = _Progress(pass_end_at=s.pass_length)
-        self._turn = None
+        # From a pass end to the next pass (AWAIT_TURN, TURN); None on a pass.
+        self._turn: _Turn | None = None
 
     # -- what the caller may ask ---------------------------------------------------
+
+    @property
+    def _active_turn(self) -> _Turn:
+        """Return the turn in progress: there is one at a pass end and in a turn."""
+        turn = self._turn
+        assert turn is not None, f'no turn in progress in phase {self._phase.value}'
+        return turn
 
     @property
     def settings(self) -> FieldSettings:
@@ -478,7 +504,7 @@ class Field:
         """Tell whether the lockstep must wait for the planner before integrating on."""
         if self._phase is Phase.AWAIT_TURN:
             return True
-        return self._phase is Phase.TURN and self._turn.waits_at(self._motion.t_ns)
+        return self._phase is Phase.TURN and self._active_turn.waits_at(self._motion.t_ns)
 
     @property
     def can_step(self) -> bool:
@@ -523,8 +549,7 @@ class Field:
             self._roll_tick()
         dt_ns = min(self._settings.step_ns, self._ns_to_tick(), self._ns_to_pass_end())
         self._integrate(dt_ns)
-        turn = self._turn
-        tick = self._phase is Phase.TURN and self._motion.t_ns == turn.next_tick_ns
+        tick = self._phase is Phase.TURN and self._motion.t_ns == self._active_turn.tick_ns
         return (Moved(self.reading(), tick),) + self._after_step()
 
     def run_to(self, now_ns: int) -> tuple:
@@ -542,7 +567,7 @@ class Field:
         m = self._motion
         dt_ns = max(0, min(now_ns - m.last_step_ns, 10 * self._settings.step_ns))
         m.last_step_ns = now_ns
-        out = ()
+        out: tuple = ()
         while dt_ns > 0 and self._phase in (Phase.PASS, Phase.AWAIT_TURN, Phase.TURN):
             part = min(dt_ns, self._ns_to_pass_end())
             self._integrate(part)
@@ -553,19 +578,21 @@ class Field:
 
     def setpoint(self, sp: Setpoint) -> tuple:
         """Hold setpoint ``sp`` from now on; return what that caused."""
-        turn = self._turn
-        if not self.expects_setpoints or turn.stream_done:
+        if not self.expects_setpoints:
             return ()
-        out = ()
+        turn = self._active_turn
+        if turn.stream_done:
+            return ()
+        out: tuple = ()
         if turn.start_ns is None:
             failed = self._check_first_stamp(sp.stamp_ns)
             if failed:
                 return failed
             turn.start_ns = sp.stamp_ns
-        elif (self._settings.lockstep and sp.stamp_ns != turn.next_tick_ns
+        elif (self._settings.lockstep and sp.stamp_ns != turn.tick_ns
               and not turn.off_schedule):
             turn.off_schedule = True
-            out = (OffSchedule(sp.stamp_ns, turn.next_tick_ns),)
+            out = (OffSchedule(sp.stamp_ns, turn.tick_ns),)
         turn.take(sp, self._motion.t_ns, self._settings.control_period_ns)
         self._motion.command, self._motion.speed = sp.angles, sp.speed
         self._maybe_begin_turn()
@@ -573,9 +600,9 @@ class Field:
 
     def event(self, ev: PlannerEvent) -> tuple:
         """Take in the planner's event ``ev``; return what that caused."""
-        turn = self._turn
         if not self.expects_setpoints:
             return ()
+        turn = self._active_turn
         if isinstance(ev, Rejected):
             if self._phase is Phase.AWAIT_TURN:
                 return (self._fail(f'the planner rejected pass end {turn.number}: '
@@ -596,10 +623,10 @@ class Field:
         """
         if not self.blocked or self._phase is not Phase.TURN:
             raise ValueError('no setpoint is awaited: the lockstep is not blocked in a turn')
-        turn = self._turn
-        tick = turn.next_tick_ns
+        turn = self._active_turn
+        tick = turn.tick_ns
         turn.missed += 1
-        turn.next_tick_ns += self._settings.control_period_ns
+        turn.next_tick_ns = tick + self._settings.control_period_ns
         return tick
 
     def planner_silent(self, timeout: float) -> tuple:
@@ -607,7 +634,8 @@ class Field:
         if self._phase is not Phase.AWAIT_TURN:
             return ()
         hint = ' with use_sim_time:=true?' if self._settings.lockstep else '?'
-        return (self._fail(f'the planner did not answer pass end {self._turn.number} within '
+        number = self._active_turn.number
+        return (self._fail(f'the planner did not answer pass end {number} within '
                            f'{timeout:g} s: is it running in this namespace' + hint),)
 
     # -- transitions -------------------------------------------------------------------
@@ -619,21 +647,26 @@ class Field:
         self._phase = phase
 
     def _maybe_begin_turn(self):
-        turn = self._turn
-        if self._phase is Phase.AWAIT_TURN and turn.planned and turn.start_ns is not None:
+        if self._phase is not Phase.AWAIT_TURN:
+            return
+        turn = self._active_turn
+        if turn.planned and turn.start_ns is not None:
             self._go(Phase.TURN)
 
     def _after_step(self) -> tuple:
         """Return what the last step reached: a pass end, the next pass, or nowhere."""
-        m, turn = self._motion, self._turn
+        m = self._motion
         if (self._phase is Phase.PASS
                 and m.odometer >= self._progress.pass_end_at - PASS_END_SLACK):
             m.odometer = max(m.odometer, self._progress.pass_end_at)
             return self._pass_end()
-        if self._phase is not Phase.TURN or not turn.stream_done:
+        if self._phase is not Phase.TURN:
+            return ()
+        turn = self._active_turn
+        if not turn.stream_done:
             return ()
         if turn.crossed is not None:
-            return (self._finish_turn(),)
+            return (self._finish_turn(turn, turn.crossed),)
         if m.odometer > turn.stream_end_odometer + max(self._settings.pass_length, MIN_SEARCH):
             return (self._fail(f'turn {turn.number} never reached the start line of the next '
                                'pass', turn.missed_turn()),)
@@ -657,12 +690,13 @@ class Field:
                                state.angles)
         return (reached,)
 
-    def _finish_turn(self) -> TurnResult:
-        turn, progress = self._turn, self._progress
+    def _finish_turn(self, turn: _Turn, crossed: _Crossing) -> TurnResult:
+        """End ``turn``, which ``crossed`` the next pass's start line: on to that pass."""
+        progress = self._progress
         result = turn.result()
         progress.results.append(result)
         progress.number += 1
-        progress.pass_end_at = turn.crossed.odometer + self._settings.pass_length
+        progress.pass_end_at = crossed.odometer + self._settings.pass_length
         self._turn = None
         self._go(Phase.PASS)
         return result
@@ -726,18 +760,18 @@ class Field:
 
     def _roll_tick(self):
         """At or past a control tick, and not blocked: the planner has finished its stream."""
-        turn, t_ns = self._turn, self._motion.t_ns
-        if t_ns >= turn.next_tick_ns:
+        turn, t_ns = self._active_turn, self._motion.t_ns
+        if t_ns >= turn.tick_ns:
             self._end_stream(turn)
-        while turn.next_tick_ns <= t_ns:
+        while turn.tick_ns <= t_ns:
             # Steps keep ending on control periods, whenever the events came.
-            turn.next_tick_ns += self._settings.control_period_ns
+            turn.next_tick_ns = turn.tick_ns + self._settings.control_period_ns
 
     def _ns_to_tick(self) -> int:
         """Return the time to the next control tick of a turn, ns (large if not in one)."""
         if self._phase is not Phase.TURN:
             return _NEVER_NS
-        return self._turn.next_tick_ns - self._motion.t_ns
+        return self._active_turn.tick_ns - self._motion.t_ns
 
     def _ns_to_pass_end(self) -> int:
         """Return the time to the pass end at the present speed, ns (large if not due)."""
