@@ -377,6 +377,8 @@ def request(settings: Settings, side: str) -> TurnRequest:
 def follow_options(settings: Settings) -> FollowOptions:
     """Build the core follower's options from the planner's ``settings``."""
     s = settings
+    # The node follows within the steering limits: its settings always have them.
+    assert s.limits is not None, 'the follower needs the steering limits (limited=True)'
     # Odometry's orientation must be as level as a pass end's.
     return FollowOptions(
         vehicle=s.vehicle, speed=s.speed, control_rate=s.control_rate,

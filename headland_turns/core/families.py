@@ -234,7 +234,7 @@ def semicircle(bounds: CurvatureBounds, width: float) -> Half | None:
 def omega_lobe_segments(bounds: CurvatureBounds, phi: float) -> tuple:
     """Segments of the generalised Omega half with swing-out phi (rad), 0 <= phi < pi/2."""
     km, sigma = bounds.kappa_max, bounds.sigma
-    segs = ()
+    segs: tuple = ()
     kl = min(km, math.sqrt(2.0 * sigma * phi / math.pi))
     if kl > 0.0:
         out = _transition(0.0, -kl, bounds)

@@ -63,7 +63,7 @@ class OdometrySample:
 
     x: float
     y: float
-    orientation: tuple
+    orientation: tuple[float, float, float, float]
     speed: float
     yaw_rate: float
     frame_id: str

@@ -75,6 +75,8 @@ class Actuator:
             return command
         tau, rate = self.time_constant, self.max_rate
         if tau == 0.0:
+            # Without a lag the actuator has a rate limit, or it is ideal (above).
+            assert rate is not None, 'an ideal actuator follows at once'
             return command if abs(error) <= rate * t else angle + math.copysign(rate * t, error)
         if rate is not None and abs(error) > rate * tau:
             t_linear = (abs(error) - rate * tau) / rate

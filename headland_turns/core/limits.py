@@ -212,7 +212,8 @@ def peak_wheel_rate(turn, vehicle: Vehicle) -> tuple:
             return np.abs(wheel_rates(vehicle, seg.kappa(s), seg.dkappa_dl(s) * turn.speed))
 
         grid = rate(u)
-        i, w = np.unravel_index(int(np.argmax(grid)), grid.shape)
+        # Plain ints: they index the grid, the wheels and the bounds of u.
+        i, w = map(int, np.unravel_index(int(np.argmax(grid)), grid.shape))
         lo, hi = u[max(i - 1, 0)], u[min(i + 1, len(u) - 1)]
         res = minimize_scalar(lambda f, w=w: -float(rate(f)[0, w]), bounds=(lo, hi),
                               method='bounded', options={'xatol': 1e-12})
