@@ -31,7 +31,7 @@ def summary(turn: Turn, vehicle: Vehicle, inputs: dict) -> dict:
         'headland_depth': turn.headland_depth,
         'end_pose': list(turn.end_pose),
         'points': {name: list(turn.point(name)) for name in
-                   sorted(turn.points, key=turn.points.get)},
+                   sorted(turn.points, key=turn.points.__getitem__)},
         'peaks': {
             'kappa': pk['kappa'],
             'dkappa_ds': pk['dkappa_ds'],

@@ -147,6 +147,7 @@ def check_turn(turn, span: float, settings: SweepSettings) -> dict:
     sign = 1.0 if settings.side == 'left' else -1.0
     end_error = max(abs(x), abs(y - sign * span), abs(wrap_angle(heading - sign * math.pi)))
     vehicle = settings.vehicle
+    assert vehicle is not None, "__post_init__ stands the paper's machine in for None"
     return dict(family=turn.family, length=turn.length,
                 depth=turn.headland_depth, duration=turn.duration,
                 peak_rate=peak_wheel_rate(turn, vehicle)[0],
@@ -235,7 +236,7 @@ def format_table(rows, kinds=SWEEP_KINDS) -> str:
     other kinds their length, '-' where they do not exist, with '!' where they
     break a limit, 'x' where they cut behind the pass-end line, 'o' for a loop.
     """
-    by_width = {}
+    by_width: dict[float, dict[str, SweepRow]] = {}
     for row in rows:
         by_width.setdefault(row.width, {})[row.kind] = row
     others = [k for k in kinds if k != 'auto']
