@@ -30,7 +30,7 @@ $(STAMP): requirements.txt requirements-dev.txt
 ##      print the closing error per turn and draw out/field_demo.png
 ##      (options: make run ARGS="--lag 0.1 --model I"; see --help)
 run: $(STAMP)
-	$(PY) -m headland_turns.field_demo --out out/field_demo.png $(ARGS)
+	$(PY) -m headland_turns.tools.field_demo --out out/field_demo.png $(ARGS)
 
 ## test: the whole test suite (unit, property, node through real topics, colcon)
 test: $(STAMP)

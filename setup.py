@@ -27,8 +27,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'planner = headland_turns.node:main',
-            'field_sim = headland_turns.field_sim:main',
+            'planner = headland_turns.ros.planner:main',
+            'field_sim = headland_turns.ros.field_sim:main',
         ],
     },
 )

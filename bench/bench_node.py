@@ -31,7 +31,7 @@ os.environ.setdefault('ROS_LOG_DIR', str(ROOT / 'log' / 'ros'))
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from headland_turns.interface import LATCHED  # noqa: E402
+from headland_turns.ros.interface import LATCHED  # noqa: E402
 from ros_harness import Probe, RosFixture, stamp_seconds  # noqa: E402
 
 CLK_TCK = os.sysconf('SC_CLK_TCK')
@@ -46,7 +46,7 @@ def cpu_seconds(pid):
 
 def start(namespace, rate):
     """Start a planner process streaming at ``rate`` Hz in ``namespace``."""
-    args = [sys.executable, '-m', 'headland_turns.node', '--ros-args', '--params-file',
+    args = [sys.executable, '-m', 'headland_turns.ros.planner', '--ros-args', '--params-file',
             str(ROOT / 'config' / 'planner.yaml'), '-r', f'__ns:={namespace}',
             '-p', f'stream.control_rate:={rate}', '-p', 'pass_end.min_interval:=0.0',
             '-p', 'turn.side:=left']

@@ -2,7 +2,7 @@
 # after the planner's file, which gives it the vehicle and the control rate:
 #   ros2 run headland_turns field_sim --ros-args \
 #     --params-file config/planner.yaml --params-file config/field_sim.yaml
-# SI units, angles in radians.  `make run` (python -m headland_turns.field_demo)
+# SI units, angles in radians.  `make run` (python -m headland_turns.tools.field_demo)
 # starts the planner and this simulator with these two files.  None of these
 # names is the planner's, so a wildcard is safe, and a later `-p name:=value`
 # on the command line still overrides them (a node-specific key would not).

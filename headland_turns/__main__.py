@@ -2,6 +2,6 @@
 
 import sys
 
-from headland_turns.cli import main
+from headland_turns.tools.cli import main
 
 sys.exit(main())

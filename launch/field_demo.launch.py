@@ -10,7 +10,7 @@ Launch the planner and the field simulator together (ROS 2 Jazzy launch_ros API)
 With ``use_sim_time:=true`` (the default) the simulator publishes ``/clock``
 and steps in lockstep with the planner, which follows it; with ``false`` both
 run on the wall clock.  The simulator reads the planner's parameter file too,
-for the vehicle and the control rate.  ``python -m headland_turns.field_demo``
+for the vehicle and the control rate.  ``python -m headland_turns.tools.field_demo``
 (``make run``) does the same without launch and prints the closing errors.
 """
 

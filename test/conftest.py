@@ -29,7 +29,7 @@ os.environ.setdefault('MPLBACKEND', 'Agg')
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-# Before any test imports headland_turns.node, so that its optional
+# Before any test imports headland_turns.ros.planner, so that its optional
 # ackermann_cmd publisher exists and is tested for real.
 from ackermann_support import ensure_ackermann_msgs  # noqa: E402
 

@@ -23,7 +23,7 @@ from std_msgs.msg import Float64, Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from headland_turns import interface, messages
+from headland_turns.ros import interface, messages
 
 # What the planner publishes, as the Probe subscribes to it: the latched and
 # event topics as the planner offers them, the stream deeper (a whole turn).
@@ -210,7 +210,7 @@ class PlannerStarter:
 
     def __call__(self, **params):
         """Start one planner with ``params``; return (node, probe), matched on pass_end."""
-        from headland_turns.node import PlannerNode
+        from headland_turns.ros.planner import PlannerNode
         from rclpy.parameter import Parameter
         ns = f'/{self.prefix}{next(_namespaces)}'
         values = dict(self.defaults, **params)

@@ -16,7 +16,7 @@ from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import (
     max_rate_per_curvature_rate, Vehicle, wheel_angles, wheel_rates)
 from headland_turns.core.turn import chain, Turn
-from headland_turns.sweep import self_intersects
+from headland_turns.tools.sweep import self_intersects
 from paper import RMIN, SPEED, VEHICLE_I, VEHICLE_II
 
 PAPER_LIMITS = SteeringLimits(max_angle=0.6, max_rate=1.0)
@@ -470,7 +470,7 @@ def test_depth_steps_where_dip_and_semicircle_trade_places_at_equal_length():
 # --- the command line ----------------------------------------------------------------
 
 def _cli_json(capsys, *argv):
-    from headland_turns.cli import main
+    from headland_turns.tools.cli import main
     assert main(list(argv)) == 0
     import json
     return json.loads(capsys.readouterr().out)
@@ -495,7 +495,7 @@ def test_cli_reads_the_limits_of_the_parameter_file_and_can_ignore_them(capsys):
                      '--skip', '2', '--json')
     assert data['inputs']['max_rate'] == 1.0 and data['inputs']['max_angle'] == 0.6
     assert data['end_pose'][1] == pytest.approx(6.0, abs=1e-9)
-    from headland_turns.cli import main
+    from headland_turns.tools.cli import main
     assert main(['plan', '--config', cfg, '--turn', 'omega', '--width', '6.4']) == 2
     assert 'max steering rate' in capsys.readouterr().err
     assert main(['plan', '--config', cfg, '--no-limits', '--turn', 'omega', '--width',
@@ -503,7 +503,7 @@ def test_cli_reads_the_limits_of_the_parameter_file_and_can_ignore_them(capsys):
 
 
 def test_cli_depth_refusal_names_the_depth_and_a_minimum_speed_fits_it(capsys):
-    from headland_turns.cli import main
+    from headland_turns.tools.cli import main
     args = ['plan', '--turn', 'auto', '--width', '3', '--max-rate-deg', '57.3',
             '--max-depth', '8']
     assert main(args) == 2

@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from headland_turns.cli import main
-from headland_turns.report import CSV_COLUMNS
+from headland_turns.tools.cli import main
+from headland_turns.tools.report import CSV_COLUMNS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

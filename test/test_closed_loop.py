@@ -25,10 +25,10 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from headland_turns.core.field import TurnResult
-from headland_turns import interface
-from headland_turns.field_sim import FieldSim, turn_event
-from headland_turns.interface import SimFailed, SimFieldDone, SimTurn
-from headland_turns.node import PlannerNode
+from headland_turns.ros import interface
+from headland_turns.ros.field_sim import FieldSim, turn_event
+from headland_turns.ros.interface import SimFailed, SimFieldDone, SimTurn
+from headland_turns.ros.planner import PlannerNode
 from test_field_model import of, worked
 
 #: (turn type, working width): the paper's U- and Omega-turns at the paper's

@@ -24,13 +24,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from headland_turns import field_demo, interface
+from headland_turns.ros import interface
+from headland_turns.tools import field_demo
 from headland_turns.core.kinematic_model import (
     Actuator, arc, closing_error, curvature_from_wheels, crossing, SimState, step,
     wheel_curvatures, wrap_angle)
 from headland_turns.core.steering import Vehicle, wheel_angles
-from headland_turns.field_sim import FieldSim, PARAMETERS
-from headland_turns.interface import (
+from headland_turns.ros.field_sim import FieldSim, PARAMETERS
+from headland_turns.ros.interface import (
     MissedPass, Miss, SimFailed, SimFieldDone, SimPassEnd, SimReady, SimTurn)
 from ros_harness import parameter_names
 from test_closed_loop import drive_field, turns_of
@@ -331,7 +332,7 @@ def test_parameters_are_validated_at_start_and_at_run_time(ros):
 
 @pytest.mark.ros
 def test_invalid_parameters_exit_2_with_the_reason():
-    res = subprocess.run([sys.executable, '-m', 'headland_turns.field_sim', '--ros-args',
+    res = subprocess.run([sys.executable, '-m', 'headland_turns.ros.field_sim', '--ros-args',
                           '-p', 'vehicle.model:=III', '-r', '__ns:=/bad'],
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
@@ -341,7 +342,7 @@ def test_invalid_parameters_exit_2_with_the_reason():
 # -- the runner (make run) ---------------------------------------------------
 
 def _demo(tmp_path, *args):
-    cmd = [sys.executable, '-m', 'headland_turns.field_demo', '--out',
+    cmd = [sys.executable, '-m', 'headland_turns.tools.field_demo', '--out',
            str(tmp_path / 'field.png'), '--namespace', f'/demo{os.getpid()}'] + list(args)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     # From elsewhere than the source tree, as an installed runner would be.
@@ -481,7 +482,7 @@ def test_setup_installs_the_field_sim_script():
     tree = ast.parse((ROOT / 'setup.py').read_text())
     scripts = [ast.literal_eval(k.value)['console_scripts'] for n in ast.walk(tree)
                if isinstance(n, ast.Call) for k in n.keywords if k.arg == 'entry_points']
-    assert 'field_sim = headland_turns.field_sim:main' in scripts[0]
+    assert 'field_sim = headland_turns.ros.field_sim:main' in scripts[0]
 
 
 def test_the_launch_file_starts_the_planner_and_the_simulator_on_one_clock():

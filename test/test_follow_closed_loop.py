@@ -14,7 +14,7 @@ import math
 
 import pytest
 
-from headland_turns.interface import SimFailed, SimTurn, TurnCompleted
+from headland_turns.ros.interface import SimFailed, SimTurn, TurnCompleted
 from ros_harness import Probe
 from test_closed_loop import drive_field
 

@@ -11,9 +11,9 @@ from rclpy.parameter import Parameter
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
-from headland_turns.interface import (
+from headland_turns.ros.interface import (
     TurnCompleted, TurnPlanned, TurnRejected, TurnReplaced, TurnStarted)
-from headland_turns.parameters import PARAMETERS
+from headland_turns.ros.parameters import PARAMETERS
 from ros_harness import parameter_names, PlannerStarter
 
 pytestmark = pytest.mark.ros

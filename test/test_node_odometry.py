@@ -8,7 +8,7 @@ import pytest
 
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
-from headland_turns.interface import (
+from headland_turns.ros.interface import (
     TurnAborted, TurnCompleted, TurnPlanned, TurnRejected, TurnStarted)
 from ros_harness import odometry, PlannerStarter
 

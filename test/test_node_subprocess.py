@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from headland_turns.interface import TurnCompleted
+from headland_turns.ros.interface import TurnCompleted
 from ros_harness import Probe
 
 pytestmark = pytest.mark.ros
@@ -57,7 +57,7 @@ def answers_a_pass_end(ros, namespace):
 
 
 def test_subprocess_planner_answers_and_exits_cleanly_on_ctrl_c(ros):
-    proc = start_planner([sys.executable, '-m', 'headland_turns.node'], '/sub')
+    proc = start_planner([sys.executable, '-m', 'headland_turns.ros.planner'], '/sub')
     try:
         path = answers_a_pass_end(ros, '/sub')
         assert path.header.frame_id == 'map' and len(path.poses) > 100
@@ -74,7 +74,7 @@ def test_without_ackermann_msgs_the_planner_says_so_once_and_works(ros):
         env[var] = os.pathsep.join(p for p in env.get(var, '').split(os.pathsep)
                                    if p and 'ackermann' not in p)
     env['PYTHONPATH'] = os.pathsep.join([str(ROOT)] + [env['PYTHONPATH']])
-    proc = start_planner([sys.executable, '-m', 'headland_turns.node'], '/noack', env)
+    proc = start_planner([sys.executable, '-m', 'headland_turns.ros.planner'], '/noack', env)
     try:
         answers_a_pass_end(ros, '/noack')
     finally:
@@ -84,7 +84,7 @@ def test_without_ackermann_msgs_the_planner_says_so_once_and_works(ros):
 
 
 def test_sigterm_stops_the_planner_cleanly_and_sigusr1_shows_its_stacks(ros):
-    proc = start_planner([sys.executable, '-m', 'headland_turns.node'], '/term')
+    proc = start_planner([sys.executable, '-m', 'headland_turns.ros.planner'], '/term')
     try:
         answers_a_pass_end(ros, '/term')
         proc.send_signal(signal.SIGUSR1)
@@ -101,7 +101,7 @@ def test_invalid_parameter_file_value_exits_2_with_the_reason(tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text(PARAMS.read_text().replace('width: 16.0', 'width: 8.0')
                    .replace('type: "auto"', 'type: "u"'))
-    res = subprocess.run([sys.executable, '-m', 'headland_turns.node', '--ros-args',
+    res = subprocess.run([sys.executable, '-m', 'headland_turns.ros.planner', '--ros-args',
                           '--params-file', str(bad), '-r', '__ns:=/bad'],
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2

@@ -24,7 +24,7 @@ from headland_turns.core.config import (
     first_side, node_parameters, PLANNER_NODE, request, settings_from, with_defaults)
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn
-from headland_turns.interface import TurnPlanned
+from headland_turns.ros.interface import TurnPlanned
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TOL = 1e-9
@@ -95,8 +95,8 @@ def test_the_file_changes_the_plan_so_agreement_is_not_the_defaults(params_file)
 
 
 def test_cli_node_and_simulator_read_one_machine_and_plan_one_turn(ros, params_file):
-    from headland_turns.field_sim import FieldSim
-    from headland_turns.node import PlannerNode
+    from headland_turns.ros.field_sim import FieldSim
+    from headland_turns.ros.planner import PlannerNode
     from ros_harness import Probe
 
     settings, turn = _core(params_file)

@@ -65,9 +65,9 @@ def _one_round(tmp_path, number, delay):
     files = ['--params-file', str(CONFIG / 'planner.yaml')]
     with open(planner_log, 'w') as plog, open(sim_log, 'w') as slog:
         procs = {
-            'planner': _start('headland_turns.node', ns, files + ['-p', 'use_sim_time:=true'],
-                              plog),
-            'sim': _start('headland_turns.field_sim', ns,
+            'planner': _start('headland_turns.ros.planner', ns,
+                              files + ['-p', 'use_sim_time:=true'], plog),
+            'sim': _start('headland_turns.ros.field_sim', ns,
                           files + ['--params-file', str(CONFIG / 'field_sim.yaml')], slog),
         }
         try:

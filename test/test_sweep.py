@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from headland_turns.cli import main
+from headland_turns.tools.cli import main
 from headland_turns.core.limits import SteeringLimits
 from headland_turns.core.steering import Vehicle
-from headland_turns.sweep import (
+from headland_turns.tools.sweep import (
     family_changes, format_table, parse_widths, self_intersects, summarise, sweep, SweepSettings)
 from paper import RMIN, SPEED, VEHICLE_II
 

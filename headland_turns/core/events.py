@@ -8,7 +8,7 @@ records).  On the wire an event is one JSON object with its kind under
 object, named alike.  ``encode`` writes a record as that line and ``decode``
 reads a line back into its record, or raises ValueError saying what is wrong
 with it.  Plain Python, so the nodes, the demo, the tests and the core share
-one schema; the topics and QoS around it are ``headland_turns.interface``.
+one schema; the topics and QoS around it are ``headland_turns.ros.interface``.
 
 Two keys are conditional on the wire, and explicit here: ``completed`` carries
 ``grip`` only when the planner estimates it (``TurnCompleted.grip`` is then

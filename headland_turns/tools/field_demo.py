@@ -1,7 +1,7 @@
 """
 The field demo (``make run``): the planner and the simulated tractor work a small field.
 
-``python -m headland_turns.field_demo`` starts the planner and the ``field_sim``
+``python -m headland_turns.tools.field_demo`` starts the planner and the ``field_sim``
 simulator as two processes with the parameter files in ``config/``, in sim
 time by default (the simulator publishes ``/clock``, the planner runs with
 ``use_sim_time``), so the field is worked faster than real time and the result
@@ -45,7 +45,7 @@ from geometry_msgs.msg import PoseStamped  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from headland_turns import interface  # noqa: E402
+from headland_turns.ros import interface  # noqa: E402
 from headland_turns.core.plan import TURN_KINDS  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -64,7 +64,7 @@ def config_dir() -> pathlib.Path:
 
 def parse_args(argv=None):
     """Parse the command line; every option left out keeps the parameter files' value."""
-    p = argparse.ArgumentParser(prog='python -m headland_turns.field_demo',
+    p = argparse.ArgumentParser(prog='python -m headland_turns.tools.field_demo',
                                 description=__doc__.split('\n\n')[0].strip())
     p.add_argument('--passes', type=int, help='straight passes (default: field_sim.yaml, 6)')
     p.add_argument('--pass-length', type=float, help='length of each pass, m')
@@ -122,10 +122,10 @@ def commands(args, config: pathlib.Path, follow: bool | None = None) -> tuple:
     """
     follow = args.follow if follow is None else follow
     sim_time = 'false' if args.real_time else 'true'
-    planner = [sys.executable, '-m', 'headland_turns.node', '--ros-args',
+    planner = [sys.executable, '-m', 'headland_turns.ros.planner', '--ros-args',
                '--params-file', str(config / 'planner.yaml'), '-r', f'__ns:={args.namespace}',
                '-p', f'use_sim_time:={sim_time}']
-    sim = [sys.executable, '-m', 'headland_turns.field_sim', '--ros-args',
+    sim = [sys.executable, '-m', 'headland_turns.ros.field_sim', '--ros-args',
            '--params-file', str(config / 'planner.yaml'),
            '--params-file', str(config / 'field_sim.yaml'), '-r', f'__ns:={args.namespace}',
            '-p', f'sim.publish_clock:={sim_time}', '-p', 'sim.wait_for_observer:=true']

@@ -23,8 +23,8 @@ from std_msgs.msg import Float64, Float64MultiArray, Header, String
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from headland_turns import interface, messages
-from headland_turns.entry import run_node
+from headland_turns.ros import interface, messages
+from headland_turns.ros.entry import run_node
 from headland_turns.core.config import (
     follow_options, PLANNER_NODE, request, Settings, settings_from)
 from headland_turns.core.follow import (
@@ -32,7 +32,7 @@ from headland_turns.core.follow import (
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import steered_wheel_columns
-from headland_turns.parameters import declare_all
+from headland_turns.ros.parameters import declare_all
 
 
 @dataclass

@@ -47,7 +47,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, String
 
-from headland_turns import interface
+from headland_turns.ros import interface
 from headland_turns.core.config import check_all, GEOMETRY, parameters, vehicle_from
 from headland_turns.core.field import (
     Aborted, Completed, Failed, Field, FieldDone, FieldSettings, Moved, OffSchedule,
@@ -56,8 +56,8 @@ from headland_turns.core.frames import Pose2D
 from headland_turns.core.kinematic_model import Actuator, wrap_angle
 from headland_turns.core.steering import Vehicle, WHEELS
 from headland_turns.core.validation import require_positive
-from headland_turns.entry import run_node
-from headland_turns.parameters import declare_all
+from headland_turns.ros.entry import run_node
+from headland_turns.ros.parameters import declare_all
 
 #: The planner's names the simulator shares, with the planner's defaults: one
 #: parameter file describes one machine.

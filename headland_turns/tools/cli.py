@@ -29,7 +29,7 @@ import sys
 import numpy as np
 import yaml
 
-from headland_turns import sweep as sw
+from headland_turns.tools import sweep as sw
 from headland_turns.core import width as width_solve
 from headland_turns.core.analysis import profiles
 from headland_turns.core.auto import max_auto_speed
@@ -39,7 +39,7 @@ from headland_turns.core.config import (
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.limits import advise_speed, curvature_bounds, peak_curvature
 from headland_turns.core.plan import SIDES, TURN_KINDS, plan_turn
-from headland_turns.report import CSV_COLUMNS, format_summary, profile_table, summary
+from headland_turns.tools.report import CSV_COLUMNS, format_summary, profile_table, summary
 
 #: The paper's Rmin and speed (section 3) for ``algorithm1``, from the one table.
 PAPER = {'rmin': DEFAULTS['vehicle.rmin'], 'speed': DEFAULTS['turn.speed']}
@@ -206,7 +206,7 @@ def run_plan(args) -> int:
         np.savetxt(args.csv, profile_table(prof, pose), delimiter=',',
                    header=','.join(CSV_COLUMNS), comments='', fmt='%.12g')
     if args.plot:
-        from headland_turns.plotting import plot_turn
+        from headland_turns.tools.plotting import plot_turn
         plot_turn(turn, vehicle, args.plot, dt=args.dt)
     return 0
 
