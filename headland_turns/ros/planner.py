@@ -12,6 +12,7 @@ import math
 
 import rclpy
 import rclpy.time
+from rclpy.clock import ROSClock
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 
@@ -245,7 +246,7 @@ class PlannerNode(Node):
         # stamped when it is sent.
         pending, self._pending_ns = self._pending_ns, None
         if (pending is not None or not active.follower.options.odometry
-                or not self.get_clock().ros_time_is_active):
+                or not _sim_time_is_active(self.get_clock())):
             return False
         odom, last = self._odom, self._last_step_ns
         return odom is not None and last is not None and last <= odom.stamp_ns < now_ns
@@ -322,6 +323,11 @@ class PlannerNode(Node):
         msg = DiagnosticArray(status=[st])
         msg.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(msg)
+
+
+def _sim_time_is_active(clock) -> bool:
+    """Say whether ``clock`` runs on /clock (use_sim_time and a clock message seen)."""
+    return isinstance(clock, ROSClock) and clock.ros_time_is_active
 
 
 def main(args=None):

@@ -177,11 +177,10 @@ def child_environment() -> dict:
 
 def start(cmd, log_path: pathlib.Path, env):
     """Start ``cmd`` with its output in ``log_path``; return the process."""
-    log = open(log_path, 'w', encoding='utf-8')  # noqa: SIM115 - closed by stop()
-    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
-                            preexec_fn=_default_sigint)
-    proc.log = log
-    return proc
+    # The child writes to its own copy of the descriptor: ours closes at once.
+    with open(log_path, 'w', encoding='utf-8') as log:
+        return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                preexec_fn=_default_sigint)
 
 
 def stop(proc, timeout=15.0) -> int:
@@ -200,7 +199,6 @@ def stop(proc, timeout=15.0) -> int:
             time.sleep(1.0)
             proc.kill()
             proc.wait()
-    proc.log.close()
     return proc.returncode
 
 
@@ -240,8 +238,8 @@ class FieldRun:
     def closing(self) -> list:
         """Return (turn number, lateral m, heading rad, reached) per turn, the missed one last."""
         rows = [(r.turn_number, r.lateral_error, r.heading_error, True) for r in self.results]
-        miss = self.missed.miss if self.missed else None
-        if miss:
+        if self.missed is not None and self.missed.miss:
+            miss = self.missed.miss
             rows.append((self.missed.turn_number, miss.lateral, miss.heading, False))
         return rows
 
@@ -439,6 +437,11 @@ class _Observer:
         rclpy.try_shutdown(context=self.context)
 
 
+def _of(ready: interface.SimReady | None) -> str:
+    """Return '/N', the number of turns of the field, once the simulator has said it."""
+    return f'/{ready.passes - 1}' if ready is not None else ''
+
+
 def progress(event: interface.Event, ready: interface.SimReady | None) -> str:
     """Return the progress line for a sim_status event ('' for none)."""
     match event:
@@ -451,13 +454,13 @@ def progress(event: interface.Event, ready: interface.SimReady | None) -> str:
                     f'{act or "ideal actuator"}, {event.clock} time'
                     + ''.join(f', {d}' for d in _disturbance_parts(event)))
         case interface.SimFailed(missed=interface.MissedPass() as missed):
-            return (f'turn {missed.turn_number}/{ready.passes - 1}: {missed.turn} to the '
+            return (f'turn {missed.turn_number}{_of(ready)}: {missed.turn} to the '
                     f'{missed.side} never reached the next pass')
         case interface.SimTurn():
-            line = (f'turn {event.turn_number}/{ready.passes - 1}: {event.turn} to the '
+            line = (f'turn {event.turn_number}{_of(ready)}: {event.turn} to the '
                     f'{event.side}, closing error {event.lateral_error * 1e3:+.3f} mm, '
                     f'{math.degrees(event.heading_error):+.5f} deg')
-            if event.max_setpoint_gap > 2.0 / ready.control_rate:
+            if ready is not None and event.max_setpoint_gap > 2.0 / ready.control_rate:
                 line += (f'\n        (the stream stalled: a setpoint was held '
                          f'{event.max_setpoint_gap:.3f} s; wall time depends on the load)')
             return line
@@ -554,14 +557,16 @@ def run(args) -> int:
     for run_ in runs:
         print(f'\n{run_.mode} stream:' if args.compare else '')
         report(run_)
+    ready = runs[0].ready
+    assert ready is not None, 'a field that ended well began with the simulator ready'
     if args.compare:
-        title = (f'{runs[0].ready.passes} passes, model {runs[0].ready.model}, '
-                 f'{disturbances(runs[0].ready, args.compensate)}: time- vs '
+        title = (f'{ready.passes} passes, model {ready.model}, '
+                 f'{disturbances(ready, args.compensate)}: time- vs '
                  f'odometry-indexed setpoints')
     else:
         kinds = sorted({r.turn for r in runs[0].results})
-        title = (f'{runs[0].ready.passes} passes, {len(runs[0].results)} turns '
-                 f'({", ".join(kinds)}), model {runs[0].ready.model}, {runs[0].mode}: '
+        title = (f'{ready.passes} passes, {len(runs[0].results)} turns '
+                 f'({", ".join(kinds)}), model {ready.model}, {runs[0].mode}: '
                  f'{_outcome(runs[0])}')
     plot_field(out, runs, title)
     sim_time = sum(r.done.sim_time for r in runs if r.done)
