@@ -29,6 +29,9 @@ from ros_harness import odometry, PlannerStarter
 pytestmark = pytest.mark.ros
 
 SPEED = 4.0
+#: Odometry older than this stops a turn, s: far longer than a loaded machine
+#: delays the probe's 50 Hz odometry, far shorter than the 10 s a stale pose is old.
+ODOM_TIMEOUT = 2.0
 PASS_END = Pose2D(10.0, -3.0, 0.6)
 
 
@@ -38,7 +41,7 @@ def planner(ros):
     starter = PlannerStarter(ros, 'odo', {
         'turn.type': 'u', 'turn.speed': SPEED, 'turn.side': 'left',
         'vehicle.max_steering_rate': 5.0, 'follow.odometry': True,
-        'follow.odom_timeout': 0.5, 'follow.max_offset': 0.5})
+        'follow.odom_timeout': ODOM_TIMEOUT, 'follow.max_offset': 0.5})
 
     def start(**params):
         node, probe = starter(**params)
@@ -111,7 +114,7 @@ def test_refuses_to_start_without_fresh_odometry_on_the_path(planner, how, reaso
     else:
         answer = _show_then_pass_end(probe, turn, offset=2.0 if how == 'far' else 0.0,
                                      frame_id='odom' if how == 'frame' else 'map',
-                                     age=2.0 if how == 'stale' else 0.0)
+                                     age=5.0 * ODOM_TIMEOUT if how == 'stale' else 0.0)
     assert answer['event'] == TurnRejected.EVENT and reason in answer['reason']
     # Nothing streams for it: a good start's first setpoint is the first
     # message on reference (one publisher's messages arrive in order).
@@ -148,7 +151,10 @@ def test_setpoints_follow_the_measured_progress_and_complete_at_the_end(planner)
 
 
 def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
-    node, probe = planner()
+    # The follower previews the plan by the odometry's age at its speed: a
+    # short timeout keeps the held angle in the first arc, where it is far
+    # from 0 (2 s of silence would preview it onto the straight between arcs).
+    node, probe = planner(**{'follow.odom_timeout': 0.5})
     turn = _turn()
     _start_following(probe, turn)
     t0 = time.monotonic()
@@ -156,7 +162,7 @@ def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
         _send_odom_at(probe, turn, SPEED * (time.monotonic() - t0), SPEED)
         time.sleep(0.01)
     probe.keep_publishing_odom(None)
-    aborted = probe.wait_for_event(TurnAborted, timeout=3)
+    aborted = probe.wait_for_event(TurnAborted, timeout=10.0)
     assert aborted and 'old' in aborted[0]['reason']
     # A next turn's first setpoint marks the end of this one's stream: every
     # setpoint before it (one publisher's messages arrive in order) is this

@@ -71,7 +71,7 @@ from headland_turns.core.kinematic_model import Actuator, wrap_angle
 from headland_turns.core.steering import Vehicle, WHEELS
 from headland_turns.core.validation import require_positive
 from headland_turns.ros.entry import run_node
-from headland_turns.ros.parameters import declare_all
+from headland_turns.ros.parameters import current_values, declare_all
 
 #: The planner's names the simulator shares, with the planner's defaults: one
 #: parameter file describes one machine.
@@ -355,9 +355,7 @@ class FieldSim(Node):
     # -- parameters -------------------------------------------------------
 
     def _values(self, overrides=()):
-        values = {name: p.value for name, p in self._parameters.items()}
-        values.update((p.name, p.value) for p in overrides)
-        return values
+        return current_values(self, PARAMETERS, overrides)
 
     def _on_set_parameters(self, params):
         fixed = sorted(p.name for p in params if p.name in _DECLARED and p.name not in RUNTIME)

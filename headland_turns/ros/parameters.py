@@ -43,3 +43,15 @@ def declare_all(node, parameters=PARAMETERS):
     """Declare every (name, default, description, range) of ``parameters`` on ``node``."""
     for name, default, description, bounds in parameters:
         node.declare_parameter(name, default, descriptor(name, description, bounds))
+
+
+def current_values(node, parameters=PARAMETERS, overrides=()) -> dict:
+    """
+    Return ``node``'s values of ``parameters`` (name -> value), ``overrides`` applied.
+
+    ``overrides`` are the Parameters of a set-parameters request, which the
+    callback validates before the node takes them.
+    """
+    values = {p.name: p.value for p in node.get_parameters([row[0] for row in parameters])}
+    values.update((p.name, p.value) for p in overrides)
+    return values

@@ -47,7 +47,7 @@ from headland_turns.core.follow import (
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import steered_wheel_columns
-from headland_turns.ros.parameters import declare_all
+from headland_turns.ros.parameters import current_values, declare_all
 
 
 @dataclass
@@ -114,9 +114,7 @@ class PlannerNode(Node):
     # -- parameters -------------------------------------------------------
 
     def _values(self, overrides=()):
-        values = {name: p.value for name, p in self._parameters.items()}
-        values.update((p.name, p.value) for p in overrides)
-        return values
+        return current_values(self, overrides=overrides)
 
     def _on_set_parameters(self, params):
         try:

@@ -62,7 +62,7 @@ from std_msgs.msg import String  # noqa: E402
 from headland_turns.ros import interface  # noqa: E402
 from headland_turns.core.plan import TURN_KINDS  # noqa: E402
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 #: Time for a stopped process's departure to be discovered by the others, s.
 SETTLE = 0.3
 
