@@ -19,11 +19,14 @@ export MPLBACKEND := Agg
 
 venv: $(STAMP)
 
-# --no-compile: byte-compiling every installed module (scipy, matplotlib, ...)
-# costs more than compiling, on first import, the few that are used.
-$(STAMP): requirements.txt requirements-dev.txt
+# uv installs the same pinned set as pip (pip freeze is identical) in about
+# 10 s instead of 2 minutes: it downloads in parallel and does not byte-compile
+# every module of scipy and matplotlib (the few used compile on first import).
+UV_VERSION := 0.13.15
+$(STAMP): requirements.txt requirements-dev.txt tools/requirements-ackermann.txt
 	$(SYSTEM_PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --no-compile -r requirements-dev.txt
+	$(PY) -m pip install --quiet uv==$(UV_VERSION)
+	$(VENV)/bin/uv pip install --quiet --python $(PY) -r requirements-dev.txt
 	touch $@
 
 ## run: the field demo: the planner and a simulated tractor work 6 passes in sim time,

@@ -64,8 +64,18 @@ def ros():
     fixture.close()
 
 
+#: The files that take longest, longest first: pytest-xdist hands files out in
+#: collection order, so starting these first keeps one worker from running the
+#: longest alone at the end while the other idles (the suite's wall time).
+LONGEST_FIRST = ('test_shutdown.py', 'test_field_sim.py', 'test_follow_closed_loop.py',
+                 'test_closed_loop.py', 'test_auto.py', 'test_follow.py')
+
+
 def pytest_collection_modifyitems(items):
-    """Mark every test that uses the ``ros`` fixture ``ros``, so ``-m 'not ros'`` skips it."""
+    """Mark tests using the ``ros`` fixture ``ros``; put the longest files first."""
     for item in items:
         if 'ros' in getattr(item, 'fixturenames', ()):
             item.add_marker(pytest.mark.ros)
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    # sort is stable: within a file, and among the other files, the order stays.
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))

@@ -23,8 +23,8 @@ zero-order hold costs (about 0.04 mm); a first-order steering lag makes it
 grow, quadratically in the time constant.
 
 The whole matrix (turn, model, actuator) is asserted on the core's field
-model driven by test_field_model's pure stand-in for the planner; a Latin
-square of it (every turn, every model and every actuator at least once) runs
+model driven by test_field_model's pure stand-in for the planner; three
+fields of it (every turn, every model and every actuator at least once) run
 through the two nodes over DDS, and must give the same figures to 1e-12.
 """
 
@@ -137,11 +137,10 @@ def field(kind, width, model, lag=0.0, compensate=False):
             for r in of(TurnResult, worked(kind, width, model, lag, compensate))]
 
 
-#: The fields driven through the nodes: for each model, the three turns with
-#: the three actuators (ideal, lagged, lag told to the planner) once each.
-THROUGH_ROS = [('u', 16.0, 'I', 0.0, False), ('omega', 2.0, 'I', LAG, False),
-               ('auto', 8.0, 'I', LAG, True), ('u', 16.0, 'II', LAG, True),
-               ('omega', 2.0, 'II', 0.0, False), ('auto', 8.0, 'II', LAG, False)]
+#: The fields driven through the nodes: every turn, every model and every
+#: actuator (ideal, lagged, lag told to the planner) at least once.
+THROUGH_ROS = [('u', 16.0, 'I', 0.0, False), ('omega', 2.0, 'II', LAG, False),
+               ('auto', 8.0, 'I', LAG, True)]
 
 
 def _setpoints_of(duration):

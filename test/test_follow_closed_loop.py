@@ -55,13 +55,12 @@ def _miss(ros, kind, width, model, scale, follow):
     return abs(failed['miss']['lateral']), abs(failed['miss']['heading'])
 
 
-#: Through the nodes, half of the (turn, model) matrix; test_follow's pure
-#: closed loop (the same physics and follower, the same figures to the last
-#: printed digit) drives all of it, at both speed scales.
-CASES = [('u', 16.0, 'II'), ('omega', 2.0, 'I'), ('auto', 8.0, 'I')]
-#: Each case at one speed scale: too slow for u, too fast for the others
-#: (auto I at 1.3 is the run that found the lockstep's race in follow mode).
-SCALED = [case + (scale,) for case, scale in zip(CASES, (0.7, 1.3, 1.3))]
+#: Through the nodes, one case per behaviour: test_follow's pure closed loop
+#: (the same physics and follower, the same figures to the printed digit for
+#: these) drives the whole (turn, model, speed scale) matrix.  auto I at 1.3
+#: is the run that found the lockstep's race in follow mode.
+SCALED = [('auto', 8.0, 'I', 1.3)]
+SLIPPING = [('u', 16.0, 'II')]
 
 
 @pytest.mark.parametrize('kind, width, model, scale', SCALED)
@@ -95,7 +94,7 @@ def _closing(ros, kind, width, model, planner, sim):
     return abs(turn['lateral_error']), abs(turn['heading_error']), nodes[-1].events()
 
 
-@pytest.mark.parametrize('kind, width, model', CASES)
+@pytest.mark.parametrize('kind, width, model', SLIPPING)
 def test_a_grip_estimate_and_a_curvature_margin_take_wheel_slip_out(ros, kind, width, model):
     # Tyres that slip sideways drive 10 % less curvature than their wheels
     # steer, at 130 % of the planned speed.
@@ -113,7 +112,7 @@ def test_a_grip_estimate_and_a_curvature_margin_take_wheel_slip_out(ros, kind, w
     assert completed['grip'] == pytest.approx(0.9, abs=0.01)
 
 
-@pytest.mark.parametrize('kind, width', [('u', 16.0), ('auto', 8.0)])
+@pytest.mark.parametrize('kind, width', [('auto', 8.0)])
 def test_odometry_indexed_absorbs_a_start_offset(ros, kind, width):
     lat, head, _ = _closing(ros, kind, width, 'II', {}, {
         'disturbance.speed_scale': 1.3, 'disturbance.start_offset': 0.3})

@@ -38,6 +38,9 @@ CONFIG = ROOT / 'config'
 #: Longest a process may take to exit after SIGINT, s.
 DEADLINE = 5.0
 ROUNDS = 20
+#: m: a pass the simulator drives in about 0.3 s of wall time, so that the
+#: signals come on the pass, at its end and through the turn that follows.
+PASS_LENGTH = 3.0
 
 
 def _default_sigint():
@@ -82,7 +85,8 @@ def _one_round(tmp_path, number, delay):
             'planner': _start('headland_turns.ros.planner', ns,
                               files + ['-p', 'use_sim_time:=true'], plog),
             'sim': _start('headland_turns.ros.field_sim', ns,
-                          files + ['--params-file', str(CONFIG / 'field_sim.yaml')], slog),
+                          files + ['--params-file', str(CONFIG / 'field_sim.yaml'),
+                                   '-p', f'field.pass_length:={PASS_LENGTH}'], slog),
         }
         try:
             assert _wait_for_text(sim_log, 'driving pass 1', 60), sim_log.read_text()
@@ -100,7 +104,7 @@ def test_ctrl_c_stops_the_planner_and_the_simulator_within_5_s_twenty_times(tmp_
     slowest = 0.0
     for number in range(ROUNDS):
         # Different moments: on a pass, at a pass end, in a turn.
-        outcome, logs = _one_round(tmp_path, number, delay=0.1 + 0.15 * number)
+        outcome, logs = _one_round(tmp_path, number, delay=0.05 + 0.1 * number)
         for name, (status, seconds) in outcome.items():
             assert status == 0, (f'round {number}: the {name} exited with {status} '
                                  f'{seconds:.2f} s after SIGINT:\n{logs[name][-3000:]}')
