@@ -22,11 +22,14 @@ venv: $(STAMP)
 # uv installs the same pinned set as pip (pip freeze is identical) in about
 # 10 s instead of 2 minutes: it downloads in parallel and does not byte-compile
 # every module of scipy and matplotlib (the few used compile on first import).
+# It reads no pip.conf: --system-certs trusts the machine's certificates as
+# pip's cert= does.  Should uv fail, pip installs the same set.
 UV_VERSION := 0.13.15
 $(STAMP): requirements.txt requirements-dev.txt tools/requirements-ackermann.txt
 	$(SYSTEM_PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet uv==$(UV_VERSION)
-	$(VENV)/bin/uv pip install --quiet --python $(PY) -r requirements-dev.txt
+	$(VENV)/bin/uv pip install --quiet --system-certs --python $(PY) -r requirements-dev.txt \
+	  || $(PY) -m pip install --quiet --no-compile -r requirements-dev.txt
 	touch $@
 
 ## run: the field demo: the planner and a simulated tractor work 6 passes in sim time,
