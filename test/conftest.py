@@ -64,9 +64,11 @@ def ros():
     fixture.close()
 
 
-#: The files that take longest, longest first: pytest-xdist hands files out in
-#: collection order, so starting these first keeps one worker from running the
-#: longest alone at the end while the other idles (the suite's wall time).
+#: The files that take longest, longest first: pytest-xdist (with
+#: --no-loadscope-reorder, as make test runs it; by default it puts the files
+#: with the most tests first) hands files out in collection order, so starting
+#: these first keeps one worker from running the longest alone at the end
+#: while the other idles (the suite's wall time).
 LONGEST_FIRST = ('test_shutdown.py', 'test_field_sim.py', 'test_follow_closed_loop.py',
                  'test_closed_loop.py', 'test_auto.py', 'test_follow.py')
 
