@@ -46,6 +46,20 @@ def timed(fn, repeat):
     return np.array(out)
 
 
+def paired(baseline, candidate, rounds, per_round=100):
+    """
+    Time ``baseline`` once and ``candidate`` ``per_round`` times, ``rounds`` times over.
+
+    Interleaved, so that both see the same load on a shared machine: their
+    ratio is then a figure of the code, not of the moment.
+    """
+    base, cand = [], []
+    for _ in range(rounds):
+        base.extend(timed(baseline, 1))
+        cand.extend(timed(candidate, per_round))
+    return np.array(base), np.array(cand)
+
+
 def describe(name, times):
     """Print median and p95 of ``times`` in ms."""
     print(f'{name:<44} median {np.median(times) * 1e3:8.3f} ms   '
@@ -74,17 +88,17 @@ def main():
     """Print the figures."""
     print(f'Rmin {RMIN} m, v {SPEED:.4f} m/s (the paper\'s data)\n')
     u = timed(lambda: plan_turn(TurnRequest('u', 16.0, RMIN, SPEED)), 2000)
-    om = timed(lambda: plan_turn(TurnRequest('omega', 2.0, RMIN, SPEED, 'right')), 2000)
+    alg, om = paired(lambda: width.algorithm1(math.radians(9.0), math.radians(0.025), RMIN,
+                                              SPEED, 2.0),
+                     lambda: plan_turn(TurnRequest('omega', 2.0, RMIN, SPEED, 'right')), 15)
     solve = timed(lambda: width.omega_theta(2.0, RMIN), 2000)
     describe('plan U-turn, W 16 m (L3 solve + build)', u)
     describe('plan Omega-turn, W 2 m (theta solve + build)', om)
-    describe('  of which the theta solve (Brent)', solve)
+    describe('  of which the theta solve (Newton)', solve)
     turn = plan_turn(TurnRequest('omega', 2.0, RMIN, SPEED, 'right'))
     s = np.linspace(0.0, turn.length, 10_000)
     samp = timed(lambda: turn.at_s(s), 200)
     describe('sample 10,000 points (x, y, heading, kappa..)', samp)
-    alg = timed(lambda: width.algorithm1(math.radians(9.0), math.radians(0.025), RMIN,
-                                         SPEED, 2.0), 5)
     describe('Algorithm 1, theta_init 9 deg, dtheta 0.025', alg)
 
     ref = exact_theta(2.0)
@@ -94,7 +108,7 @@ def main():
     err_alg = abs(float(mpmath.mpf(res.theta) - ref))
     print()
     print(f'theta reference (30 digits)   {mpmath.nstr(mpmath.degrees(ref), 20)} deg')
-    print(f'theta, Brent                  error {err_ours:.3e} rad')
+    print(f'theta, Newton                 error {err_ours:.3e} rad')
     print(f'theta, Algorithm 1            error {err_alg:.3e} rad '
           f'({res.iterations} iterations, W = {res.width:.6f} m)')
     print()
@@ -103,7 +117,7 @@ def main():
     print(f'theta solve vs Algorithm 1:   {np.median(alg) / np.median(solve):,.0f} x faster '
           '(the same job: theta for Wset)')
     print(f'Omega planning vs Algorithm 1: {ratio:,.0f} x faster (target >= 100 x; planning '
-          'also builds the turn, which Algorithm 1 does not)')
+          'also builds the turn, which Algorithm 1 does not; timed interleaved)')
     print(f'precision vs Algorithm 1:      {precision:.2e} x more precise (target >= 1e6 x)'
           + ('  [error at or below one ulp; ulp used]' if err_ours == 0 else ''))
     print(f'planning median: U {np.median(u) * 1e3:.3f} ms, Omega {np.median(om) * 1e3:.3f} ms '

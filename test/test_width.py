@@ -73,6 +73,24 @@ def test_theta_solve_hits_the_width_to_machine_precision(fraction, rmin):
     assert abs(width.omega_width(theta, rmin) - w) <= slope / 2e-7 * 1e-12 + 1e-14 * rmin
 
 
+def test_newton_solve_agrees_with_brent_over_the_whole_range():
+    # Newton from the table must land where a bracketing solve lands, also
+    # next to both ends of the range, where the table is least helpful.
+    from scipy.optimize import brentq
+    ws = np.concatenate((np.geomspace(1e-9, 1e-2, 50), np.linspace(0.01, 6.49, 400),
+                         2 * RMIN * (1.0 - np.geomspace(1e-3, 1e-12, 50))))
+    for w in ws:
+        expected = brentq(lambda th: width.omega_width(th, RMIN) - w, 0.0,
+                          width.OMEGA_THETA_BRACKET, xtol=1e-15, rtol=1e-15)
+        theta = width.omega_theta(w, RMIN)
+        # As good a root as Brent's: next to 2 Rmin, W is flat in theta (dW/dtheta
+        # -> 0), so there the widths agree, not the angles; W = 2 Rmin (1 - ...)
+        # is good to the ulps of 2 Rmin.
+        assert abs(width.omega_width(theta, RMIN) - w) <= (
+            abs(width.omega_width(expected, RMIN) - w) + 4 * np.spacing(2 * RMIN)), w
+        assert theta == pytest.approx(expected, abs=2e-15 + 1e-9 * (w > 6.4)), w
+
+
 @pytest.mark.parametrize('w', [6.5, 7.0, 11.9])
 def test_gap_between_the_paper_turns_is_refused_with_the_range(w):
     with pytest.raises(ValueError, match=r'0 < W < 2 Rmin = 6\.5 m'):

@@ -49,6 +49,8 @@ GAUSS_NODES, GAUSS_WEIGHTS = roots_legendre(GAUSS_ORDER)
 #: transition needs no other transcendental than one exp per node.
 _UNIT = 0.5 * (GAUSS_NODES + 1.0)
 _SIN_PI_UNIT = np.sin(np.pi * _UNIT)
+#: Phase at the nodes = (mean curvature L, -(half the change) L / pi, start heading) @ this.
+_PHASE_BASIS = np.vstack((_UNIT, _SIN_PI_UNIT, np.ones_like(_UNIT)))
 #: Half turns (rad) up to which an arc's chord takes its series: there the
 #: next term, (kappa L / 2)^4 / 120, is below 1e-18 of the length.
 CHORD_SERIES_BELOW = 1e-4
@@ -158,9 +160,12 @@ class Segment:
         if max(abs(self.k1), abs(self.k2)) * self.length > MAX_PANEL_PHASE:
             dx, dy = self.displacement(np.array(self.length), theta0)
             return float(dx), float(dy)
-        mean, half = 0.5 * (self.k1 + self.k2), 0.5 * (self.k2 - self.k1)
-        phase = theta0 + self.length * (mean * _UNIT - half / np.pi * _SIN_PI_UNIT)
-        z = (np.exp(1j * phase) @ GAUSS_WEIGHTS) * (0.5 * self.length)
+        length = self.length
+        # The nodes' phases as one product with a fixed basis: on 20 nodes
+        # numpy's per-call cost is the price, not the arithmetic.
+        phase = np.array((0.5 * (self.k1 + self.k2) * length,
+                          -0.5 * (self.k2 - self.k1) * length / math.pi, theta0)) @ _PHASE_BASIS
+        z = complex(np.exp(1j * phase) @ GAUSS_WEIGHTS) * (0.5 * length)
         return z.real, z.imag
 
     def _unit_integral(self, s):

@@ -32,10 +32,11 @@ turn frame, in the side the paper draws it:
 Every turn is symmetric: the builders make the half from P0 to H and mirror it.
 """
 
+import itertools
 import math
 
 from headland_turns.core.curves import arc, straight, transition, transition_for_heading
-from headland_turns.core.turn import chain, mirror_half, mirror_points, Turn, TurnInfo
+from headland_turns.core.turn import mirror_half, mirror_points, Turn, TurnInfo
 from headland_turns.core.validation import (
     require_choice, require_non_negative, require_positive)
 
@@ -76,7 +77,8 @@ def _symmetric_turn(kind, half, names, speed, info, side):
     require_choice('side', side, ('left', 'right'))
     if side != NATIVE_SIDE[kind]:
         half = tuple(seg.mirrored() for seg in half)
-    s = chain(half).s
+    # Arc lengths only: summed as chain sums them, without its quadrature.
+    s = tuple(itertools.accumulate((seg.length for seg in half), initial=0.0))
     return Turn(kind, mirror_half(half), mirror_points(list(zip(names, s)), s[-1]), speed,
                 info, symmetric=True)
 

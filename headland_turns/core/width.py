@@ -19,7 +19,8 @@ Working-width solves: the free parameter of each turn for a set width Wset.
   y_P2 = 1.83597... Rmin, so the turn exists for Wset >= 3.67195 Rmin.
 - Modified Omega-turn: W(theta) = 2 (Rmin - y_P3) (eq. 20) falls strictly from
   2 Rmin at theta -> 0 to 0 at theta = 18.9678 deg, so theta for a given Wset
-  is found by a bracketing root finder (Brent) to machine precision.
+  is found by Newton's method from a table (Brent's as the fallback) to
+  machine precision.
 - ``algorithm1`` is the paper's Algorithm 1 exactly as printed: a linear search
   in steps of dtheta, with the y-integrals taken over time at speed v.  It is
   kept to reproduce the paper's numbers and as the baseline of ``bench/``.
@@ -47,8 +48,13 @@ _H = _UNIT_NODES + np.sin(np.pi * _UNIT_NODES) / np.pi
 _PHASE = np.concatenate((_G, 1.0 + _H, 2.0 * (1.0 - _G)))
 _PHASE_WEIGHTS = np.concatenate((_UNIT_WEIGHTS, _UNIT_WEIGHTS, 2.0 * _UNIT_WEIGHTS))
 
+_PHASE_SLOPE_WEIGHTS = _PHASE * _PHASE_WEIGHTS
+
 #: Upper end of theta's bracket: just past OMEGA_THETA_MAX, where W < 0.
 OMEGA_THETA_BRACKET = math.radians(19.0)
+#: Newton's method stops at a step this small (rad), or after so many steps.
+_NEWTON_XTOL = 1e-15
+_NEWTON_STEPS = 8
 
 
 def u_turn_y_p2(rmin: float) -> float:
@@ -96,8 +102,28 @@ def _omega_width(theta, rmin):
     return 2.0 * rmin * (1.0 - 2.0 * theta * float(np.sin(theta * _PHASE) @ _PHASE_WEIGHTS))
 
 
+def _omega_ratio_and_slope(theta):
+    """Return W / Rmin at ``theta`` and its derivative, from the same nodes."""
+    phase = theta * _PHASE
+    sines = float(np.sin(phase) @ _PHASE_WEIGHTS)
+    slope = float(np.cos(phase) @ _PHASE_SLOPE_WEIGHTS)
+    return 2.0 - 4.0 * theta * sines, -4.0 * (sines + theta * slope)
+
+
+#: W / Rmin on a grid of theta (it falls strictly), to start Newton's method
+#: close enough that two or three steps reach machine precision.
+_GUESS_THETA = np.linspace(0.0, OMEGA_THETA_BRACKET, 65)
+_GUESS_RATIO = np.array([_omega_width(th, 1.0) for th in _GUESS_THETA])
+
+
 def omega_theta(width: float, rmin: float) -> float:
-    """Swing-out angle theta (rad) that gives working width ``width``, to ~1e-15 rad."""
+    """
+    Swing-out angle theta (rad) that gives working width ``width``, to ~1e-15 rad.
+
+    W / Rmin depends on theta alone, so Newton's method on it starts from a
+    table of that ratio; should it ever fail to settle, Brent's method on the
+    whole bracket decides.
+    """
     require_positive('working width', width)
     require_positive('Rmin', rmin)
     if width >= 2.0 * rmin:
@@ -105,6 +131,16 @@ def omega_theta(width: float, rmin: float) -> float:
             f'the modified Omega-turn reaches working widths 0 < W < 2 Rmin = '
             f'{2 * rmin:.6g} m at Rmin = {rmin:.6g} m, got {width:.6g} m; '
             f'use the U-turn from {3.67195 * rmin:.6g} m or the auto planner')
+    ratio = width / rmin
+    theta = float(np.interp(-ratio, -_GUESS_RATIO, _GUESS_THETA))
+    for _ in range(_NEWTON_STEPS):
+        value, slope = _omega_ratio_and_slope(theta)
+        step = (value - ratio) / slope
+        theta -= step
+        if abs(step) <= _NEWTON_XTOL:
+            if 0.0 < theta < OMEGA_THETA_BRACKET:
+                return theta
+            break
     return brentq(lambda th: _omega_width(th, rmin) - width, 0.0, OMEGA_THETA_BRACKET,
                   xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
 
