@@ -1,14 +1,13 @@
 # A second example machine: a front-axle-steered (model I) row-crop tractor
 # with a 2.6 m wheelbase.  In model I the rear axle does not steer, so the
-# reference point sits on it: LTF is the wheelbase, LTR is 0 in spirit (the
-# value is unused by model I but must be positive).
+# reference point sits on it: LTF is the wheelbase and LTR is 0.
 /**:
   ros__parameters:
     vehicle:
       model: "I"
       rmin: 4.5
       ltf: 2.6
-      ltr: 0.01
+      ltr: 0.0
       btf: 1.8
       btr: 1.8
       max_steering_angle: 0.75

@@ -223,7 +223,7 @@ def test_the_follower_gets_the_settings_it_follows_by():
 
 def test_the_geometry_alone_is_what_the_simulator_drives():
     values = with_defaults({'vehicle.model': 'I', 'vehicle.ltf': 2.6})
-    assert vehicle_from(values) == Vehicle('I', 2.6, 0.8, 1.65, 0.8)
+    assert vehicle_from(values) == Vehicle('I', 2.6, 0.0, 1.65, 0.8)
     with pytest.raises(ValueError, match='vehicle.ltf must be a floating-point number'):
         vehicle_from(dict(values, **{'vehicle.ltf': 2}))
 

@@ -78,10 +78,17 @@ def test_max_slope_bounds_every_wheel_rate():
     (dict(ltf=0.0), 'LTF'),
     (dict(btr=float('nan')), 'BTR'),
     (dict(ltr=-1.0), 'LTR'),
+    (dict(ltr=0.0), 'LTR'),
+    (dict(model='I', ltr=0.8), 'LTR must be 0 m for model I'),
 ])
 def test_vehicle_refuses_bad_geometry(kwargs, message):
     with pytest.raises(ValueError, match=message):
         Vehicle(**kwargs)
+
+
+def test_model_i_has_its_reference_point_on_the_rear_axle():
+    assert Vehicle('I').ltr == 0.0 and Vehicle('I', 2.6, 0.0).ltr == 0.0
+    assert Vehicle('II').ltr == 0.8
 
 
 def test_turn_tighter_than_half_the_track_is_refused():

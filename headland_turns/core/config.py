@@ -70,7 +70,9 @@ PARAMETERS = tuple(Parameter(*p) for p in (
     ('vehicle.model', 'II', 'steering model: I (front axle) or II (all wheels)', None),
     ('vehicle.rmin', 3.25, 'minimum turning radius of the reference point, m', (0.1, 1000.0)),
     ('vehicle.ltf', 0.65, 'reference point to front axle (LTF), m', (0.001, 50.0)),
-    ('vehicle.ltr', 0.8, 'reference point to rear axle (LTR), m', (0.001, 50.0)),
+    ('vehicle.ltr', -1.0, 'reference point to rear axle (LTR), m; model I: 0 (its '
+     'reference point is on the rear axle, which does not steer); -1: 0 for model I, '
+     '0.8 for model II', (-1.0, 50.0)),
     ('vehicle.btf', 1.65, 'front track width (BTF), m', (0.001, 20.0)),
     ('vehicle.btr', 0.8, 'rear track width (BTR), m', (0.001, 20.0)),
     ('vehicle.max_steering_angle', 0.6, 'largest wheel steering angle, rad', (0.001, 1.5)),
@@ -252,7 +254,10 @@ def check_all(values: dict, names=None):
 def vehicle_from(values: dict) -> Vehicle:
     """Return the machine's geometry (``vehicle.model``, LTF, LTR, BTF, BTR) of ``values``."""
     check_all(values, GEOMETRY)
-    return Vehicle(values['vehicle.model'], values['vehicle.ltf'], values['vehicle.ltr'],
+    ltr = values['vehicle.ltr']
+    if ltr < 0.0 and ltr != -1.0:
+        raise ValueError(f'vehicle.ltr must be >= 0 m, or -1 for the model\'s own, got {ltr!r}')
+    return Vehicle(values['vehicle.model'], values['vehicle.ltf'], None if ltr == -1.0 else ltr,
                    values['vehicle.btf'], values['vehicle.btr'])
 
 

@@ -38,6 +38,8 @@ from headland_turns.core.validation import require_choice, require_positive
 #: Wheel order used in every array and message: front-left, front-right,
 #: rear-left, rear-right.
 WHEELS = ('fl', 'fr', 'rl', 'rr')
+#: The paper's reference point to rear axle of model II, m.
+PAPER_LTR = 0.8
 
 
 @dataclass(frozen=True)
@@ -49,17 +51,30 @@ class Vehicle:
     OT's normal through the instantaneous centre O to the front and rear axle;
     ``btf`` and ``btr`` are the front and rear track widths.  ``model`` is
     ``'I'`` (front-axle steering) or ``'II'`` (all-wheel steering).
+
+    A rear axle that does not steer holds the instantaneous centre on its own
+    line, so model I's reference point is on the rear axle: its LTR is 0 (and
+    LTF the wheelbase).  Model II counter-steers its rear wheels about a
+    reference point between the axles: LTR > 0.  Left out (None), LTR is 0
+    for model I and the paper's 0.8 m for model II.
     """
 
     model: str = 'II'
     ltf: float = 0.65
-    ltr: float = 0.8
+    ltr: float | None = None
     btf: float = 1.65
     btr: float = 0.8
 
     def __post_init__(self):
         require_choice('steering model', self.model, ('I', 'II'))
-        for name in ('ltf', 'ltr', 'btf', 'btr'):
+        if self.ltr is None:
+            object.__setattr__(self, 'ltr', 0.0 if self.model == 'I' else PAPER_LTR)
+        elif self.model == 'I' and self.ltr != 0.0:
+            raise ValueError(
+                f'LTR must be 0 m for model I, got {self.ltr!r} m: its rear axle does not '
+                'steer, so the instantaneous centre is on the rear axle line and so is the '
+                'reference point (LTF is then the wheelbase); leave LTR out, or use model II')
+        for name in ('ltf', 'ltr', 'btf', 'btr') if self.model == 'II' else ('ltf', 'btf', 'btr'):
             object.__setattr__(self, name, require_positive(name.upper(), getattr(self, name)))
 
     @property

@@ -36,7 +36,8 @@ def plot_turn(turn, vehicle: Vehicle, path: str, dt: float = 0.01, title: str = 
     """Write the figure sheet of ``turn`` to ``path`` (PNG)."""
     smp = turn.sample(dt)
     prof = profiles(turn, vehicle, smp)
-    other = Vehicle('I' if vehicle.model == 'II' else 'II', vehicle.ltf, vehicle.ltr,
+    # The other model on the same axles; its LTR is its own (0 for model I).
+    other = Vehicle('I' if vehicle.model == 'II' else 'II', vehicle.ltf, None,
                     vehicle.btf, vehicle.btr)
     by_model = {vehicle.model: prof.angles, other.model: profiles(turn, other, smp).angles}
     kin, t = prof.kinematics, smp.t
