@@ -39,8 +39,10 @@ RMINS = st.floats(1.5, 15.0)
 SPEEDS = st.floats(0.2, 8.0)
 SIDES = st.sampled_from(['left', 'right'])
 SKIPS = st.integers(1, 3)
-VEHICLES = st.builds(Vehicle, st.sampled_from(['I', 'II']), st.floats(0.3, 3.0),
-                     st.floats(0.3, 3.0), st.floats(0.8, 2.5), st.floats(0.8, 2.5))
+# Model I's reference point is on its rear axle (LTR 0); model II's between the axles.
+VEHICLES = st.tuples(st.sampled_from(['I', 'II']), st.floats(0.3, 3.0), st.floats(0.3, 3.0),
+                     st.floats(0.8, 2.5), st.floats(0.8, 2.5)).map(
+    lambda g: Vehicle(g[0], g[1], g[2] if g[0] == 'II' else None, g[3], g[4]))
 LIMITS = st.one_of(st.none(), st.builds(
     SteeringLimits, st.one_of(st.none(), st.floats(0.15, 1.3)),
     st.one_of(st.none(), st.floats(0.03, 6.0))))

@@ -105,7 +105,7 @@ def test_classical_turns_jump_in_curvature_at_joints(kind, rmin, fraction, speed
        model=st.sampled_from(['I', 'II']))
 def test_every_wheel_angle_is_zero_on_straights(kind, rmin, fraction, speed, side, model):
     turn = _turn(kind, rmin, fraction, speed, side)
-    vehicle = Vehicle(model, 0.65, 0.8, 1.65, 0.8)
+    vehicle = Vehicle(model, 0.65, 0.8 if model == 'II' else 0.0, 1.65, 0.8)
     starts = turn.segment_starts
     straights = [(a, b) for seg, a, b in zip(turn.segments, starts[:-1], starts[1:])
                  if seg.k1 == 0.0 and seg.k2 == 0.0]
