@@ -143,8 +143,10 @@ class Segment:
         s = np.asarray(s, dtype=float)
         if not self.is_transition:
             return _arc_displacement(s, self.k1, theta0)
-        z = np.exp(1j * theta0) * self._unit_integral(s)
-        return z.real, z.imag
+        flat = s.ravel()
+        z = _transition_displacement(*np.broadcast_arrays(
+            self.length, 0.5 * (self.k1 + self.k2), 0.5 * (self.k2 - self.k1), flat, theta0))
+        return z.real.reshape(s.shape), z.imag.reshape(s.shape)
 
     def end_displacement(self, theta0=0.0) -> tuple:
         """
@@ -168,15 +170,59 @@ class Segment:
         z = complex(np.exp(1j * phase) @ GAUSS_WEIGHTS) * (0.5 * length)
         return z.real, z.imag
 
-    def _unit_integral(self, s):
-        """Integral of exp(i heading(u)) for u in [0, s], by Gauss-Legendre."""
-        max_phase = max(abs(self.k1), abs(self.k2)) * self.length
-        panels = max(1, math.ceil(max_phase / MAX_PANEL_PHASE))
-        # u[..., p, j]: node j of panel p on [0, s], panels of width s/panels.
-        offsets = np.arange(panels)[:, None] + 0.5 * (GAUSS_NODES + 1.0)[None, :]
-        u = s[..., None, None] * (offsets / panels)
-        values = np.exp(1j * self.heading(u)) @ GAUSS_WEIGHTS
-        return values.sum(axis=-1) * (0.5 * s / panels)
+@dataclass(frozen=True)
+class SegmentSamples:
+    """
+    Many segments evaluated at once, one sample each (arrays of one shape).
+
+    ``heading`` is turned from each segment's start, ``dx`` and ``dy`` are
+    measured from it; the curvature and its derivatives are absolute.
+    """
+
+    heading: np.ndarray
+    dx: np.ndarray
+    dy: np.ndarray
+    kappa: np.ndarray
+    dkappa_dl: np.ndarray
+    d2kappa_dl2: np.ndarray
+
+
+def evaluate(length, k1, k2, s, theta0) -> SegmentSamples:
+    """
+    Evaluate segments (``length``, ``k1``, ``k2``) at ``s`` from their starts, vectorised.
+
+    Every argument is an array of one shape: sample i lies on the segment of
+    length[i], k1[i], k2[i] started at heading theta0[i].  Straights and arcs
+    take eq. (3)-(4) with no curvature change and their chord; transitions
+    their Gauss-Legendre quadrature, with as many panels as the sharpest
+    transition needs (one set of numpy calls for a whole turn's samples).
+    """
+    mean, half = 0.5 * (k1 + k2), 0.5 * (k2 - k1)
+    trans = k1 != k2
+    span = np.where(trans, length, 1.0)  # arcs: any length, their half is 0
+    w = np.pi / span
+    heading = mean * s - half / w * np.sin(w * s)
+    kappa = mean - half * np.cos(w * s)
+    dk = half * w * np.sin(w * s)
+    d2k = half * w * w * np.cos(w * s)
+    c = chord(s, mean)
+    z = c * np.exp(1j * (theta0 + 0.5 * mean * s))
+    if trans.any():
+        idx = np.flatnonzero(trans)
+        z[idx] = _transition_displacement(length[idx], mean[idx], half[idx], s[idx],
+                                          theta0[idx])
+    return SegmentSamples(heading, z.real, z.imag, kappa, dk, d2k)
+
+
+def _transition_displacement(length, mean, half, s, theta0):
+    """Return dx + i dy of transitions after ``s``, by composite Gauss-Legendre."""
+    max_phase = float(np.max(np.maximum(np.abs(mean - half), np.abs(mean + half)) * length))
+    panels = max(1, math.ceil(max_phase / MAX_PANEL_PHASE))
+    offsets = (np.arange(panels)[:, None] + _UNIT[None, :]).ravel() / panels
+    u = s[:, None] * offsets[None, :]
+    w = (np.pi / length)[:, None]
+    phase = theta0[:, None] + mean[:, None] * u - (half[:, None] / w) * np.sin(w * u)
+    return (np.exp(1j * phase) @ np.tile(GAUSS_WEIGHTS, panels)) * (0.5 * s / panels)
 
 
 def _derived(length, k1, k2) -> Segment:

@@ -30,6 +30,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from headland_turns.core.curves import evaluate
 from headland_turns.core.limits import CurvatureBounds
 from headland_turns.core.validation import require_positive
 
@@ -181,6 +182,9 @@ class Turn:
     _s0: np.ndarray = field(init=False, repr=False, compare=False)
     _theta0: np.ndarray = field(init=False, repr=False, compare=False)
     _xy0: np.ndarray = field(init=False, repr=False, compare=False)
+    _lengths: np.ndarray = field(init=False, repr=False, compare=False)
+    _k1: np.ndarray = field(init=False, repr=False, compare=False)
+    _k2: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         require_positive('turn speed', self.speed)
@@ -199,6 +203,10 @@ class Turn:
         object.__setattr__(self, '_s0', np.array(joints.s))
         object.__setattr__(self, '_theta0', np.array(joints.heading))
         object.__setattr__(self, '_xy0', np.column_stack((joints.x, joints.y)))
+        lengths, k1, k2 = np.array([(seg.length, seg.k1, seg.k2) for seg in segments]).T
+        object.__setattr__(self, '_lengths', lengths)
+        object.__setattr__(self, '_k1', k1)
+        object.__setattr__(self, '_k2', k2)
 
     @property
     def length(self) -> float:
@@ -243,12 +251,12 @@ class Turn:
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
         index = np.searchsorted(self._s0, s + _JOINT_EPS, side='right') - 1
         index = np.clip(index, 0, len(self.segments) - 1)
-        out = {name: np.empty_like(s) for name in
-               ('x', 'y', 'heading', 'kappa', 'dkappa_ds', 'd2kappa_ds2')}
-        for i in np.unique(index):
-            mask = index == i
-            self._eval_segment(i, s[mask] - self._s0[i], mask, out)
-        return TurnSamples(s=s, t=s / self.speed, **out)
+        local = s - self._s0[index]
+        theta0, xy0 = self._theta0[index], self._xy0[index]
+        seg = evaluate(self._lengths[index], self._k1[index], self._k2[index], local, theta0)
+        return TurnSamples(s=s, t=s / self.speed, x=xy0[:, 0] + seg.dx, y=xy0[:, 1] + seg.dy,
+                           heading=theta0 + seg.heading, kappa=seg.kappa,
+                           dkappa_ds=seg.dkappa_dl, d2kappa_ds2=seg.d2kappa_dl2)
 
     def at_t(self, t) -> TurnSamples:
         """Evaluate the turn at times ``t`` since its start, s."""
@@ -267,17 +275,6 @@ class Turn:
         require_positive('path spacing', spacing)
         n = max(2, math.ceil(self.length / spacing) + 1)
         return self.at_s(np.linspace(0.0, self.length, n))
-
-    def _eval_segment(self, i, local, mask, out):
-        seg = self.segments[i]
-        theta0 = self._theta0[i]
-        dx, dy = seg.displacement(local, theta0)
-        out['x'][mask] = self._xy0[i, 0] + dx
-        out['y'][mask] = self._xy0[i, 1] + dy
-        out['heading'][mask] = theta0 + seg.heading(local)
-        out['kappa'][mask] = seg.kappa(local)
-        out['dkappa_ds'][mask] = seg.dkappa_dl(local)
-        out['d2kappa_ds2'][mask] = seg.d2kappa_dl2(local)
 
     def mirrored(self) -> 'Turn':
         """Mirror the turn across the pass line: y -> -y, a left turn becomes right."""
