@@ -21,6 +21,7 @@ calls these and publishes the result.  Angles are radians (REP-103).
 """
 
 import math
+import struct
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PoseStamped, Quaternion, TwistStamped
@@ -58,6 +59,49 @@ def path_message(turn, pass_end: Pose2D, header, spacing: float) -> Path:
         pose.pose.orientation.z, pose.pose.orientation.w = qz, qw
         msg.poses.append(pose)
     return msg
+
+
+#: XCDR1 little-endian encapsulation, as rmw_fastrtps_cpp writes nav_msgs/Path.
+_CDR_LE = b'\x00\x01\x00\x00'
+
+
+def _cdr_header(header) -> bytes:
+    """Return std_msgs/Header in CDR, to start at a 4-aligned offset of the payload."""
+    name = header.frame_id.encode('utf-8') + b'\x00'
+    return struct.pack(f'<iII{len(name)}s', header.stamp.sec, header.stamp.nanosec,
+                       len(name), name)
+
+
+def path_cdr(turn, pass_end: Pose2D, header, spacing: float) -> bytes:
+    """
+    Return ``path_message``'s Path already serialized (CDR), for ``publish``.
+
+    A Path of a few hundred poses costs milliseconds as Python message
+    objects and as many again to serialize them; the poses here go into one
+    numpy record array of the CDR layout instead (doubles 8-aligned from the
+    payload's start, so every pose after the first has the same stride).
+    ``test_messages`` holds it byte for byte to rclpy's own serialization.
+    """
+    smp = turn.sample_spacing(spacing)
+    x, y, heading = pass_end.apply(smp.x, smp.y, smp.heading)
+    head = pose_head = _cdr_header(header)
+    count = struct.pack('<I', x.size)
+    out = bytearray(_CDR_LE + head + b'\x00' * (-len(head) % 4) + count)
+    # Each pose: its header (4-aligned), padding to 8, then seven doubles.
+    pad0 = -(len(out) - 4 + len(pose_head)) % 8
+    first = pose_head + b'\x00' * pad0
+    pad = -len(pose_head) % 8
+    poses = np.zeros((x.size, 7))
+    poses[:, 0], poses[:, 1] = x, y
+    poses[:, 5], poses[:, 6] = np.sin(0.5 * heading), np.cos(0.5 * heading)
+    stride = len(pose_head) + pad + 56
+    body = np.zeros((x.size, stride), dtype=np.uint8)
+    body[:, :len(pose_head)] = np.frombuffer(pose_head, dtype=np.uint8)
+    body[:, len(pose_head) + pad:] = poses.astype('<f8').view(np.uint8).reshape(x.size, 56)
+    if x.size:
+        out += first + body[0, len(pose_head) + pad:].tobytes()
+        out += body[1:].tobytes()
+    return bytes(out)
 
 
 def _point(x, y, z=0.0):

@@ -149,7 +149,8 @@ class PlannerNode(Node):
         # The path first (what planners and RViz wait for), then the stream;
         # markers and the whole-turn trajectory can follow the first setpoint.
         spacing = settings.path_spacing
-        self._path_pub.publish(messages.path_message(turn, pass_end, header, spacing))
+        # Serialized in one numpy pass: Python Path messages cost milliseconds.
+        self._path_pub.publish(messages.path_cdr(turn, pass_end, header, spacing))
         self._event_planned(turn, header.frame_id)
         if replaced is not None:
             self.get_logger().info(f'turn {replaced.number} replaced by turn {self._turns} '

@@ -1,0 +1,48 @@
+# Copyright 2026 headland_turns developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The turn_path serialized by hand is the Path rclpy would serialize."""
+
+import math
+
+from hypothesis import given, settings, strategies as st
+from nav_msgs.msg import Path
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from std_msgs.msg import Header
+
+from headland_turns.core.frames import Pose2D
+from headland_turns.core.plan import plan_turn, TurnRequest
+from headland_turns.ros import messages
+
+pytestmark = pytest.mark.ros
+
+TURNS = [plan_turn(TurnRequest(kind, w, 3.25, 2.0, side)) for kind, w, side in (
+    ('auto', 16.0, 'left'), ('omega', 2.0, 'right'), ('classic-u', 9.0, 'left'))]
+
+
+@settings(max_examples=60, deadline=None)
+@given(turn=st.sampled_from(TURNS), frame=st.text(max_size=12).filter(lambda s: '\0' not in s),
+       sec=st.integers(0, 2**31 - 1), nanosec=st.integers(0, 10**9 - 1),
+       x=st.floats(-1e4, 1e4), y=st.floats(-1e4, 1e4), yaw=st.floats(-math.pi, math.pi),
+       spacing=st.sampled_from([0.05, 0.1, 0.37, 5.0]))
+def test_path_cdr_is_the_path_message_serialized(turn, frame, sec, nanosec, x, y, yaw, spacing):
+    header = Header(frame_id=frame)
+    header.stamp.sec, header.stamp.nanosec = sec, nanosec
+    pass_end = Pose2D(x, y, yaw)
+    expected = messages.path_message(turn, pass_end, header, spacing)
+    raw = messages.path_cdr(turn, pass_end, header, spacing)
+    # Byte for byte except the padding, which rmw leaves uninitialised.
+    assert len(raw) == len(serialize_message(expected))
+    assert deserialize_message(raw, Path) == expected
