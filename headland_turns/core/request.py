@@ -65,6 +65,11 @@ class TurnRequest:
                 or self.skip < 1):
             raise ValueError(f'skip must be a whole number of passes >= 1, got {self.skip!r}')
         object.__setattr__(self, 'skip', int(self.skip))
+        # The planners are built and tested for spans up to 50 Rmin (README);
+        # past that a "turn" is a field crossing (1e6 m planned a 1000 km turn).
+        if self.span > 50.0 * self.rmin * (1.0 + 1e-9):
+            raise ValueError(f'the span to the next pass (skip x working width) must be '
+                             f'<= 50 Rmin = {50.0 * self.rmin:.6g} m, got {self.span:.6g} m')
         if self.max_depth is not None:
             object.__setattr__(self, 'max_depth',
                                require_positive('max headland depth', self.max_depth))

@@ -58,3 +58,12 @@ def require_choice(name: str, value, choices):
         allowed = ', '.join(repr(c) for c in choices)
         raise ValueError(f'{name} must be one of {allowed}, got {value!r}')
     return value
+
+
+def require_within(name: str, value, low: float, high: float, unit: str = '') -> float:
+    """Return ``value`` as a float, or raise ValueError unless low <= value <= high."""
+    value = require_finite(name, value)
+    if not low <= value <= high:
+        unit = f' {unit}' if unit else ''
+        raise ValueError(f'{name} must be within [{low:g}, {high:g}]{unit}, got {value!r}{unit}')
+    return value

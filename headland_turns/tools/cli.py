@@ -45,14 +45,17 @@ import yaml
 
 from headland_turns.tools import sweep as sw
 from headland_turns.core import width as width_solve
-from headland_turns.core.analysis import profiles
+from headland_turns.core.analysis import absurdities, curvature_jumps, profiles, with_passes
 from headland_turns.core.auto import max_auto_speed
 from headland_turns.core.config import (
     DEFAULTS, first_side, node_parameters, PLANNER_NODE, request, Settings, settings_from,
     with_defaults)
 from headland_turns.core.frames import Pose2D
-from headland_turns.core.limits import advise_speed, curvature_bounds, peak_curvature
+from headland_turns.core.limits import (
+    advise_speed, curvature_bounds, limit_violations, peak_curvature, peak_wheel_angle,
+    peak_wheel_rate)
 from headland_turns.core.plan import SIDES, TURN_KINDS, plan_turn
+from headland_turns.core.validation import require_within
 from headland_turns.tools.report import CSV_COLUMNS, format_summary, profile_table, summary
 
 #: The paper's Rmin and speed (section 3) for ``algorithm1``, from the one table.
@@ -77,6 +80,10 @@ PAPER_WIDTH = {'u': 16.0, 'omega': 2.0, 'classic-u': 16.0, 'classic-omega': 2.0,
                'auto': 16.0}
 #: The paper's side for each turn type: the Omega-turn ends on the right.
 PAPER_SIDE = {'omega': 'right', 'classic-omega': 'right'}
+#: The sample period ``--dt`` may be within these, s.
+DT_RANGE = (1e-4, 1.0)
+#: At most this many samples in the CSV or the figure sheet.
+MAX_SAMPLES = 10 ** 6
 
 
 def _add_machine_options(p):
@@ -202,7 +209,8 @@ def _inputs(s: Settings, side: str) -> dict:
 
 
 def run_plan(args) -> int:
-    """Run the ``plan`` command."""
+    """Run the ``plan`` command: check everything first, then print and write."""
+    dt = require_within('--dt (sample period)', args.dt, *DT_RANGE, unit='s')
     s = resolve(args, conveniences=True)
     side = first_side(s)
     # The node's request; --min-speed is the CLI's own.
@@ -210,19 +218,88 @@ def run_plan(args) -> int:
     turn = plan_turn(req)
     vehicle = s.vehicle
     vehicle.check_curvature(peak_curvature(turn.segments))
+    _refuse_broken_limits(turn, s, req)
+    if args.csv or args.plot:
+        _check_samples(turn, dt)
     data = summary(turn, vehicle, _inputs(s, side))
     data.update(_limit_report(turn, req, s.rmin))
+    table = None
+    if args.csv:
+        prof = profiles(turn, vehicle, with_passes(turn, turn.sample(dt), dt))
+        table = profile_table(prof, Pose2D(*args.pose) if args.pose else None)
     print(json.dumps(data, indent=2) if args.json else
           format_summary(data) + _format_limit_report(data))
-    if args.csv:
-        prof = profiles(turn, vehicle, turn.sample(args.dt))
-        pose = Pose2D(*args.pose) if args.pose else None
-        np.savetxt(args.csv, profile_table(prof, pose), delimiter=',',
-                   header=','.join(CSV_COLUMNS), comments='', fmt='%.12g')
+    for warning in _plan_warnings(turn, s, req.span):
+        print(f'warning: {warning}', file=sys.stderr)
+    if table is not None:
+        np.savetxt(args.csv, table, delimiter=',', header=','.join(CSV_COLUMNS), comments='',
+                   fmt='%.12g')
     if args.plot:
         from headland_turns.tools.plotting import plot_turn
-        plot_turn(turn, vehicle, args.plot, dt=args.dt)
+        plot_turn(turn, vehicle, args.plot, dt=dt)
     return 0
+
+
+def _refuse_broken_limits(turn, s: Settings, req):
+    """
+    Refuse a turn of any kind that breaks a given limit or the headland depth.
+
+    The planners already refuse the paper's turns and plan auto within the
+    limits; this checks what they return, against the machine's own Rmin.
+    """
+    problems = list(limit_violations(turn, s.rmin, s.vehicle, s.limits)) if s.limits else []
+    if s.max_depth is not None and turn.headland_depth > s.max_depth * (1.0 + 1e-12):
+        problems.append(f'max headland depth: the turn needs {turn.headland_depth:.6g} m, '
+                        f'more than the limit of {s.max_depth:.6g} m')
+    if problems:
+        raise ValueError(f'the {turn.kind} turn for a span of {req.span:.6g} m breaks '
+                         + '; '.join(problems))
+
+
+def _check_samples(turn, dt: float):
+    """Refuse a sampling of more than MAX_SAMPLES samples, before allocating it."""
+    n = math.ceil(turn.duration / dt) + 3  # the end and the samples on the passes
+    if n > MAX_SAMPLES:
+        raise ValueError(f'--dt {dt:g} s would sample the {turn.duration:.6g} s turn '
+                         f'{n:,} times, over {MAX_SAMPLES:,}; give at least '
+                         f'--dt {turn.duration / (MAX_SAMPLES - 3):.3g}')
+
+
+def _plan_warnings(turn, s: Settings, span: float) -> list:
+    """Return what a person should know about a planned turn it does not refuse."""
+    out = [f'this turn is absurd for a span of {span:.6g} m: {what}'
+           for what in absurdities(turn, span, s.rmin)]
+    if s.limits is None:
+        out += _beyond_default_limits(turn, s.vehicle)
+    return out
+
+
+def _beyond_default_limits(turn, vehicle) -> list:
+    """With no limits given: say where the turn needs more than the default machine's."""
+    max_rate = DEFAULTS['vehicle.max_steering_rate']
+    max_angle = DEFAULTS['vehicle.max_steering_angle']
+    out = []
+    rate, wheel = peak_wheel_rate(turn, vehicle)
+    default = (f"the default machine limit of {math.degrees(max_rate):.4g} deg/s "
+               f"(vehicle.max_steering_rate {max_rate:g} rad/s)")
+    if math.isinf(rate):
+        jump = max(curvature_jumps(turn, vehicle), key=lambda j: j.size)
+        step = max(jump.wheel_steps, key=abs)
+        out.append(f'without limits this turn needs an infinite wheel steering rate: its '
+                   f'curvature jumps by {jump.size:.4g} 1/m at s = {jump.s:.4g} m (a wheel '
+                   f'angle steps by {math.degrees(abs(step)):.4g} deg), where {default} '
+                   f'allows none')
+    elif rate > max_rate * (1.0 + 1e-9):
+        out.append(f'without limits this turn needs a peak wheel steering rate of '
+                   f'{math.degrees(rate):.4g} deg/s (wheel {wheel}), '
+                   f'{rate / max_rate:.3g} times {default}')
+    angle, wheel = peak_wheel_angle(turn, vehicle)
+    if angle > max_angle * (1.0 + 1e-9):
+        out.append(f'without limits this turn needs a wheel steering angle of '
+                   f'{math.degrees(angle):.4g} deg (wheel {wheel}), more than the default '
+                   f'machine limit of {math.degrees(max_angle):.4g} deg '
+                   f'(vehicle.max_steering_angle {max_angle:g} rad)')
+    return out
 
 
 def _limit_report(turn, request, rmin) -> dict:

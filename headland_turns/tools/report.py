@@ -17,14 +17,17 @@ Summaries of a planned turn for people and programs (CLI, turn_status).
 
 The machine-readable summary (``summary``) is documented in the README.  It
 keeps SI units and radians, and adds degrees only where a person reads an angle
-(theta, wheel angles and rates).
+(theta, wheel angles and rates).  It is strict JSON: a figure that is infinite
+(the steering rate, dkappa/dt and jerk of a turn whose curvature jumps) is
+``null``, and ``jumps`` lists every jump (``analysis.curvature_jumps``): where,
+between which curvatures and by how much each wheel's angle steps.
 """
 
 import math
 
 import numpy as np
 
-from headland_turns.core.analysis import peaks
+from headland_turns.core.analysis import curvature_jumps, peaks
 from headland_turns.core.steering import WHEELS, Vehicle
 from headland_turns.core.turn import Turn
 
@@ -34,9 +37,15 @@ CSV_COLUMNS = ('t', 's', 'x', 'y', 'heading', 'kappa', 'dkappa_ds', 'vx', 'vy', 
                    f'rate_{w}' for w in WHEELS)
 
 
+def finite_or_none(value: float):
+    """Return ``value``, or None (JSON null) where it is infinite or NaN."""
+    return value if math.isfinite(value) else None
+
+
 def summary(turn: Turn, vehicle: Vehicle, inputs: dict) -> dict:
     """Summarise ``turn`` driven by ``vehicle`` as the JSON document of the README."""
     pk = peaks(turn, vehicle)
+    jumps = curvature_jumps(turn, vehicle)
     out = {
         'turn': turn.kind,
         'inputs': inputs,
@@ -48,14 +57,19 @@ def summary(turn: Turn, vehicle: Vehicle, inputs: dict) -> dict:
                    sorted(turn.points, key=turn.points.__getitem__)},
         'peaks': {
             'kappa': pk['kappa'],
-            'dkappa_ds': pk['dkappa_ds'],
-            'dkappa_dt': pk['dkappa_dt'],
+            'dkappa_ds': finite_or_none(pk['dkappa_ds']),
+            'dkappa_dt': finite_or_none(pk['dkappa_dt']),
             'acceleration': pk['acceleration'],
-            'jerk': pk['jerk'],
+            'jerk': finite_or_none(pk['jerk']),
+            'curvature_jump': pk['curvature_jump'],
             'wheels': {w: {'angle_deg': math.degrees(v['angle']),
-                           'rate_deg_s': math.degrees(v['rate'])}
+                           'rate_deg_s': finite_or_none(math.degrees(v['rate']))}
                        for w, v in pk['wheels'].items()},
         },
+        'jumps': [{'s': j.s, 't': j.t, 'kappa_before': j.kappa_before,
+                   'kappa_after': j.kappa_after,
+                   'wheel_steps_deg': {w: math.degrees(d) for w, d in zip(WHEELS, j.wheel_steps)}}
+                  for j in jumps],
     }
     info = turn.info
     if info.l3 is not None:
@@ -100,9 +114,24 @@ def format_summary(data: dict) -> str:
     for name, (px, py, ph) in data['points'].items():
         lines.append(f'    {name:<4} {px:9.4f} {py:9.4f} {math.degrees(ph):9.3f}')
     pk = data['peaks']
-    lines.append(f"  peaks: kappa {pk['kappa']:.4f} 1/m, dkappa/dt {pk['dkappa_dt']:.4f} 1/(m s), "
-                 f"jerk {pk['jerk']:.4f} m/s^3")
+    jump = f"infinite (curvature jumps by {pk['curvature_jump']:.4f} 1/m)"
+    lines.append(f"  peaks: kappa {pk['kappa']:.4f} 1/m, dkappa/dt "
+                 f"{_figure(pk['dkappa_dt'], '1/(m s)', jump)}, "
+                 f"jerk {_figure(pk['jerk'], 'm/s^3', 'infinite')}")
     for wheel, v in pk['wheels'].items():
-        lines.append(f"    {wheel}: angle {v['angle_deg']:7.3f} deg, "
-                     f"rate {v['rate_deg_s']:7.3f} deg/s")
+        step = max((abs(j['wheel_steps_deg'][wheel]) for j in data['jumps']), default=0.0)
+        rate = _figure(v['rate_deg_s'], 'deg/s', f'infinite (steps by {step:.3f} deg)', '7.3f')
+        lines.append(f"    {wheel}: angle {v['angle_deg']:7.3f} deg, rate {rate}")
+    if data['jumps']:
+        lines.append('  curvature jumps (each needs an infinite steering rate: '
+                     'the machine would have to stop and steer):')
+    for j in data['jumps']:
+        steps = ', '.join(f'{w} {d:+.3f}' for w, d in j['wheel_steps_deg'].items())
+        lines.append(f"    s {j['s']:.3f} m, t {j['t']:.3f} s: kappa {j['kappa_before']:.4f} -> "
+                     f"{j['kappa_after']:.4f} 1/m; wheel angles step {steps} deg")
     return '\n'.join(lines)
+
+
+def _figure(value, unit: str, if_none: str, fmt: str = '.4f') -> str:
+    """Format a peak for the terminal: ``if_none`` where it is infinite (null)."""
+    return if_none if value is None else f'{value:{fmt}} {unit}'
