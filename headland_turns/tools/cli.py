@@ -56,7 +56,8 @@ from headland_turns.core.limits import (
     peak_wheel_rate)
 from headland_turns.core.plan import SIDES, TURN_KINDS, plan_turn
 from headland_turns.core.validation import require_within
-from headland_turns.tools.report import CSV_COLUMNS, format_summary, profile_table, summary
+from headland_turns.tools.report import (
+    CSV_COLUMNS, finite_or_none, format_summary, profile_table, summary)
 
 #: The paper's Rmin and speed (section 3) for ``algorithm1``, from the one table.
 PAPER = {'rmin': DEFAULTS['vehicle.rmin'], 'speed': DEFAULTS['turn.speed']}
@@ -360,6 +361,8 @@ def run_sweep(args) -> int:
     verdict = sw.summarise(rows) if 'auto' in kinds else {}
     changes = sw.family_changes(rows, settings) if 'auto' in kinds else []
     if args.json:
+        verdict = {k: (finite_or_none(v) if isinstance(v, float) else v)
+                   for k, v in verdict.items()}
         print(json.dumps({'rows': [_row_dict(r) for r in rows], 'summary': verdict,
                           'family_changes': changes}, indent=2))
     else:
@@ -376,6 +379,8 @@ def run_sweep(args) -> int:
         for c in changes:
             print(f"  family change at W = {c['width']:.6f} m: {c['before']} -> {c['after']}, "
                   f"length step {c['d_length']:+.3g} m, depth step {c['d_depth']:+.3g} m")
+    for warning in _sweep_warnings(rows, limits):
+        print(f'warning: {warning}', file=sys.stderr)
     if args.csv:
         _write_rows(args.csv, rows)
     if args.plot:
@@ -384,26 +389,49 @@ def run_sweep(args) -> int:
     return 0
 
 
+def _sweep_warnings(rows, limits) -> list:
+    """Return, per turn type, the absurd turns and (no limits) those beyond the default's."""
+    max_rate = DEFAULTS['vehicle.max_steering_rate']
+    out = []
+    for kind in dict.fromkeys(r.kind for r in rows):
+        good = [r for r in rows if r.kind == kind and not r.error]
+        absurd = [r for r in good if r.absurd]
+        if absurd:
+            worst = absurd[-1]
+            out.append(f'{len(absurd)} of the {kind} turns are absurd for their width, from '
+                       f'W = {absurd[0].width:g} to {worst.width:g} m (at {worst.width:g} m: '
+                       + ', '.join(worst.absurd) + ')')
+        fast = [r for r in good if r.peak_rate > max_rate * (1.0 + 1e-9)]
+        if limits is None and fast:
+            peak = max(fast, key=lambda r: r.peak_rate)
+            need = ('an infinite steering rate (the curvature jumps)'
+                    if math.isinf(peak.peak_rate) else
+                    f'up to {math.degrees(peak.peak_rate):.4g} deg/s (at W = {peak.width:g} m)')
+            out.append(f'without limits {len(fast)} of the {kind} turns need more than the '
+                       f'default machine limit of {math.degrees(max_rate):.4g} deg/s: {need}')
+    return out
+
+
 def _opt(value, unit):
     return 'none' if value is None else f'{value:g} {unit}'
 
 
 def _row_dict(row) -> dict:
     d = {k: getattr(row, k) for k in row.__dataclass_fields__}
-    d['violations'] = list(row.violations)
+    d['violations'], d['absurd'] = list(row.violations), list(row.absurd)
     return {k: (None if isinstance(val, float) and not math.isfinite(val) else val)
             for k, val in d.items()}
 
 
 def _write_rows(path, rows):
     fields = ('width', 'kind', 'family', 'length', 'depth', 'duration', 'peak_rate',
-              'peak_angle', 'min_x', 'end_error', 'loop', 'violations', 'error')
+              'peak_angle', 'min_x', 'end_error', 'loop', 'violations', 'error', 'absurd')
     with open(path, 'w', newline='', encoding='utf-8') as f:
         out = csv.writer(f)
         out.writerow(fields)
         for r in rows:
-            out.writerow([('; '.join(r.violations) if k == 'violations' else getattr(r, k))
-                          for k in fields])
+            out.writerow([('; '.join(getattr(r, k)) if k in ('violations', 'absurd')
+                           else getattr(r, k)) for k in fields])
 
 
 def run_algorithm1(args) -> int:

@@ -20,7 +20,8 @@ the paper's modified U- and Omega-turns (Tables 1, 2) and the classical turns
 (Figure 1), and tabulates length, headland depth, duration and the peak wheel
 steering rate, with what each breaks: Rmin, the steering limits, the pass-end
 line (x < 0: a cut back into the crop) or simplicity (a path crossing itself:
-a loop).  ``family_changes`` locates every width where the auto planner
+a loop), and where a turn is absurd for its width (``analysis.absurdities``:
+over 3 times the Dubins length or deeper than 10 Rmin).  ``family_changes`` locates every width where the auto planner
 switches family and measures the step in length and depth there.
 
 The figure needs matplotlib, imported only by ``plot_sweep``.
@@ -32,6 +33,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from headland_turns.core.analysis import absurdities
 from headland_turns.core.frames import wrap_angle
 from headland_turns.core.limits import (
     limit_violations, peak_wheel_angle, peak_wheel_rate, SteeringLimits)
@@ -43,6 +45,8 @@ from headland_turns.core.validation import require_positive
 SWEEP_KINDS = ('auto', 'u', 'omega', 'classic-u', 'classic-omega')
 #: Path spacing of the loop and pass-end checks, m (at most 4000 samples).
 CHECK_SPACING = 0.05
+#: At most this many widths in one sweep.
+MAX_WIDTHS = 10_000
 #: Widths examined between two sweep rows of different auto families.
 _CHANGE_GRID = 17
 
@@ -56,7 +60,8 @@ class SweepRow:
     curvature jumps), ``peak_angle`` in rad, ``min_x`` the furthest point
     behind the pass-end line (negative: into the crop), ``end_error`` the
     largest miss of the next pass's pose (m or rad), ``loop`` whether the path
-    crosses itself, ``violations`` the broken limits (``limit_violations``).
+    crosses itself, ``violations`` the broken limits (``limit_violations``),
+    ``absurd`` how the turn is absurd for its width (``analysis.absurdities``).
     """
 
     width: float
@@ -72,6 +77,7 @@ class SweepRow:
     loop: bool = False
     violations: tuple = ()
     error: str = ''
+    absurd: tuple = ()
 
     @property
     def ok(self) -> bool:
@@ -88,9 +94,12 @@ def parse_widths(text: str) -> np.ndarray:
         raise ValueError(f'widths must be A:B:STEP in metres, got {text!r}') from None
     require_positive('first width A', a)
     require_positive('width step', step)
-    if b < a:
-        raise ValueError(f'widths A:B:STEP need B >= A, got {text!r}')
+    if not math.isfinite(b) or b < a:
+        raise ValueError(f'widths A:B:STEP need a finite B >= A, got {text!r}')
     n = int(math.floor((b - a) / step * (1 + 1e-12) + 1e-9)) + 1
+    if n > MAX_WIDTHS:
+        raise ValueError(f'widths {text!r} are {n:,} widths, over {MAX_WIDTHS:,}; '
+                         f'give a larger STEP')
     return a + step * np.arange(n)
 
 
@@ -168,7 +177,8 @@ def check_turn(turn, span: float, settings: SweepSettings) -> dict:
                 peak_angle=peak_wheel_angle(turn, vehicle)[0],
                 min_x=min(turn.x_range()[0], float(smp.x.min())), end_error=end_error,
                 loop=self_intersects(smp.x, smp.y),
-                violations=limit_violations(turn, settings.rmin, vehicle, settings.limits))
+                violations=limit_violations(turn, settings.rmin, vehicle, settings.limits),
+                absurd=absurdities(turn, span, settings.rmin))
 
 
 def sweep(widths, settings: SweepSettings, kinds=SWEEP_KINDS) -> tuple:
@@ -177,18 +187,20 @@ def sweep(widths, settings: SweepSettings, kinds=SWEEP_KINDS) -> tuple:
 
     The paper's and the classical turns are planned as printed (no limits)
     and then checked, so that the table shows what they break; the auto turn
-    is planned within the limits and the depth.
+    is planned within the limits and the depth.  Every request is built
+    before any turn is planned, so that a bad value (a span over 50 Rmin)
+    raises ValueError at once.
     """
+    requests = [(float(w), kind, settings.request(kind, float(w)))
+                for w in widths for kind in kinds]
     rows = []
-    for w in widths:
-        for kind in kinds:
-            request = settings.request(kind, float(w))
-            try:
-                turn = plan_turn(request)
-            except ValueError as exc:
-                rows.append(SweepRow(float(w), kind, error=str(exc)))
-                continue
-            rows.append(SweepRow(float(w), kind, **check_turn(turn, request.span, settings)))
+    for w, kind, request in requests:
+        try:
+            turn = plan_turn(request)
+        except ValueError as exc:
+            rows.append(SweepRow(w, kind, error=str(exc)))
+            continue
+        rows.append(SweepRow(w, kind, **check_turn(turn, request.span, settings)))
     return tuple(rows)
 
 
@@ -284,6 +296,7 @@ def summarise(rows) -> dict:
         'min_x': min((r.min_x for r in good), default=math.nan),
         'max_end_error': max((r.end_error for r in good), default=math.nan),
         'max_peak_rate': max((r.peak_rate for r in good), default=math.nan),
+        'absurd': sum(1 for r in good if r.absurd),
         'families': sorted({r.family for r in good}),
     }
 
