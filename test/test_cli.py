@@ -174,3 +174,213 @@ def test_a_value_the_node_would_refuse_is_refused(tmp_path, capsys):
     cfg.write_text('/**:\n  ros__parameters:\n    turn:\n      width: 16\n', encoding='utf-8')
     assert main(['plan', '--config', str(cfg)]) == 2
     assert 'turn.width must be a floating-point number' in capsys.readouterr().err
+
+
+# Issue 11: honest figures for turns whose curvature jumps, and the input bounds.
+
+#: The rear-left wheel's angle on an arc of Rmin = 3.25 m, deg.
+RL_ARC_DEG = math.degrees(math.atan(0.8 / (3.25 - 0.4)))
+
+
+def _strict_json(text):
+    """Parse JSON refusing Infinity and NaN, which are not JSON."""
+    def refuse(name):
+        raise AssertionError(f'{name} in the JSON output')
+    return json.loads(text, parse_constant=refuse)
+
+
+def _run(capsys, *argv):
+    """Return (status, stdout, stderr) of main(argv)."""
+    status = main(list(argv))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_classical_turns_report_infinite_rates_and_every_jump(capsys):
+    # Before: 0.000 deg/s and dkappa/dt 0 while the wheels step.
+    status, out, err = _run(capsys, 'plan', '--turn', 'classic-u', '--no-limits', '--json')
+    data = _strict_json(out)
+    pk = data['peaks']
+    assert pk['dkappa_dt'] is None and pk['jerk'] is None
+    assert pk['curvature_jump'] == pytest.approx(1 / 3.25)
+    assert all(w['rate_deg_s'] is None for w in pk['wheels'].values())
+    jumps = data['jumps']
+    assert [k for j in jumps for k in (j['kappa_before'], j['kappa_after'])] == (
+        pytest.approx([0, 1 / 3.25, 1 / 3.25, 0, 0, 1 / 3.25, 1 / 3.25, 0]))
+    assert (jumps[0]['s'], jumps[0]['t']) == (0.0, 0.0)
+    assert jumps[-1]['t'] == pytest.approx(data['duration'])
+    assert jumps[0]['wheel_steps_deg']['rl'] == pytest.approx(-RL_ARC_DEG)
+    omega = _strict_json(_run(capsys, 'plan', '--turn', 'classic-omega', '--no-limits',
+                              '--json')[1])
+    # It swings out to the left, loops right and swings back: the rear wheels step by
+    # their inner plus their outer angle where the curvature reverses.
+    assert [j['kappa_after'] - j['kappa_before'] for j in omega['jumps']] == (
+        pytest.approx([1 / 3.25, -2 / 3.25, 2 / 3.25, -1 / 3.25]))
+    assert omega['jumps'][1]['wheel_steps_deg']['rl'] == pytest.approx(
+        RL_ARC_DEG + math.degrees(math.atan(0.8 / (3.25 + 0.4))))
+
+
+def test_smooth_turns_have_finite_rates_and_no_jumps(capsys):
+    for kind in ('u', 'auto'):
+        data = _strict_json(_run(capsys, 'plan', '--turn', kind, '--json')[1])
+        assert data['jumps'] == [] and data['peaks']['curvature_jump'] == 0.0
+        assert 0 < max(w['rate_deg_s'] for w in data['peaks']['wheels'].values()) < 57.3
+
+
+def test_the_summary_says_infinite_and_by_how_much(capsys):
+    status, out, _ = _run(capsys, 'plan', '--turn', 'classic-u', '--no-limits')
+    assert status == 0
+    assert 'dkappa/dt infinite (curvature jumps by 0.3077 1/m)' in out
+    assert f'rl: angle  15.680 deg, rate infinite (steps by {RL_ARC_DEG:.3f} deg)' in out
+    assert out.count('kappa 0.0000 -> 0.3077 1/m') == 2
+    assert '0.000 deg/s' not in out
+
+
+def _csv_rows(path):
+    with open(path, encoding='utf-8') as f:
+        rows = list(csv.reader(f))
+    return [dict(zip(rows[0], map(float, r))) for r in rows[1:]]
+
+
+def test_the_csv_samples_the_step_off_and_onto_the_passes(tmp_path, capsys):
+    # Before: the CSV started at kappa = 1/Rmin at t = 0.
+    path = tmp_path / 'cu.csv'
+    assert main(['plan', '--turn', 'classic-u', '--no-limits', '--csv', str(path),
+                 '--dt', '0.05']) == 0
+    rows = _csv_rows(path)
+    before, first, last, after = rows[0], rows[1], rows[-2], rows[-1]
+    assert before['t'] == pytest.approx(-0.05) and first['t'] == 0.0
+    assert (before['kappa'], before['delta_rl']) == (0.0, 0.0)
+    assert first['kappa'] == pytest.approx(1 / 3.25)
+    assert math.degrees(first['delta_rl'] - before['delta_rl']) == pytest.approx(-RL_ARC_DEG)
+    assert (last['kappa'], after['kappa'], after['delta_rl']) == pytest.approx(
+        (1 / 3.25, 0.0, 0.0))
+    assert (after['x'], after['y']) == pytest.approx((-0.05 * 2 * math.pi / 3, 16.0))
+    # A smooth turn's CSV is the turn alone, from t = 0 to its end.
+    assert main(['plan', '--turn', 'u', '--csv', str(path), '--dt', '0.05']) == 0
+    rows = _csv_rows(path)
+    assert rows[0]['t'] == 0.0 and rows[-1]['y'] == pytest.approx(16.0)
+
+
+def test_without_limits_a_turn_beyond_the_default_machine_is_warned_of(capsys):
+    status, out, err = _run(capsys, 'plan', '--turn', 'classic-u', '--no-limits')
+    assert status == 0
+    assert 'warning: without limits this turn needs an infinite wheel steering rate' in err
+    assert 'jumps by 0.3077 1/m' in err and '57.3 deg/s' in err
+    # The paper's Omega-turn near 2 Rmin: before, 200 deg/s and no word.
+    status, out, err = _run(capsys, 'plan', '--turn', 'omega', '--width', '6.4',
+                            '--no-limits', '--json')
+    peak = max(w['rate_deg_s'] for w in _strict_json(out)['peaks']['wheels'].values())
+    said = float(err.split('peak wheel steering rate of ')[1].split(' deg/s')[0])
+    assert said == pytest.approx(peak, rel=1e-3) and said > 190.0
+    assert '(wheel rl)' in err and 'default machine limit of 57.3 deg/s' in err
+    # A turn within the default machine's limits draws no warning.
+    assert _run(capsys, 'plan', '--turn', 'u', '--no-limits')[2] == ''
+    assert 'angle' in _run(capsys, 'plan', '--turn', 'u', '--no-limits', '--rmin', '1.2',
+                           '--width', '6')[2]
+
+
+KINDS_AND_LIMITS = [(kind, width, limits) for kind in ('u', 'omega', 'classic-u',
+                                                      'classic-omega', 'auto')
+                    for width in (2.0, 5.0, 9.0, 16.0)
+                    for limits in (('--max-rate-deg', '5'), ('--max-angle-deg', '12'),
+                                   ('--max-rate-deg', '20', '--max-angle-deg', '14'),
+                                   ('--max-rate-deg', '120', '--max-angle-deg', '30'),
+                                   ('--max-depth', '4'), ('--max-depth', '12'))]
+
+
+@pytest.mark.parametrize('kind,width,limits', KINDS_AND_LIMITS)
+def test_every_kind_is_refused_or_within_the_given_limits(capsys, kind, width, limits):
+    status, out, err = _run(capsys, 'plan', '--turn', kind, '--width', str(width),
+                            '--json', *limits)
+    if status == 2:
+        assert 'error:' in err and 'Traceback' not in err and out == ''
+        return
+    assert status == 0
+    data = _strict_json(out)
+    given = dict(zip(limits[::2], map(float, limits[1::2])))
+    wheels = data['peaks']['wheels'].values()
+    rate = max(w['rate_deg_s'] for w in wheels)  # None (a jump) would raise here
+    assert rate <= given.get('--max-rate-deg', 57.2958) * (1 + 1e-6)
+    assert max(w['angle_deg'] for w in wheels) <= given.get('--max-angle-deg', 34.38) * (
+        1 + 1e-6)
+    assert data['headland_depth'] <= given.get('--max-depth', math.inf) * (1 + 1e-9)
+
+
+@pytest.mark.parametrize('kind,width', [('u', '16'), ('omega', '2'), ('classic-u', '16'),
+                                        ('classic-omega', '2'), ('auto', '16')])
+def test_a_turn_breaking_a_given_limit_is_refused_naming_it(capsys, kind, width):
+    tight = {('--max-rate-deg', '5'): 'max steering rate',
+             ('--max-angle-deg', '12'): 'max steering angle',
+             ('--max-depth', '3'): 'max headland depth'}
+    for limits, name in tight.items():
+        status, out, err = _run(capsys, 'plan', '--turn', kind, '--width', width, *limits)
+        if kind == 'auto' and name != 'max headland depth':
+            assert status == 0, err  # auto plans within the angle and rate limits
+        else:
+            assert status == 2 and out == '' and name in err, err
+    # Limits the paper's smooth turns keep: planned; the classical turns' jumps never are.
+    status, out, err = _run(capsys, 'plan', '--turn', kind, '--width', width,
+                            '--max-rate-deg', '120', '--max-angle-deg', '30')
+    assert status == (2 if kind.startswith('classic') else 0), err
+    if status == 2:
+        assert 'infinite steering rate' in err
+
+
+def test_the_cli_refuses_a_planned_turn_that_breaks_a_limit(capsys, monkeypatch):
+    # Whatever a planner returns is checked: here auto "returns" a classical U-turn.
+    from headland_turns.core import manoeuvres
+    import headland_turns.tools.cli as cli
+    monkeypatch.setattr(cli, 'plan_turn',
+                        lambda r: manoeuvres.classical_u_turn(r.rmin, r.span, r.speed))
+    status, out, err = _run(capsys, 'plan', '--turn', 'auto', '--width', '16')
+    assert status == 2 and out == ''
+    assert 'breaks max steering rate' in err and 'infinite' in err
+
+
+@pytest.mark.parametrize('argv,message', [
+    (('--width', '170'), '50 Rmin = 162.5 m'),
+    (('--turn', 'auto', '--width', '2000', '--skip', '500'), 'got 1e+06 m'),
+    (('--turn', 'auto', '--width', '60', '--rmin', '1'), '50 Rmin = 50 m'),
+    (('--dt', '1e-9', '--csv', 'never.csv'), '--dt (sample period) must be within'),
+    (('--dt', '0', '--csv', 'never.csv'), '[0.0001, 1] s, got 0.0 s'),
+    (('--dt', '1.5'), 'got 1.5 s'),
+    (('--dt', 'nan'), 'must be finite'),
+    (('--turn', 'auto', '--speed', '0.001', '--dt', '0.001', '--csv', 'never.csv'),
+     'over 1,000,000'),
+])
+def test_out_of_range_inputs_exit_2_before_any_output(capsys, tmp_path, monkeypatch, argv,
+                                                       message):
+    monkeypatch.chdir(tmp_path)
+    status, out, err = _run(capsys, 'plan', *argv)
+    assert status == 2 and out == '' and message in err, err
+    assert not (tmp_path / 'never.csv').exists()
+
+
+def test_the_bounds_themselves_are_allowed(tmp_path, capsys):
+    path = tmp_path / 'edge.csv'
+    assert main(['plan', '--turn', 'auto', '--width', '162.5', '--json']) == 0
+    for dt in ('1e-4', '1'):
+        assert main(['plan', '--csv', str(path), '--dt', dt]) == 0
+    assert float(_csv_rows(path)[1]['t']) == 1.0
+
+
+def test_a_tiny_dt_is_a_message_not_a_memory_error():
+    # Before: a MemoryError traceback allocating 87 GiB.
+    out = subprocess.run([sys.executable, '-m', 'headland_turns', 'plan', '--dt', '1e-9',
+                          '--csv', os.devnull], capture_output=True, text=True, cwd=ROOT,
+                         timeout=60)
+    assert out.returncode == 2 and 'Traceback' not in out.stderr
+    assert out.stderr.startswith('error: --dt (sample period) must be within [0.0001, 1] s')
+
+
+def test_an_absurd_turn_for_its_width_is_warned_of(capsys):
+    # Before: a one-degree angle limit silently planned 320 m, 121 m deep, at W = 16 m.
+    status, out, err = _run(capsys, 'plan', '--turn', 'auto', '--max-angle-deg', '1',
+                            '--json')
+    data = _strict_json(out)
+    assert status == 0 and data['length'] == pytest.approx(319.879, abs=1e-3)
+    assert 'absurd for a span of 16 m: 319.879 m long, 16.2 times the shortest forward ' \
+           'path within Rmin (19.7102 m, Dubins)' in err
+    assert '121.151 m deep, 37.3 Rmin' in err
+    assert _run(capsys, 'plan', '--turn', 'auto')[2] == ''

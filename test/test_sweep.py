@@ -143,3 +143,56 @@ def test_cli_sweep_json(capsys):
     assert [r['kind'] for r in data['rows']] == ['auto', 'u', 'auto', 'u']
     assert data['rows'][1]['error'] and data['summary']['failures'] == 0
     assert main(['sweep', '--kinds', 'auto,zigzag']) == 2
+
+
+# Issue 11: the sweep takes the plan's bounds, and flags absurd and unlimited turns.
+
+def test_too_many_widths_are_refused():
+    assert len(parse_widths('0.001:10:0.001')) == 10_000
+    for bad in ('1:20:1e-9', '0.001:10.1:0.001', '1:inf:1'):
+        with pytest.raises(ValueError, match='widths'):
+            parse_widths(bad)
+
+
+def test_a_span_over_50_rmin_is_refused_before_any_turn_is_planned(monkeypatch):
+    import headland_turns.tools.sweep as sw
+    planned = []
+    monkeypatch.setattr(sw, 'plan_turn', planned.append)
+    with pytest.raises(ValueError, match='50 Rmin'):
+        sweep([10.0, 100.0, 170.0], SETTINGS, kinds=('auto',))
+    with pytest.raises(ValueError, match='50 Rmin'):
+        sweep([90.0], SweepSettings(RMIN, SPEED, skip=2), kinds=('u',))
+    assert planned == []
+
+
+def test_cli_sweep_bounds_exit_2(capsys):
+    for widths in ('1:200:10', '1:20:1e-9'):
+        assert main(['sweep', '--widths', widths, '--kinds', 'auto']) == 2
+        captured = capsys.readouterr()
+        assert captured.out == '' and captured.err.startswith('error: ')
+        assert 'Traceback' not in captured.err
+
+
+def test_cli_sweep_flags_absurd_turns(capsys):
+    assert main(['sweep', '--widths', '2:16:14', '--kinds', 'auto,u', '--max-angle-deg', '1',
+                 '--json']) == 0
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    auto = [r for r in data['rows'] if r['kind'] == 'auto']
+    assert all(len(r['absurd']) == 2 for r in auto) and data['summary']['absurd'] == 2
+    assert 'times the shortest forward path' in auto[1]['absurd'][0]
+    assert 'warning: 2 of the auto turns are absurd for their width, from W = 2 to 16 m' in (
+        captured.err)
+    assert main(['sweep', '--widths', '2:16:14', '--kinds', 'auto']) == 0
+    assert capsys.readouterr().err == ''
+
+
+def test_cli_sweep_without_limits_warns_of_what_the_default_machine_cannot_drive(capsys):
+    assert main(['sweep', '--widths', '5:16:0.5', '--kinds', 'omega,classic-u,u',
+                 '--no-limits']) == 0
+    err = capsys.readouterr().err
+    assert 'the omega turns need more than the default machine limit of 57.3 deg/s: up to' in (
+        err)
+    assert '20 of the classic-u turns need more than the default machine limit of 57.3 ' \
+           'deg/s: an infinite steering rate (the curvature jumps)' in err
+    assert 'of the u turns' not in err
