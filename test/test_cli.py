@@ -280,8 +280,8 @@ def test_without_limits_a_turn_beyond_the_default_machine_is_warned_of(capsys):
                            '--width', '6')[2]
 
 
-KINDS_AND_LIMITS = [(kind, width, limits) for kind in ('u', 'omega', 'classic-u',
-                                                      'classic-omega', 'auto')
+KINDS_AND_LIMITS = [(kind, width, limits)
+                    for kind in ('u', 'omega', 'classic-u', 'classic-omega', 'auto')
                     for width in (2.0, 5.0, 9.0, 16.0)
                     for limits in (('--max-rate-deg', '5'), ('--max-angle-deg', '12'),
                                    ('--max-rate-deg', '20', '--max-angle-deg', '14'),
@@ -349,8 +349,8 @@ def test_the_cli_refuses_a_planned_turn_that_breaks_a_limit(capsys, monkeypatch)
     (('--turn', 'auto', '--speed', '0.001', '--dt', '0.001', '--csv', 'never.csv'),
      'over 1,000,000'),
 ])
-def test_out_of_range_inputs_exit_2_before_any_output(capsys, tmp_path, monkeypatch, argv,
-                                                       message):
+def test_out_of_range_inputs_exit_2_before_any_output(capsys, tmp_path, monkeypatch,
+                                                      argv, message):
     monkeypatch.chdir(tmp_path)
     status, out, err = _run(capsys, 'plan', *argv)
     assert status == 2 and out == '' and message in err, err

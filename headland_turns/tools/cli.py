@@ -39,6 +39,7 @@ from dataclasses import replace
 import json
 import math
 import sys
+from typing import cast
 
 import numpy as np
 import yaml
@@ -85,6 +86,9 @@ PAPER_SIDE = {'omega': 'right', 'classic-omega': 'right'}
 DT_RANGE = (1e-4, 1.0)
 #: At most this many samples in the CSV or the figure sheet.
 MAX_SAMPLES = 10 ** 6
+#: The default machine's steering limits, rad/s and rad: what --no-limits warns against.
+DEFAULT_MAX_RATE = cast(float, DEFAULTS['vehicle.max_steering_rate'])
+DEFAULT_MAX_ANGLE = cast(float, DEFAULTS['vehicle.max_steering_angle'])
 
 
 def _add_machine_options(p):
@@ -277,8 +281,7 @@ def _plan_warnings(turn, s: Settings, span: float) -> list:
 
 def _beyond_default_limits(turn, vehicle) -> list:
     """With no limits given: say where the turn needs more than the default machine's."""
-    max_rate = DEFAULTS['vehicle.max_steering_rate']
-    max_angle = DEFAULTS['vehicle.max_steering_angle']
+    max_rate, max_angle = DEFAULT_MAX_RATE, DEFAULT_MAX_ANGLE
     out = []
     rate, wheel = peak_wheel_rate(turn, vehicle)
     default = (f"the default machine limit of {math.degrees(max_rate):.4g} deg/s "
@@ -391,7 +394,7 @@ def run_sweep(args) -> int:
 
 def _sweep_warnings(rows, limits) -> list:
     """Return, per turn type, the absurd turns and (no limits) those beyond the default's."""
-    max_rate = DEFAULTS['vehicle.max_steering_rate']
+    max_rate = DEFAULT_MAX_RATE
     out = []
     for kind in dict.fromkeys(r.kind for r in rows):
         good = [r for r in rows if r.kind == kind and not r.error]

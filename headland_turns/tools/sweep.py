@@ -21,8 +21,9 @@ the paper's modified U- and Omega-turns (Tables 1, 2) and the classical turns
 steering rate, with what each breaks: Rmin, the steering limits, the pass-end
 line (x < 0: a cut back into the crop) or simplicity (a path crossing itself:
 a loop), and where a turn is absurd for its width (``analysis.absurdities``:
-over 3 times the Dubins length or deeper than 10 Rmin).  ``family_changes`` locates every width where the auto planner
-switches family and measures the step in length and depth there.
+over 3 times the Dubins length or deeper than 10 Rmin).  ``family_changes``
+locates every width where the auto planner switches family and measures the
+step in length and depth there.
 
 The figure needs matplotlib, imported only by ``plot_sweep``.
 """
