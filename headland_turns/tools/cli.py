@@ -39,21 +39,26 @@ from dataclasses import replace
 import json
 import math
 import sys
+from typing import cast
 
 import numpy as np
 import yaml
 
 from headland_turns.tools import sweep as sw
 from headland_turns.core import width as width_solve
-from headland_turns.core.analysis import profiles
+from headland_turns.core.analysis import absurdities, curvature_jumps, profiles, with_passes
 from headland_turns.core.auto import max_auto_speed
 from headland_turns.core.config import (
     DEFAULTS, first_side, node_parameters, PLANNER_NODE, request, Settings, settings_from,
     with_defaults)
 from headland_turns.core.frames import Pose2D
-from headland_turns.core.limits import advise_speed, curvature_bounds, peak_curvature
+from headland_turns.core.limits import (
+    advise_speed, curvature_bounds, limit_violations, peak_curvature, peak_wheel_angle,
+    peak_wheel_rate)
 from headland_turns.core.plan import SIDES, TURN_KINDS, plan_turn
-from headland_turns.tools.report import CSV_COLUMNS, format_summary, profile_table, summary
+from headland_turns.core.validation import require_within
+from headland_turns.tools.report import (
+    CSV_COLUMNS, finite_or_none, format_summary, profile_table, summary)
 
 #: The paper's Rmin and speed (section 3) for ``algorithm1``, from the one table.
 PAPER = {'rmin': DEFAULTS['vehicle.rmin'], 'speed': DEFAULTS['turn.speed']}
@@ -77,6 +82,13 @@ PAPER_WIDTH = {'u': 16.0, 'omega': 2.0, 'classic-u': 16.0, 'classic-omega': 2.0,
                'auto': 16.0}
 #: The paper's side for each turn type: the Omega-turn ends on the right.
 PAPER_SIDE = {'omega': 'right', 'classic-omega': 'right'}
+#: The sample period ``--dt`` may be within these, s.
+DT_RANGE = (1e-4, 1.0)
+#: At most this many samples in the CSV or the figure sheet.
+MAX_SAMPLES = 10 ** 6
+#: The default machine's steering limits, rad/s and rad: what --no-limits warns against.
+DEFAULT_MAX_RATE = cast(float, DEFAULTS['vehicle.max_steering_rate'])
+DEFAULT_MAX_ANGLE = cast(float, DEFAULTS['vehicle.max_steering_angle'])
 
 
 def _add_machine_options(p):
@@ -202,7 +214,8 @@ def _inputs(s: Settings, side: str) -> dict:
 
 
 def run_plan(args) -> int:
-    """Run the ``plan`` command."""
+    """Run the ``plan`` command: check everything first, then print and write."""
+    dt = require_within('--dt (sample period)', args.dt, *DT_RANGE, unit='s')
     s = resolve(args, conveniences=True)
     side = first_side(s)
     # The node's request; --min-speed is the CLI's own.
@@ -210,19 +223,87 @@ def run_plan(args) -> int:
     turn = plan_turn(req)
     vehicle = s.vehicle
     vehicle.check_curvature(peak_curvature(turn.segments))
+    _refuse_broken_limits(turn, s, req)
+    if args.csv or args.plot:
+        _check_samples(turn, dt)
     data = summary(turn, vehicle, _inputs(s, side))
     data.update(_limit_report(turn, req, s.rmin))
+    table = None
+    if args.csv:
+        prof = profiles(turn, vehicle, with_passes(turn, turn.sample(dt), dt))
+        table = profile_table(prof, Pose2D(*args.pose) if args.pose else None)
     print(json.dumps(data, indent=2) if args.json else
           format_summary(data) + _format_limit_report(data))
-    if args.csv:
-        prof = profiles(turn, vehicle, turn.sample(args.dt))
-        pose = Pose2D(*args.pose) if args.pose else None
-        np.savetxt(args.csv, profile_table(prof, pose), delimiter=',',
-                   header=','.join(CSV_COLUMNS), comments='', fmt='%.12g')
+    for warning in _plan_warnings(turn, s, req.span):
+        print(f'warning: {warning}', file=sys.stderr)
+    if table is not None:
+        np.savetxt(args.csv, table, delimiter=',', header=','.join(CSV_COLUMNS), comments='',
+                   fmt='%.12g')
     if args.plot:
         from headland_turns.tools.plotting import plot_turn
-        plot_turn(turn, vehicle, args.plot, dt=args.dt)
+        plot_turn(turn, vehicle, args.plot, dt=dt)
     return 0
+
+
+def _refuse_broken_limits(turn, s: Settings, req):
+    """
+    Refuse a turn of any kind that breaks a given limit or the headland depth.
+
+    The planners already refuse the paper's turns and plan auto within the
+    limits; this checks what they return, against the machine's own Rmin.
+    """
+    problems = list(limit_violations(turn, s.rmin, s.vehicle, s.limits)) if s.limits else []
+    if s.max_depth is not None and turn.headland_depth > s.max_depth * (1.0 + 1e-12):
+        problems.append(f'max headland depth: the turn needs {turn.headland_depth:.6g} m, '
+                        f'more than the limit of {s.max_depth:.6g} m')
+    if problems:
+        raise ValueError(f'the {turn.kind} turn for a span of {req.span:.6g} m breaks '
+                         + '; '.join(problems))
+
+
+def _check_samples(turn, dt: float):
+    """Refuse a sampling of more than MAX_SAMPLES samples, before allocating it."""
+    n = math.ceil(turn.duration / dt) + 3  # the end and the samples on the passes
+    if n > MAX_SAMPLES:
+        raise ValueError(f'--dt {dt:g} s would sample the {turn.duration:.6g} s turn '
+                         f'{n:,} times, over {MAX_SAMPLES:,}; give at least '
+                         f'--dt {turn.duration / (MAX_SAMPLES - 3):.3g}')
+
+
+def _plan_warnings(turn, s: Settings, span: float) -> list:
+    """Return what a person should know about a planned turn it does not refuse."""
+    out = [f'this turn is absurd for a span of {span:.6g} m: {what}'
+           for what in absurdities(turn, span, s.rmin)]
+    if s.limits is None:
+        out += _beyond_default_limits(turn, s.vehicle)
+    return out
+
+
+def _beyond_default_limits(turn, vehicle) -> list:
+    """With no limits given: say where the turn needs more than the default machine's."""
+    max_rate, max_angle = DEFAULT_MAX_RATE, DEFAULT_MAX_ANGLE
+    out = []
+    rate, wheel = peak_wheel_rate(turn, vehicle)
+    default = (f"the default machine limit of {math.degrees(max_rate):.4g} deg/s "
+               f"(vehicle.max_steering_rate {max_rate:g} rad/s)")
+    if math.isinf(rate):
+        jump = max(curvature_jumps(turn, vehicle), key=lambda j: j.size)
+        step = max(jump.wheel_steps, key=abs)
+        out.append(f'without limits this turn needs an infinite wheel steering rate: its '
+                   f'curvature jumps by {jump.size:.4g} 1/m at s = {jump.s:.4g} m (a wheel '
+                   f'angle steps by {math.degrees(abs(step)):.4g} deg), where {default} '
+                   f'allows none')
+    elif rate > max_rate * (1.0 + 1e-9):
+        out.append(f'without limits this turn needs a peak wheel steering rate of '
+                   f'{math.degrees(rate):.4g} deg/s (wheel {wheel}), '
+                   f'{rate / max_rate:.3g} times {default}')
+    angle, wheel = peak_wheel_angle(turn, vehicle)
+    if angle > max_angle * (1.0 + 1e-9):
+        out.append(f'without limits this turn needs a wheel steering angle of '
+                   f'{math.degrees(angle):.4g} deg (wheel {wheel}), more than the default '
+                   f'machine limit of {math.degrees(max_angle):.4g} deg '
+                   f'(vehicle.max_steering_angle {max_angle:g} rad)')
+    return out
 
 
 def _limit_report(turn, request, rmin) -> dict:
@@ -283,6 +364,8 @@ def run_sweep(args) -> int:
     verdict = sw.summarise(rows) if 'auto' in kinds else {}
     changes = sw.family_changes(rows, settings) if 'auto' in kinds else []
     if args.json:
+        verdict = {k: (finite_or_none(v) if isinstance(v, float) else v)
+                   for k, v in verdict.items()}
         print(json.dumps({'rows': [_row_dict(r) for r in rows], 'summary': verdict,
                           'family_changes': changes}, indent=2))
     else:
@@ -299,6 +382,8 @@ def run_sweep(args) -> int:
         for c in changes:
             print(f"  family change at W = {c['width']:.6f} m: {c['before']} -> {c['after']}, "
                   f"length step {c['d_length']:+.3g} m, depth step {c['d_depth']:+.3g} m")
+    for warning in _sweep_warnings(rows, limits):
+        print(f'warning: {warning}', file=sys.stderr)
     if args.csv:
         _write_rows(args.csv, rows)
     if args.plot:
@@ -307,26 +392,49 @@ def run_sweep(args) -> int:
     return 0
 
 
+def _sweep_warnings(rows, limits) -> list:
+    """Return, per turn type, the absurd turns and (no limits) those beyond the default's."""
+    max_rate = DEFAULT_MAX_RATE
+    out = []
+    for kind in dict.fromkeys(r.kind for r in rows):
+        good = [r for r in rows if r.kind == kind and not r.error]
+        absurd = [r for r in good if r.absurd]
+        if absurd:
+            worst = absurd[-1]
+            out.append(f'{len(absurd)} of the {kind} turns are absurd for their width, from '
+                       f'W = {absurd[0].width:g} to {worst.width:g} m (at {worst.width:g} m: '
+                       + ', '.join(worst.absurd) + ')')
+        fast = [r for r in good if r.peak_rate > max_rate * (1.0 + 1e-9)]
+        if limits is None and fast:
+            peak = max(fast, key=lambda r: r.peak_rate)
+            need = ('an infinite steering rate (the curvature jumps)'
+                    if math.isinf(peak.peak_rate) else
+                    f'up to {math.degrees(peak.peak_rate):.4g} deg/s (at W = {peak.width:g} m)')
+            out.append(f'without limits {len(fast)} of the {kind} turns need more than the '
+                       f'default machine limit of {math.degrees(max_rate):.4g} deg/s: {need}')
+    return out
+
+
 def _opt(value, unit):
     return 'none' if value is None else f'{value:g} {unit}'
 
 
 def _row_dict(row) -> dict:
     d = {k: getattr(row, k) for k in row.__dataclass_fields__}
-    d['violations'] = list(row.violations)
+    d['violations'], d['absurd'] = list(row.violations), list(row.absurd)
     return {k: (None if isinstance(val, float) and not math.isfinite(val) else val)
             for k, val in d.items()}
 
 
 def _write_rows(path, rows):
     fields = ('width', 'kind', 'family', 'length', 'depth', 'duration', 'peak_rate',
-              'peak_angle', 'min_x', 'end_error', 'loop', 'violations', 'error')
+              'peak_angle', 'min_x', 'end_error', 'loop', 'violations', 'error', 'absurd')
     with open(path, 'w', newline='', encoding='utf-8') as f:
         out = csv.writer(f)
         out.writerow(fields)
         for r in rows:
-            out.writerow([('; '.join(r.violations) if k == 'violations' else getattr(r, k))
-                          for k in fields])
+            out.writerow([('; '.join(getattr(r, k)) if k in ('violations', 'absurd')
+                           else getattr(r, k)) for k in fields])
 
 
 def run_algorithm1(args) -> int:
