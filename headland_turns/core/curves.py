@@ -170,6 +170,7 @@ class Segment:
         z = complex(np.exp(1j * phase) @ GAUSS_WEIGHTS) * (0.5 * length)
         return z.real, z.imag
 
+
 @dataclass(frozen=True)
 class SegmentSamples:
     """
