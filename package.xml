@@ -24,6 +24,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-shapely</exec_depend>
   <!-- Optional at run time: published only when importable. -->
   <exec_depend>ackermann_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
