@@ -73,8 +73,13 @@ def _stop_on_signals() -> threading.Event:
     return stop
 
 
-def spin_node(node_class, label: str, args=None) -> int:
-    """Run ``node_class()`` until Ctrl-C, SIGTERM or shutdown; return the exit status."""
+def spin_node(node_class, label: str, args=None, executor_class=SingleThreadedExecutor) -> int:
+    """
+    Run ``node_class()`` until Ctrl-C, SIGTERM or shutdown; return the exit status.
+
+    ``executor_class`` is there for ``bench/bench_cpu.py``, which measures the
+    executors side by side; the nodes run the one it measured cheapest.
+    """
     stop = _stop_on_signals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
@@ -83,7 +88,7 @@ def spin_node(node_class, label: str, args=None) -> int:
         print(f'headland_turns {label}: invalid parameters: {exc}', flush=True)
         rclpy.try_shutdown()
         return 2
-    executor = SingleThreadedExecutor()
+    executor = executor_class()
     executor.add_node(node)
     try:
         while not stop.is_set() and rclpy.ok():
@@ -95,9 +100,9 @@ def spin_node(node_class, label: str, args=None) -> int:
     return 0
 
 
-def run_node(node_class, label: str, args=None):
+def run_node(node_class, label: str, args=None, executor_class=SingleThreadedExecutor):
     """Spin ``node_class()`` as ``spin_node`` does, then end the process with its status."""
-    status = spin_node(node_class, label, args)
+    status = spin_node(node_class, label, args, executor_class)
     # The node is destroyed and rclpy shut down (its log flushed) by now.
     # What is left is the interpreter's finalisation, which with Fast DDS's
     # static state takes about 0.9 s of a loaded 2-core machine against

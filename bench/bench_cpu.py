@@ -1,0 +1,162 @@
+# Copyright 2026 headland_turns developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The planner's CPU while it streams, against a bare rclpy node doing only the publishing.
+
+Both run at once as their own processes, on the same executor, at the same
+control rate, for the same window, so that the machine's load is the same
+for both and their ratio is a figure of the planner's own work.  The bare
+node (``BareStream``) has the planner's setpoint publishers (a Float64 per
+steered wheel, the commands array and the reference twist) with the same QoS
+and one timer, and publishes fresh messages of the same types at every tick;
+what the planner adds is following the turn.  Each executor rclpy offers is
+measured, so that the nodes' choice rests on figures.  CPU is user + system
+time from /proc over the window.
+
+Run: ``make bench`` (or, with the Makefile's environment,
+``python bench/bench_cpu.py [--rate HZ] [--window S]``).
+"""
+
+import argparse
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / 'test')]
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
+os.environ.setdefault('ROS_LOG_DIR', str(ROOT / 'log' / 'ros'))
+
+from geometry_msgs.msg import TwistStamped  # noqa: E402
+from rclpy.event_handler import PublisherEventCallbacks  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from std_msgs.msg import Float64, Float64MultiArray, Header  # noqa: E402
+
+from headland_turns.ros import interface, messages  # noqa: E402
+from ros_harness import Probe, RosFixture  # noqa: E402
+
+CLK_TCK = os.sysconf('SC_CLK_TCK')
+EXECUTORS = ('single', 'events')
+
+
+class BareStream(Node):
+    """The planner's setpoint publishers and timer, publishing constants: the floor."""
+
+    def __init__(self):
+        super().__init__('bare_stream')
+        rate = self.declare_parameter('rate', 100.0).value
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+
+        def pub(msg_type, topic):
+            return self.create_publisher(msg_type, topic, interface.STREAM,
+                                         event_callbacks=quiet)
+        self._wheels = [pub(Float64, t) for t in interface.WHEEL_TOPICS.values()]
+        self._cmd = pub(Float64MultiArray, interface.COMMANDS)
+        self._ref = pub(TwistStamped, interface.REFERENCE)
+        self.create_timer(1.0 / rate, self._tick)
+
+    def _tick(self):
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id='base_link')
+        values = (0.1, 0.2, -0.1, -0.2)
+        for pub, value in zip(self._wheels, values):
+            pub.publish(messages.float64(value))
+        self._cmd.publish(messages.commands(values))
+        self._ref.publish(messages.reference(header, 2.0, 0.1))
+
+
+def _child(which, executor, args):
+    """Run the planner or the bare node on ``executor`` (this script, as a child)."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
+    from headland_turns.ros import entry
+    from headland_turns.ros.planner import PlannerNode
+    node = PlannerNode if which == 'planner' else BareStream
+    cls = SingleThreadedExecutor if executor == 'single' else EventsExecutor
+    entry.run_node(node, which, args, executor_class=cls)
+
+
+def cpu_seconds(pid):
+    """Return user + system CPU time of process ``pid``, s."""
+    with open(f'/proc/{pid}/stat', encoding='ascii') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / CLK_TCK
+
+
+def _start(which, executor, namespace, rate):
+    ros_args = ['--ros-args', '-r', f'__ns:={namespace}']
+    if which == 'planner':
+        ros_args += ['--params-file', str(ROOT / 'config' / 'planner.yaml'),
+                     '-p', f'stream.control_rate:={rate}', '-p', 'pass_end.min_interval:=0.0',
+                     '-p', 'turn.side:=left', '-p', 'turn.width:=40.0']
+    else:
+        ros_args += ['-p', f'rate:={rate}']
+    return subprocess.Popen([sys.executable, __file__, '--child', which, executor] + ros_args,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def measure(ros, executor, rate, window):
+    """Return (planner CPU share, bare node CPU share) streaming at ``rate`` on ``executor``."""
+    ns = f'/cpu_{executor}'
+    planner = _start('planner', executor, ns + '/planner', rate)
+    bare = _start('bare', executor, ns + '/bare', rate)
+    probe = ros.add(Probe(ros.context, namespace=ns + '/planner', name='cpu_probe'))
+    try:
+        assert probe.wait_for_subscriber(timeout=30), 'planner did not start'
+        time.sleep(1.0)
+        probe.send_pass_end()
+        assert probe.wait_for(lambda: len(probe.messages('reference')) > 10), 'no stream'
+        c0 = (cpu_seconds(planner.pid), cpu_seconds(bare.pid))
+        w0 = time.monotonic()
+        time.sleep(window)
+        c1 = (cpu_seconds(planner.pid), cpu_seconds(bare.pid))
+        wall = time.monotonic() - w0
+        ended = [e for e in probe.events() if e['event'] in ('completed', 'aborted')]
+    finally:
+        ros.remove(probe)
+        for proc in (planner, bare):
+            proc.send_signal(signal.SIGINT)
+        for proc in (planner, bare):
+            proc.wait(timeout=20)
+    assert not ended, f'the turn ended inside the window ({ended}); lengthen it'
+    return (c1[0] - c0[0]) / wall, (c1[1] - c0[1]) / wall
+
+
+def main():
+    """Print the figures."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--rate', type=float, default=100.0, help='control rate, Hz')
+    parser.add_argument('--window', type=float, default=10.0, help='measuring window, s')
+    opts = parser.parse_args()
+    ros = RosFixture()
+    try:
+        results = {ex: measure(ros, ex, opts.rate, opts.window) for ex in EXECUTORS}
+    finally:
+        ros.close()
+    print(f'streaming at {opts.rate:g} Hz, {opts.window:g} s windows, both processes at once '
+          '(CPU is user + system time, % of one core)')
+    for ex, (planner, bare) in results.items():
+        print(f'  {ex:>6} executor: planner {planner * 100:5.1f} %, bare node '
+              f'{bare * 100:5.1f} %, ratio {planner / bare:.2f} (target <= 1.3)')
+
+
+if __name__ == '__main__':
+    if len(sys.argv) > 3 and sys.argv[1] == '--child':
+        _child(sys.argv[2], sys.argv[3], sys.argv[4:])
+    else:
+        main()
