@@ -204,6 +204,62 @@ def test_leaving_the_path_aborts_and_keeps_the_progress_it_had():
     assert aborted.s == follower.s and sp.commands == last.commands and sp.speed == 0.0
 
 
+def test_an_aborted_turn_holds_its_stop_at_every_tick_until_it_is_dropped():
+    turn = _turn()
+    follower, last = _into_the_turn(turn, _odometry_options())
+    now = T0 + 2 * PERIOD_NS
+    aborted, stop = follower.step(now, _odom_at(turn, 2.1, offset=-0.6, stamp_ns=now))
+    assert stop.status == ABORTED and stop.speed == 0.0 and abs(stop.commands[0]) > 0.01
+    # Good odometry on the path again resumes nothing: the stop is held, the
+    # same setpoint at every tick, whatever the clock or odometry say.
+    held = aborted
+    for k in range(3, 53):
+        tick = T0 + k * PERIOD_NS
+        held, sp = held.step(tick, _odom_at(turn, 2.0, stamp_ns=tick))
+        assert held is aborted and sp == stop
+    assert aborted.step(T0 - 10**9, None) == (aborted, stop)   # nor a clock gone back
+    assert aborted.held() == stop and stop.commands == last.commands
+
+
+def test_the_held_angles_are_those_commanded_at_the_abort_clipped_within_the_limit():
+    # A lagging actuator's commands lead the plan by lag x rate; the wheels
+    # themselves are at the plan's angles, and a held angle has no rate:
+    # the stop holds the plan's angles at the curvature last commanded,
+    # clipped to the largest wheel angle.
+    turn = _turn()
+    vehicle = Vehicle('II')
+    for lag, max_angle in ((0.3, 0.6), (0.0, 0.05)):
+        options = _odometry_options(steering_lag=lag, max_angle=max_angle)
+        follower, last = _into_the_turn(turn, options)
+        now = T0 + 2 * PERIOD_NS
+        _, stop = follower.step(now, None)
+        plan = np.clip(wheel_angles(vehicle, [last.kappa])[0], -max_angle, max_angle)
+        assert stop.reason == 'no odometry received on odom (follow.odometry is on)'
+        assert np.array(stop.commands) == pytest.approx(plan, abs=1e-12)
+        assert max(abs(c) for c in stop.commands) <= max_angle
+        assert stop.steer == pytest.approx(
+            float(np.clip(math.atan(vehicle.ltf * last.kappa), -max_angle, max_angle)),
+            abs=1e-12)
+        if lag:   # the streamed commands led the wheels; the stop does not
+            assert np.max(np.abs(np.subtract(stop.commands, last.commands))) > 1e-3
+    assert max(abs(c) for c in stop.commands) == 0.05   # the second one clips
+
+
+def test_step_streams_by_the_turns_indexing_and_refuses_a_completed_turn():
+    turn = _turn()
+    odo = _started(turn, _odometry_options())
+    sample = _odom_at(turn, 1.0, stamp_ns=T0 + PERIOD_NS)
+    assert odo.step(T0 + PERIOD_NS, sample) == odo.at_odometry(T0 + PERIOD_NS, sample)
+    timed = start(turn, PASS_END, FRAME, T0, _options())
+    assert timed.step(T0 + PERIOD_NS, sample) == timed.at_time(T0 + PERIOD_NS)
+    with pytest.raises(ValueError, match='only an aborted turn holds a stop'):
+        timed.held()
+    done, sp = timed.step(T0 + int(turn.duration * 1e9) + 1)
+    assert sp.status == COMPLETED
+    with pytest.raises(ValueError, match='the turn has completed'):
+        done.step(T0 + int(turn.duration * 1e9) + PERIOD_NS)
+
+
 def test_a_clock_jumping_back_aborts_a_time_indexed_turn():
     follower = start(_turn(), PASS_END, FRAME, T0, _options())
     follower, sp = follower.at_time(T0 + 50 * PERIOD_NS)

@@ -30,6 +30,9 @@ It is a frozen record; every step returns the next follower and the
   machine is (``tracking``: projection, preview, feedback, grip), and
   completes when its progress reaches the end of the turn.
 - ``Follower.abort`` stops the machine: zero speed, the last steering held.
+  The aborted follower holds that stop: ``Follower.step``, the node's one
+  call per control tick, returns it at every tick (``Follower.held``) until
+  the node drops the turn for a new pass end or a reset.
 
 Whatever is wrong with a sample (missing, old, in another frame, not finite,
 tilted, off the path) or with the clock becomes an abort with its reason,
@@ -238,12 +241,41 @@ class Follower:
         except ValueError as exc:
             return self.abort(str(exc))
 
+    def step(self, now_ns: int, sample: OdometrySample | None = None) -> tuple:
+        """
+        Return (the next follower, the setpoint) of one control tick, whatever has happened.
+
+        A streaming turn steps by its indexing (``at_time``, or ``at_odometry``
+        with ``sample``); an aborted one returns itself and the stop it holds,
+        at every tick, until the node drops it (a new pass end, a reset).  A
+        completed turn streams no more (ValueError).
+        """
+        if self.status == ABORTED:
+            return self, self.held()
+        if self.options.odometry:
+            return self.at_odometry(now_ns, sample)
+        return self.at_time(now_ns)
+
     def abort(self, reason: str) -> tuple:
         """Return (the aborted follower, its setpoint): a stop, the last steering held."""
         self._require()
-        grip = self.grip.value
-        return (replace(self, status=ABORTED, reason=reason),
-                setpoint(self.options, self.kappa, 0.0, 0.0, grip, ABORTED, reason))
+        aborted = replace(self, status=ABORTED, reason=reason)
+        return aborted, aborted.held()
+
+    def held(self) -> Setpoint:
+        """
+        Return the stop an aborted turn holds: zero speed, the steering where it was.
+
+        The wheels keep the angles of the path curvature last commanded (at
+        the grip then), clipped to the largest wheel angle: where lagging
+        wheels had got to, so the held command does not move them (a held
+        angle has no rate, so no lag lead).  Always the same setpoint, so a
+        controller that missed some of them still gets it at the next tick.
+        """
+        if self.status != ABORTED:
+            raise ValueError(f'only an aborted turn holds a stop; this one is {self.status}')
+        return setpoint(self.options, self.kappa, 0.0, 0.0, self.grip.value, ABORTED,
+                        self.reason)
 
     def _complete(self):
         return (replace(self, status=COMPLETED),
