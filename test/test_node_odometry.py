@@ -164,9 +164,10 @@ def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
     probe.keep_publishing_odom(None)
     aborted = probe.wait_for_event(TurnAborted, timeout=10.0)
     assert aborted and 'old' in aborted[0]['reason']
+    time.sleep(0.5)   # the stop is held meanwhile, at the control rate
     # A next turn's first setpoint marks the end of this one's stream: every
     # setpoint before it (one publisher's messages arrive in order) is this
-    # turn's, and the last of them is the stop.  Never the rest blind.
+    # turn's: what it streamed, then its stop held.  Never the rest blind.
     _start_following(probe, turn)
     second = probe.wait_for_event(TurnStarted, count=2)[1]['start_stamp']
     second_ns = second['sec'] * 10**9 + second['nanosec']
@@ -178,13 +179,23 @@ def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
         return [m for m in probe.messages(topic) if _ns(m.header.stamp) < second_ns]
 
     refs, acks = before_second('reference'), before_second('ackermann_cmd')
-    assert refs[-1].twist.linear.x == 0.0 and refs[-1].twist.angular.z == 0.0
-    assert all(r.twist.linear.x > 0.0 for r in refs[:-1])
-    assert acks[-1].drive.speed == 0.0 and acks[-1].drive.steering_angle != 0.0
+    first = next(i for i, r in enumerate(refs) if r.twist.linear.x == 0.0)
+    assert first > 0 and all(r.twist.linear.x > 0.0 for r in refs[:first])
+    assert all(r.twist.linear.x == 0.0 and r.twist.angular.z == 0.0 for r in refs[first:])
+    # Held from the abort to the next turn: one stop a period.  On the wall
+    # clock of a shared machine a late timer skips periods, so the count is
+    # only bounded (test_node_abort_hold counts it exactly, in sim time);
+    # the abort alone, one stop, is below the bound.
+    nominal = (second_ns - _ns(refs[first].header.stamp)) * 1e-9 * 50.0
+    assert nominal > 25.0 and 0.1 * nominal < len(refs) - first <= nominal + 1
+    assert len(acks) == len(refs)
+    assert all(a.drive.speed == 0.0 for a in acks[first:])
+    assert len({a.drive.steering_angle for a in acks[first:]}) == 1
+    assert acks[first].drive.steering_angle != 0.0
     # steering/commands is a topic of its own: wait for its second turn too.
     assert probe.wait_for(lambda: len(probe.messages('steering/commands')) > len(refs))
-    cmds = probe.messages('steering/commands')[:len(refs)]
-    assert list(cmds[-1].data) == list(cmds[-2].data) and abs(cmds[-1].data[0]) > 0.01
+    cmds = [list(m.data) for m in probe.messages('steering/commands')[:len(refs)]]
+    assert all(c == cmds[first - 1] for c in cmds[first:]) and abs(cmds[first][0]) > 0.01
 
 
 def test_leaving_the_path_aborts(planner):

@@ -16,7 +16,7 @@
 The protocol between the planner, the field simulator, the demo and the tests.
 
 One place for what the two nodes and their observers must agree on: the
-topic names, the QoS of each, and the events on ``turn_status`` and
+topic and service names, the QoS of each, and the events on ``turn_status`` and
 ``sim_status`` (their records and JSON are ``headland_turns.core.events``,
 pure Python, and are re-exported here).  Every topic name is relative, so a
 namespace and remapping work, except the two that ROS makes global.
@@ -37,6 +37,8 @@ from headland_turns.core.events import (  # noqa: F401 - the schema is part of t
 #: odometry (nav_msgs/Odometry) for the odometry-indexed stream.
 PASS_END = 'pass_end'
 ODOM = 'odom'
+#: The planner's service (std_srvs/Trigger): release the stop an aborted turn holds.
+RESET = 'reset'
 #: Out of the planner, once a turn: its path, markers and whole-turn trajectory.
 TURN_PATH = 'turn_path'
 TURN_MARKERS = 'turn_markers'

@@ -19,6 +19,12 @@ A thin adapter around ``headland_turns.core``: it turns parameters into a
 vehicle and a turn request, a ``pass_end`` pose into a planned turn, and the
 planned turn into messages.  Every topic name is relative, so a namespace and
 remapping work.  See the README for the interface.
+
+An aborted turn holds its stop: the core's follower answers every control
+tick with zero speed and the steering held, and the node streams it until
+the next accepted pass end or a call of the ``reset`` service (std_srvs/
+Trigger), after which it is idle, streaming nothing, as before any turn.
+While it holds, ``/diagnostics`` says ERROR with the abort's reason.
 """
 
 from dataclasses import dataclass
@@ -35,6 +41,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import SetParametersResult
 from std_msgs.msg import Float64, Float64MultiArray, Header, String
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -43,7 +50,8 @@ from headland_turns.ros.entry import run_node
 from headland_turns.core.config import (
     follow_options, PLANNER_NODE, request, Settings, settings_from)
 from headland_turns.core.follow import (
-    ABORTED, Follower, OdometrySample, Setpoint, start as start_following, STREAMING)
+    ABORTED, COMPLETED, Follower, OdometrySample, Setpoint, start as start_following,
+    STREAMING)
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import steered_wheel_columns
@@ -52,7 +60,7 @@ from headland_turns.ros.parameters import current_values, declare_all
 
 @dataclass
 class _ActiveTurn:
-    """A turn being streamed: its number, its settings and the core's follower of it."""
+    """A turn being streamed, or its stop held: its number, settings, the core's follower."""
 
     settings: Settings
     number: int
@@ -72,6 +80,7 @@ class PlannerNode(Node):
         self._turns = 0
         self._last_pass_end_ns = None
         self._last_event = 'idle'
+        self._released = None     # the turn whose held stop reset released last
         self._next_side = 'left'
 
         self._path_pub = self._publisher(Path, interface.TURN_PATH, interface.LATCHED)
@@ -97,6 +106,7 @@ class PlannerNode(Node):
         self._pending_ns = None   # a tick waiting for its instant's odometry, ns
         self._last_step_ns = None  # the instant of the last setpoint, ns
         self.create_subscription(Odometry, interface.ODOM, self._on_odom, interface.DEFAULT)
+        self.create_service(Trigger, interface.RESET, self._on_reset)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
@@ -151,11 +161,17 @@ class PlannerNode(Node):
         spacing = settings.path_spacing
         self._path_pub.publish(messages.path_message(turn, pass_end, header, spacing))
         self._event_planned(turn, header.frame_id)
-        if replaced is not None:
+        if replaced is not None and replaced.follower.status == ABORTED:
+            # That turn ended with its abort: only the stop it held ends now.
+            self.get_logger().info(f'turn {self._turns} starts: the stop held since turn '
+                                   f'{replaced.number} aborted ends')
+        elif replaced is not None:
             self.get_logger().info(f'turn {replaced.number} replaced by turn {self._turns} '
                                    'after a new pass end')
             self._event(interface.TurnReplaced(turn_number=replaced.number, by=self._turns))
         self._start(follower, settings, now_ns)
+        if replaced is not None and replaced.follower.status == ABORTED:
+            self._publish_diagnostics()   # OK again at once, not at the next second
         self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing))
         # Stamped with the stream's start, so a joint_trajectory_controller
         # and the streamed setpoints agree on when the turn began.
@@ -256,41 +272,70 @@ class PlannerNode(Node):
         # (stamped before the last tick) never is; one at its own higher rate
         # costs at most the wait for its next message, and the setpoint is then
         # stamped when it is sent.
+        # A held stop uses no odometry: it never waits.
         pending, self._pending_ns = self._pending_ns, None
         if (pending is not None or not active.follower.options.odometry
+                or active.follower.status != STREAMING
                 or not _sim_time_is_active(self.get_clock())):
             return False
         odom, last = self._odom, self._last_step_ns
         return odom is not None and last is not None and last <= odom.stamp_ns < now_ns
 
     def _step(self, active, now_ns):
-        """Stream the follower's setpoint for ``now_ns``; end the turn when it says so."""
+        """Stream the follower's setpoint for ``now_ns``; say when the turn ends."""
         self._last_step_ns = now_ns
         header = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg(),
                         frame_id=active.settings.base_frame)
-        follower = active.follower
-        if follower.options.odometry:
-            follower, setpoint = follower.at_odometry(now_ns, self._odom)
-        else:
-            follower, setpoint = follower.at_time(now_ns)
-        active.follower = follower
+        was = active.follower.status
+        active.follower, setpoint = active.follower.step(now_ns, self._odom)
         self._publish_setpoint(header, setpoint)
-        if setpoint.status != STREAMING:
-            self._end(active, setpoint)
+        if setpoint.status == COMPLETED:
+            self._complete(active)
+        elif setpoint.status == ABORTED and was == STREAMING:
+            self._aborted(active, setpoint)
 
-    def _end(self, active, setpoint):
-        """Stop streaming a completed or aborted turn, and say so."""
-        self._timer.cancel()
-        self._active = None
+    def _complete(self, active):
+        """Stop streaming a completed turn, and say so."""
+        self._stop_streaming()
         follower = active.follower
-        if setpoint.status == ABORTED:
-            self.get_logger().error(f'turn {active.number} aborted: {setpoint.reason}')
-            self._event(interface.TurnAborted(
-                turn_number=active.number, reason=setpoint.reason, progress=follower.s))
-            return
         grip = follower.grip.value if follower.options.estimate_grip else None
         self._event(interface.TurnCompleted(
             turn_number=active.number, duration=follower.turn.duration, grip=grip))
+
+    def _aborted(self, active, setpoint):
+        """Say a turn aborted; its stop goes on streaming at every tick (the follower's)."""
+        self.get_logger().error(f'turn {active.number} aborted: {setpoint.reason}; holding a '
+                                'stop (zero speed, steering held) until the next pass end or '
+                                'reset')
+        self._event(interface.TurnAborted(
+            turn_number=active.number, reason=setpoint.reason, progress=active.follower.s))
+        self._publish_diagnostics()   # ERROR at once, not at the next second
+
+    def _stop_streaming(self):
+        self._timer.cancel()
+        self._active = None
+
+    # -- reset ------------------------------------------------------------
+
+    def _on_reset(self, request, response):
+        """Release a held stop: the node goes idle and streams nothing until a pass end."""
+        active = self._active
+        if active is None or active.follower.status != ABORTED:
+            response.success = False
+            response.message = (
+                f'nothing to reset: turn {active.number} is streaming, no stop is held'
+                if active is not None else
+                f'nothing to reset: no stop is held (idle, last event: {self._last_event})')
+            return response
+        self._stop_streaming()
+        self._released = active.number
+        response.success = True
+        response.message = (f'released the stop held since turn {active.number} aborted '
+                            f'({active.follower.reason}); idle, streaming nothing until the '
+                            'next pass end')
+        self.get_logger().info(response.message)
+        self._publish_diagnostics()
+        return response
 
     # -- odometry ---------------------------------------------------------
 
@@ -325,13 +370,27 @@ class PlannerNode(Node):
 
     def _publish_diagnostics(self):
         st = DiagnosticStatus(name='headland_turns: planner', hardware_id=self.get_name())
-        streaming = self._active is not None
+        active = self._active
+        held = active is not None and active.follower.status == ABORTED
+        streaming = active is not None and not held
         rejected = self._last_event == interface.TurnRejected.EVENT
-        st.level = DiagnosticStatus.WARN if rejected else DiagnosticStatus.OK
-        st.message = 'streaming a turn' if streaming else f'idle (last event: {self._last_event})'
+        if held:
+            st.level = DiagnosticStatus.ERROR
+            st.message = (f'turn {active.number} aborted: {active.follower.reason}; holding a '
+                          'stop until the next pass end or reset')
+        elif streaming:
+            st.level, st.message = DiagnosticStatus.OK, 'streaming a turn'
+        else:
+            st.level = DiagnosticStatus.WARN if rejected else DiagnosticStatus.OK
+            st.message = f'idle (last event: {self._last_event})'
+            if self._released is not None and self._last_event == interface.TurnAborted.EVENT:
+                st.message = f'idle (turn {self._released} aborted, its stop reset)'
         st.values = [KeyValue(key='turns', value=str(self._turns)),
                      KeyValue(key='streaming', value=str(streaming).lower()),
+                     KeyValue(key='holding_stop', value=str(held).lower()),
                      KeyValue(key='last_event', value=self._last_event)]
+        if held:
+            st.values.append(KeyValue(key='abort_reason', value=active.follower.reason))
         msg = DiagnosticArray(status=[st])
         msg.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(msg)
