@@ -373,18 +373,7 @@ class PlannerNode(Node):
         active = self._active
         held = active is not None and active.follower.status == ABORTED
         streaming = active is not None and not held
-        rejected = self._last_event == interface.TurnRejected.EVENT
-        if held:
-            st.level = DiagnosticStatus.ERROR
-            st.message = (f'turn {active.number} aborted: {active.follower.reason}; holding a '
-                          'stop until the next pass end or reset')
-        elif streaming:
-            st.level, st.message = DiagnosticStatus.OK, 'streaming a turn'
-        else:
-            st.level = DiagnosticStatus.WARN if rejected else DiagnosticStatus.OK
-            st.message = f'idle (last event: {self._last_event})'
-            if self._released is not None and self._last_event == interface.TurnAborted.EVENT:
-                st.message = f'idle (turn {self._released} aborted, its stop reset)'
+        st.level, st.message = self._summary(active, held, streaming)
         st.values = [KeyValue(key='turns', value=str(self._turns)),
                      KeyValue(key='streaming', value=str(streaming).lower()),
                      KeyValue(key='holding_stop', value=str(held).lower()),
@@ -394,6 +383,20 @@ class PlannerNode(Node):
         msg = DiagnosticArray(status=[st])
         msg.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(msg)
+
+    def _summary(self, active, held, streaming):
+        """Return the diagnostic's (level, message): ERROR while a stop is held."""
+        if held:
+            return DiagnosticStatus.ERROR, (
+                f'turn {active.number} aborted: {active.follower.reason}; holding a stop '
+                'until the next pass end or reset')
+        rejected = self._last_event == interface.TurnRejected.EVENT
+        level = DiagnosticStatus.WARN if rejected else DiagnosticStatus.OK
+        if streaming:
+            return level, 'streaming a turn'
+        if self._released is not None and self._last_event == interface.TurnAborted.EVENT:
+            return level, f'idle (turn {self._released} aborted, its stop reset)'
+        return level, f'idle (last event: {self._last_event})'
 
 
 def _sim_time_is_active(clock) -> bool:
