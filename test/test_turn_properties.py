@@ -233,3 +233,14 @@ def test_turn_info_publishes_only_what_applies_in_the_event_format():
     # A family's turn without the planner's choice around it: the family only.
     lobe = TurnInfo(phi=0.5, family='omega-lobe')
     assert lobe.as_dict() == {'phi': 0.5, 'family': 'omega-lobe'}
+
+
+@settings(max_examples=40, deadline=None)
+@given(kind=KINDS, rmin=RMIN, fraction=FRACTION, speed=SPEED, side=SIDE,
+       u=st.floats(-0.1, 1.1))
+def test_curvature_at_one_point_is_the_sampled_curvature(kind, rmin, fraction, speed, side, u):
+    turn = _turn(kind, rmin, fraction, speed, side)
+    # Anywhere, joints included (the stream's ticks land on them), and clipped outside.
+    for s in (u * turn.length, *turn.segment_starts):
+        smp = turn.at_s([s])
+        assert turn.curvature_at(s) == (float(smp.kappa[0]), float(smp.dkappa_ds[0]))

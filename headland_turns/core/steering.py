@@ -121,27 +121,27 @@ def _wheel_terms(vehicle: Vehicle):
     )
 
 
+def _wheel_arrays(vehicle: Vehicle) -> tuple:
+    """Return (sign, lever a, half-track b) as arrays over WHEELS; 0, 0, 0 if unsteered."""
+    rows = [terms or (0.0, 0.0, 0.0) for terms in _wheel_terms(vehicle)]
+    return tuple(np.array(col) for col in zip(*rows))
+
+
 def wheel_angles(vehicle: Vehicle, kappa) -> np.ndarray:
     """Steering angle of each wheel, rad, shape (N, 4) in WHEELS order."""
-    kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
-    out = np.zeros(kappa.shape + (4,))
-    for i, terms in enumerate(_wheel_terms(vehicle)):
-        if terms is not None:
-            sign, a, b = terms
-            out[..., i] = sign * _angle(a, b, kappa)
-    return out
+    # Every wheel in one broadcast: the setpoint stream calls this at control
+    # rate with a single curvature, where numpy's per-call cost is the price.
+    kappa = np.atleast_1d(np.asarray(kappa, dtype=float))[..., None]
+    sign, a, b = _wheel_arrays(vehicle)
+    return sign * _angle(a, b, kappa)
 
 
 def wheel_rates(vehicle: Vehicle, kappa, dkappa_dt) -> np.ndarray:
     """Steering rate of each wheel, rad/s, shape (N, 4) in WHEELS order."""
-    kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
-    dkappa_dt = np.atleast_1d(np.asarray(dkappa_dt, dtype=float))
-    out = np.zeros(kappa.shape + (4,))
-    for i, terms in enumerate(_wheel_terms(vehicle)):
-        if terms is not None:
-            sign, a, b = terms
-            out[..., i] = sign * _dangle_dkappa(a, b, kappa) * dkappa_dt
-    return out
+    kappa = np.atleast_1d(np.asarray(kappa, dtype=float))[..., None]
+    dkappa_dt = np.atleast_1d(np.asarray(dkappa_dt, dtype=float))[..., None]
+    sign, a, b = _wheel_arrays(vehicle)
+    return sign * _dangle_dkappa(a, b, kappa) * dkappa_dt
 
 
 def steered_wheel_columns(vehicle: Vehicle, kappa, dkappa_dt) -> tuple:

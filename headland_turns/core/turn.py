@@ -24,6 +24,7 @@ the one place where segments are driven end to end: the turn's joints, the
 width solves and the families' sizes all come from it.
 """
 
+import bisect
 from dataclasses import dataclass, field
 import math
 
@@ -183,6 +184,7 @@ class Turn:
     _theta0: np.ndarray = field(init=False, repr=False, compare=False)
     _xy0: np.ndarray = field(init=False, repr=False, compare=False)
     _lengths: np.ndarray = field(init=False, repr=False, compare=False)
+    _starts: tuple = field(init=False, repr=False, compare=False)
     _k1: np.ndarray = field(init=False, repr=False, compare=False)
     _k2: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -205,6 +207,7 @@ class Turn:
         object.__setattr__(self, '_xy0', np.column_stack((joints.x, joints.y)))
         lengths, k1, k2 = np.array([(seg.length, seg.k1, seg.k2) for seg in segments]).T
         object.__setattr__(self, '_lengths', lengths)
+        object.__setattr__(self, '_starts', tuple(float(v) for v in self._s0))
         object.__setattr__(self, '_k1', k1)
         object.__setattr__(self, '_k2', k2)
 
@@ -257,6 +260,23 @@ class Turn:
         return TurnSamples(s=s, t=s / self.speed, x=xy0[:, 0] + seg.dx, y=xy0[:, 1] + seg.dy,
                            heading=theta0 + seg.heading, kappa=seg.kappa,
                            dkappa_ds=seg.dkappa_dl, d2kappa_ds2=seg.d2kappa_dl2)
+
+    def curvature_at(self, s: float) -> tuple:
+        """
+        Return (kappa, dkappa/ds) at one arc length ``s`` (clipped to the turn), as floats.
+
+        What a time-indexed setpoint needs, without positions: eq. (3) and its
+        derivative in plain floats, for the stream's every tick.
+        """
+        s = min(max(float(s), 0.0), self.length)
+        i = min(max(bisect.bisect_right(self._starts, s + _JOINT_EPS) - 1, 0),
+                len(self.segments) - 1)
+        seg = self.segments[i]
+        if seg.k1 == seg.k2:
+            return seg.k1, 0.0
+        w = math.pi / seg.length
+        u, half = s - self._starts[i], 0.5 * (seg.k2 - seg.k1)
+        return 0.5 * (seg.k1 + seg.k2) - half * math.cos(w * u), half * w * math.sin(w * u)
 
     def at_t(self, t) -> TurnSamples:
         """Evaluate the turn at times ``t`` since its start, s."""
