@@ -47,6 +47,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_core.py
 	$(PY) bench/bench_auto.py
 	$(PY) bench/bench_node.py
+	$(PY) bench/bench_cpu.py
 
 clean:
 	rm -rf $(VENV) build install log out

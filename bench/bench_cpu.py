@@ -19,9 +19,10 @@ Both run at once as their own processes, on the same executor, at the same
 control rate, for the same window, so that the machine's load is the same
 for both and their ratio is a figure of the planner's own work.  The bare
 node (``BareStream``) has the planner's setpoint publishers (a Float64 per
-steered wheel, the commands array and the reference twist) with the same QoS
-and one timer, and publishes fresh messages of the same types at every tick;
-what the planner adds is following the turn.  Each executor rclpy offers is
+steered wheel, the commands array, the reference twist and ackermann_cmd when
+ackermann_msgs is there) with the same QoS and one timer, and publishes fresh
+messages of the same types at every tick; what the planner adds is following
+the turn.  Each executor rclpy offers is
 measured, so that the nodes' choice rests on figures.  CPU is user + system
 time from /proc over the window.
 
@@ -69,6 +70,8 @@ class BareStream(Node):
         self._wheels = [pub(Float64, t) for t in interface.WHEEL_TOPICS.values()]
         self._cmd = pub(Float64MultiArray, interface.COMMANDS)
         self._ref = pub(TwistStamped, interface.REFERENCE)
+        self._ack = (None if messages.AckermannDriveStamped is None
+                     else pub(messages.AckermannDriveStamped, interface.ACKERMANN))
         self.create_timer(1.0 / rate, self._tick)
 
     def _tick(self):
@@ -78,6 +81,8 @@ class BareStream(Node):
             pub.publish(messages.float64(value))
         self._cmd.publish(messages.commands(values))
         self._ref.publish(messages.reference(header, 2.0, 0.1))
+        if self._ack is not None:
+            self._ack.publish(messages.ackermann(header, 0.1, 0.0, 2.0))
 
 
 def _child(which, executor, args):
