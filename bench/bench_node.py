@@ -166,7 +166,7 @@ def main():
                       (False, 'deserialized into rclpy objects')):
         lat = results['latency', raw]
         print(f'pass_end -> turn_path latency, {what}: p50 {pct(lat, 50):.2f} ms, '
-              f'p99 {pct(lat, 99):.2f} ms  (n={len(lat)}; target p99 < 10 ms)')
+              f'p99 {pct(lat, 99):.2f} ms  (n={len(lat)}; target p99 < 5 ms)')
     for rate in (50.0, 100.0):
         achieved, jit_stamp, jit_recv, cpu = results[rate]
         print(f'{rate:5.0f} Hz: achieved {achieved:.3f} Hz ({(achieved / rate - 1) * 100:+.3f} %, '
