@@ -37,6 +37,7 @@ import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 from headland_turns.ros import interface
 from headland_turns.tools import field_demo
@@ -190,14 +191,16 @@ def test_closing_error_in_the_next_pass_frame_and_the_start_line_crossing():
 # -- the node -------------------------------------------------------------------
 
 class Recorder(Node):
-    """Record odom, sim_pose, /clock and the pass ends the planner receives."""
+    """Record odom, sim_pose, joint_states, /clock and the pass ends the planner receives."""
 
     def __init__(self, context, namespace):
         super().__init__('recorder', namespace=namespace, context=context)
         self.lock = threading.Lock()
-        self.got = {'odom': [], 'sim_pose': [], '/clock': [], 'pass_end': []}
+        self.got = {'odom': [], 'sim_pose': [], 'joint_states': [], '/clock': [],
+                    'pass_end': []}
         for topic, msg_type in (('odom', Odometry), ('sim_pose', PoseStamped),
-                                ('/clock', Clock), ('pass_end', PoseStamped)):
+                                ('joint_states', JointState), ('/clock', Clock),
+                                ('pass_end', PoseStamped)):
             self.create_subscription(msg_type, topic, self._keep(topic),
                                      interface.TRACK_RECORDER)
 
@@ -279,6 +282,68 @@ def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(
         assert abs(o.twist.twist.angular.z) <= V / 3.25 * (1 + 1e-9)
     # The U-turn reaches 1/Rmin at a single point (P1), between two samples.
     assert max(abs(o.twist.twist.angular.z) for o in odom) == pytest.approx(V / 3.25, rel=1e-4)
+
+
+def test_odom_through_a_gnss_like_receiver_and_the_wheel_angles_on_joint_states(ros):
+    recorders = []
+
+    def recorder(context, ns):
+        recorders.append(Recorder(context, ns))
+        return recorders[-1]
+
+    def recorded_all(nodes):
+        done = [e for e in list(nodes[2].events) if e['event'] == SimFieldDone.EVENT]
+        with recorders[0].lock:
+            got = recorders[0].got
+            return done and got['sim_pose'] and (
+                _ns(got['sim_pose'][-1].header.stamp) == round(done[0]['sim_time'] * 1e9))
+
+    sigma, heading_sigma = 0.02, 0.004
+    sensor = {'sensor.position_sigma': sigma, 'sensor.heading_sigma': heading_sigma,
+              'sensor.rate': 10.0, 'sensor.latency': 0.1, 'sensor.seed': 7}
+    events, _ = drive_field(ros, planner={'turn.type': 'u', 'turn.width': 16.0},
+                            sim=dict(sensor, **{'sim.wait_for_observer': True,
+                                                'field.passes': 2}),
+                            extra_nodes=[recorder], until=recorded_all)
+    assert events[-1]['event'] == SimFieldDone.EVENT
+    with recorders[0].lock:
+        got = {k: list(v) for k, v in recorders[0].got.items()}
+    odom = got['odom']
+    # One fix every 0.1 s of sim time on the receiver's own clock, taken at the
+    # first simulator step due (steps are 5 ms, and a pass end lands between
+    # them), each published once, 0.1 s after it was taken.
+    stamps = np.array([_ns(m.header.stamp) for m in odom])
+    gaps = np.diff(stamps)
+    assert np.all(np.abs(gaps - 100_000_000) < 5_000_000), sorted(set(gaps.tolist()))
+    assert np.mean(gaps) == pytest.approx(1e8, rel=1e-3)
+    assert stamps[0] <= 5_000_000
+    end_ns = round(events[-1]['sim_time'] * 1e9)
+    assert end_ns - 205_000_000 < stamps[-1] <= end_ns - 100_000_000
+    # Each fix is the truth at its stamp plus noise of the given spread.  The
+    # truth (sim_pose, every 20 ms) is interpolated: 0.07 mm off on the tightest arc.
+    t_true = np.array([_ns(m.header.stamp) for m in got['sim_pose']], dtype=float)
+    x_true = np.array([m.pose.position.x for m in got['sim_pose']])
+    y_true = np.array([m.pose.position.y for m in got['sim_pose']])
+    yaw_true = np.unwrap([_yaw(m.pose.orientation) for m in got['sim_pose']])
+    dx = np.array([m.pose.pose.position.x for m in odom]) - np.interp(stamps, t_true, x_true)
+    dy = np.array([m.pose.pose.position.y for m in odom]) - np.interp(stamps, t_true, y_true)
+    dyaw = np.array([wrap_angle(_yaw(m.pose.pose.orientation) - yaw)
+                     for m, yaw in zip(odom, np.interp(stamps, t_true, yaw_true))])
+    assert len(odom) > 100
+    for err, spread in ((dx, sigma), (dy, sigma), (dyaw, heading_sigma)):
+        assert np.std(err) == pytest.approx(spread, rel=0.25)
+        assert abs(np.mean(err)) < 4 * spread / math.sqrt(len(err))
+    # The steering angle sensor: the steered wheels' actual angles, with sim_pose.
+    joints = got['joint_states']
+    pose_stamps = [_ns(m.header.stamp) for m in got['sim_pose']]
+    assert [_ns(m.header.stamp) for m in joints] == pose_stamps
+    assert all(list(m.name) == ['front_left_steering_joint', 'front_right_steering_joint',
+                                'rear_left_steering_joint', 'rear_right_steering_joint']
+               for m in joints)
+    # The U-turn reaches 1/Rmin at P1 only, between two samples: its inner front wheel.
+    peak = max(max(abs(a) for a in m.position) for m in joints)
+    assert peak == pytest.approx(float(np.max(np.abs(wheel_angles(Vehicle('II'),
+                                                                  1 / 3.25)))), rel=0.01)
 
 
 def test_the_real_time_factor_paces_sim_time(ros):

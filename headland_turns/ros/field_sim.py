@@ -59,6 +59,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
 from headland_turns.ros import interface
@@ -67,7 +68,8 @@ from headland_turns.core.field import (
     Aborted, Completed, Failed, Field, FieldDone, FieldSettings, Moved, OffSchedule,
     PassEndReached, Phase, Planned, Reading, Rejected, Replaced, Setpoint, Started, TurnResult)
 from headland_turns.core.frames import Pose2D
-from headland_turns.core.kinematic_model import Actuator, wrap_angle
+from headland_turns.core.kinematic_model import Actuator, SimState, wrap_angle
+from headland_turns.core.sensors import Receiver, SensorModel
 from headland_turns.core.steering import Vehicle, WHEELS
 from headland_turns.core.validation import require_positive
 from headland_turns.ros.entry import run_node
@@ -75,7 +77,7 @@ from headland_turns.ros.parameters import current_values, declare_all
 
 #: The planner's names the simulator shares, with the planner's defaults: one
 #: parameter file describes one machine.
-SHARED = GEOMETRY + ('stream.control_rate', 'base_frame')
+SHARED = GEOMETRY + ('vehicle.joint_names', 'stream.control_rate', 'base_frame')
 #: (name, default, description, (min, max) or None).  Lengths in m, angles in rad.
 PARAMETERS = parameters(SHARED) + (
     ('sim.rate', 200.0, 'integration steps per second (of simulated time), Hz',
@@ -106,6 +108,18 @@ PARAMETERS = parameters(SHARED) + (
      '(load, slope, an operator\'s throttle)', (0.1, 3.0)),
     ('disturbance.slip', 0.0, 'fraction of the wheels\' curvature lost to sideways slip',
      (0.0, 0.5)),
+    ('sensor.position_sigma', 0.0, 'GNSS-like noise of odom\'s position, 1-sigma each '
+     'axis, m (0: exact)', (0.0, 10.0)),
+    ('sensor.heading_sigma', 0.0, 'noise of odom\'s heading, 1-sigma, rad', (0.0, 1.0)),
+    ('sensor.speed_sigma', 0.0, 'noise of odom\'s speed, 1-sigma, m/s', (0.0, 10.0)),
+    ('sensor.yaw_rate_sigma', 0.0, 'noise of odom\'s yaw rate, 1-sigma, rad/s', (0.0, 10.0)),
+    ('sensor.rate', 0.0, 'odom fixes per second of sim time, Hz, each published once when '
+     'it arrives (0: odom at sim.publish_rate and at every control period)', (0.0, 1000.0)),
+    ('sensor.latency', 0.0, 'age of each odom fix when it is published, s', (0.0, 5.0)),
+    ('sensor.seed', 0, 'seed of the sensor noise: the same seed gives the same run',
+     (0, 2**31 - 1)),
+    ('sim.joint_states', True, 'publish the actual wheel angles on joint_states '
+     '(sensor_msgs/JointState) with odom, as a steering angle sensor would', None),
     ('disturbance.start_offset', 0.0, 'lateral offset of the tractor from the pass end it '
      'reports, to the left, m', (-5.0, 5.0)),
 )
@@ -145,6 +159,9 @@ class SimSettings:
     speed_scale: float = 1.0
     slip: float = 0.0
     start_offset: float = 0.0
+    sensor: SensorModel = SensorModel()
+    joint_states: bool = True
+    joint_names: tuple = ()
 
 
 def _period_ns(rate: float) -> int:
@@ -185,7 +202,22 @@ def settings_from(values: dict) -> SimSettings:
         base_frame=str(v['base_frame']) or 'base_link',
         speed_scale=require_positive('disturbance.speed_scale', v['disturbance.speed_scale']),
         slip=float(v['disturbance.slip']),
-        start_offset=float(v['disturbance.start_offset']))
+        start_offset=float(v['disturbance.start_offset']),
+        sensor=SensorModel(
+            float(v['sensor.position_sigma']), float(v['sensor.heading_sigma']),
+            float(v['sensor.speed_sigma']), float(v['sensor.yaw_rate_sigma']),
+            float(v['sensor.rate']) or None, float(v['sensor.latency']), int(v['sensor.seed'])),
+        joint_states=bool(v['sim.joint_states']),
+        joint_names=_joint_names(v['vehicle.joint_names'], vehicle.steered_wheels))
+
+
+def _joint_names(names, wheels) -> tuple:
+    """Return the steering joints of the steered ``wheels`` (fl, fr, rl, rr order)."""
+    names = tuple(str(n) for n in names)
+    if len(names) < len(wheels):
+        raise ValueError(f'vehicle.joint_names names {len(names)} joints; the steered wheels '
+                         f'{", ".join(wheels)} need {len(wheels)}')
+    return names[:len(wheels)]
 
 
 def field_settings(cfg: SimSettings) -> FieldSettings:
@@ -320,6 +352,12 @@ class FieldSim(Node):
         self._pace = None                     # (wall, sim ns) the real-time factor counts from
 
         self._odom_pub = self.create_publisher(Odometry, interface.ODOM, interface.BUFFERED)
+        # odom through a GNSS-like receiver (noise, rate, latency), unless ideal.
+        self._receiver = None if cfg.sensor.ideal else Receiver(cfg.sensor)
+        self._last_fix_ns = None
+        self._joint_pub = (self.create_publisher(JointState, interface.JOINT_STATES,
+                                                 interface.BUFFERED)
+                           if cfg.joint_states else None)
         self._pose_pub = self.create_publisher(PoseStamped, interface.SIM_POSE,
                                                interface.BUFFERED)
         self._pass_end_pub = self.create_publisher(PoseStamped, interface.PASS_END,
@@ -541,6 +579,10 @@ class FieldSim(Node):
                         'planner\'s?')
 
     def _on_moved(self, moved: Moved):
+        if self._receiver is not None:
+            r = moved.reading
+            self._receiver.observe(r.t_ns, r.state.x, r.state.y, r.state.yaw, r.speed,
+                                   r.yaw_rate)
         if moved.control_tick:
             # Odometry for this instant before the clock that fires the planner.
             self._publish_pose(moved.reading, force=True)
@@ -610,20 +652,50 @@ class FieldSim(Node):
             self._clock_sent_wall = time.monotonic()
 
     def _publish_pose(self, reading: Reading, force=False):
+        cfg = self._cfg
+        if self._receiver is not None and cfg.sensor.rate is not None:
+            # A receiver at its own rate: each fix once, when it arrives.
+            self._publish_fix()
         if not force and reading.t_ns < self._next_pose_ns:
             return
-        period = self._cfg.publish_period_ns
+        period = cfg.publish_period_ns
         self._next_pose_ns = (reading.t_ns // period + 1) * period
-        cfg = self._cfg
         pose = _pose_message(cfg.frame_id, reading.t_ns, reading.state)
-        odom = Odometry()
-        odom.header = pose.header
-        odom.child_frame_id = cfg.base_frame
-        odom.pose.pose = pose.pose
-        odom.twist.twist.linear.x = reading.speed
-        odom.twist.twist.angular.z = reading.yaw_rate
-        self._odom_pub.publish(odom)
+        if self._receiver is None:
+            self._odom_pub.publish(_odometry(pose, cfg.base_frame, reading.speed,
+                                             reading.yaw_rate))
+        elif cfg.sensor.rate is None:
+            self._publish_fix(again=True)
         self._pose_pub.publish(pose)
+        if self._joint_pub is not None:
+            self._joint_pub.publish(_joint_state(pose.header, cfg, reading.state.angles))
+
+    def _publish_fix(self, again=False):
+        """Publish the receiver's newest fix as odom, if it is new (or ``again``)."""
+        fix = self._receiver.latest()
+        if fix is None or (fix.stamp_ns == self._last_fix_ns and not again):
+            return
+        self._last_fix_ns = fix.stamp_ns
+        state = SimState(fix.x, fix.y, fix.yaw)
+        pose = _pose_message(self._cfg.frame_id, fix.stamp_ns, state)
+        self._odom_pub.publish(_odometry(pose, self._cfg.base_frame, fix.speed, fix.yaw_rate))
+
+
+def _odometry(pose: PoseStamped, child_frame: str, speed: float, yaw_rate: float) -> Odometry:
+    odom = Odometry()
+    odom.header = pose.header
+    odom.child_frame_id = child_frame
+    odom.pose.pose = pose.pose
+    odom.twist.twist.linear.x = speed
+    odom.twist.twist.angular.z = yaw_rate
+    return odom
+
+
+def _joint_state(header, cfg: SimSettings, angles) -> JointState:
+    """Return the steered wheels' actual angles as JointState, in the planner's joint names."""
+    msg = JointState(header=header, name=list(cfg.joint_names))
+    msg.position = [float(angles[WHEELS.index(w)]) for w in cfg.vehicle.steered_wheels]
+    return msg
 
 
 def main(args=None):

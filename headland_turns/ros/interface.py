@@ -53,6 +53,8 @@ TURN_STATUS_TOPIC = 'turn_status'
 SIM_STATUS_TOPIC = 'sim_status'
 #: The simulated tractor's pose, without TF.
 SIM_POSE = 'sim_pose'
+#: The simulator's steering angle sensor: the steered wheels' actual angles.
+JOINT_STATES = 'joint_states'
 #: Global by ROS convention.
 DIAGNOSTICS = '/diagnostics'
 CLOCK = '/clock'
