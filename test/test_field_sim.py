@@ -512,6 +512,17 @@ def test_demo_options_become_typed_parameters():
     assert not any('follow.' in a or 'steering_lag' in a for a in planner)
 
 
+def test_the_demo_puts_an_rtk_receiver_between_the_truth_and_odom():
+    args = field_demo.parse_args(['--gnss', '--seed', '5'])
+    planner, sim = field_demo.commands(args, ROOT / 'config')
+    for item in ('sensor.position_sigma:=0.02', 'sensor.rate:=10.0', 'sensor.latency:=0.1',
+                 'sensor.seed:=5'):
+        assert item in sim
+    assert not any('sensor.' in a for a in planner)
+    assert not any('sensor.' in a for a in field_demo.commands(
+        field_demo.parse_args([]), ROOT / 'config')[1])
+
+
 def test_follow_compensate_and_disturbances_reach_the_right_node():
     args = field_demo.parse_args(['--follow', '--lag', '0.2', '--compensate',
                                   '--speed-scale', '1.3', '--slip', '0.05',

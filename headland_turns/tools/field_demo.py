@@ -30,7 +30,7 @@ failed.  The processes' logs go beside the PNG.  Options override the files.
 owns the global ``/clock``, so two fields cannot share a domain at once):
 with the time-indexed stream and with the odometry-indexed one
 (``follow.odometry``), under the same disturbances (``--speed-scale``,
-``--lag``, ``--slip``, ``--start-offset``; ``--compensate`` tells both planners
+``--lag``, ``--slip``, ``--start-offset``, ``--gnss``; ``--compensate`` tells both planners
 the lag), and draws both side by side.  A
 time-indexed turn that never reaches the next pass is a result there, not a
 failure; the odometry-indexed run must work the whole field.
@@ -61,6 +61,7 @@ from std_msgs.msg import String  # noqa: E402
 
 from headland_turns.ros import interface  # noqa: E402
 from headland_turns.core.plan import TURN_KINDS  # noqa: E402
+from headland_turns.core.sensors import SensorModel  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 #: Time for a stopped process's departure to be discovered by the others, s.
@@ -93,6 +94,10 @@ def parse_args(argv=None):
                    help='fraction of the wheels\' curvature lost to sideways slip (default 0)')
     p.add_argument('--start-offset', type=float,
                    help='the tractor is this far left of the pass end it reports, m')
+    p.add_argument('--gnss', action='store_true',
+                   help='odom through an RTK-GNSS-like receiver: 2 cm, 0.2 deg, 10 Hz, '
+                        '0.1 s late (the simulator\'s sensor.*; the planner is not told)')
+    p.add_argument('--seed', type=int, default=0, help='seed of the sensor noise (default 0)')
     p.add_argument('--compensate', action='store_true',
                    help='tell the planner the actuator lag (vehicle.steering_lag := --lag): '
                    'it streams the lag\'s inverse')
@@ -160,14 +165,28 @@ def commands(args, config: pathlib.Path, follow: bool | None = None) -> tuple:
                         ('disturbance.speed_scale', args.speed_scale),
                         ('disturbance.slip', args.slip),
                         ('disturbance.start_offset', args.start_offset),
-                        ('sim.real_time_factor', args.rtf)):
+                        ('sim.real_time_factor', args.rtf)) + _gnss(args):
         if value is not None:
-            text = str(int(value)) if name == 'field.passes' else _float(value)
+            text = (str(int(value)) if name in ('field.passes', 'sensor.seed')
+                    else _float(value))
             sim += ['-p', f'{name}:={text}']
     for item in shared:
         planner += ['-p', item]
         sim += ['-p', item]
     return planner, sim
+
+
+def _gnss(args) -> tuple:
+    """Return the simulator's sensor parameters of ``--gnss`` (core.sensors' RTK figures)."""
+    if not args.gnss:
+        return ()
+    rtk = SensorModel.rtk(args.seed)
+    return (('sensor.position_sigma', rtk.position_sigma),
+            ('sensor.heading_sigma', rtk.heading_sigma),
+            ('sensor.speed_sigma', rtk.speed_sigma),
+            ('sensor.yaw_rate_sigma', rtk.yaw_rate_sigma),
+            ('sensor.rate', rtk.rate), ('sensor.latency', rtk.latency),
+            ('sensor.seed', rtk.seed))
 
 
 def _default_sigint():
