@@ -16,11 +16,13 @@
 
 import math
 
+from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
 from headland_turns.core.steering import (
-    max_rate_per_curvature_rate, steered_wheel_columns, Vehicle, wheel_angles, wheel_rates)
+    max_rate_per_curvature_rate, steered_wheel_columns, steered_wheels_at, Vehicle,
+    wheel_angles, wheel_rates)
 from paper import RMIN, VEHICLE_I, VEHICLE_II
 
 
@@ -94,3 +96,13 @@ def test_model_i_has_its_reference_point_on_the_rear_axle():
 def test_turn_tighter_than_half_the_track_is_refused():
     with pytest.raises(ValueError, match='half the steered track'):
         VEHICLE_II.check_curvature(1.0 / 0.8)
+
+
+@settings(max_examples=60, deadline=None)
+@given(kappa=st.floats(-0.5, 0.5), rate=st.floats(-2.0, 2.0), model=st.sampled_from(['I', 'II']))
+def test_one_sample_in_floats_is_the_array_form(kappa, rate, model):
+    vehicle = Vehicle(model)
+    angles, rates = steered_wheel_columns(vehicle, [kappa], [rate])
+    one = steered_wheels_at(vehicle, kappa, rate)
+    np.testing.assert_allclose(one[0], angles[0], rtol=1e-15, atol=1e-300)
+    np.testing.assert_allclose(one[1], rates[0], rtol=1e-14, atol=1e-300)

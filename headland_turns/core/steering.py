@@ -30,6 +30,7 @@ d/dkappa atan(a k / (1 - b k)) = a / ((1 - b k)^2 + a^2 k^2).
 """
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -155,6 +156,25 @@ def steered_wheel_columns(vehicle: Vehicle, kappa, dkappa_dt) -> tuple:
     idx = [WHEELS.index(w) for w in vehicle.steered_wheels]
     return (wheel_angles(vehicle, kappa)[:, idx],
             wheel_rates(vehicle, kappa, dkappa_dt)[:, idx])
+
+
+def steered_wheels_at(vehicle: Vehicle, kappa: float, dkappa_dt: float) -> tuple:
+    """
+    Return (angles, rates) of the steered wheels at one curvature, as tuples of floats.
+
+    ``steered_wheel_columns`` for a single sample in plain floats: the same
+    equations, for the setpoint stream's every tick, where numpy's per-call
+    cost would be most of the work.
+    """
+    angles, rates = [], []
+    for terms in _wheel_terms(vehicle):
+        if terms is None:
+            continue
+        sign, a, b = terms
+        c = 1.0 - b * kappa
+        angles.append(sign * math.atan2(a * kappa, c))
+        rates.append(sign * a / (c * c + (a * kappa) ** 2) * dkappa_dt)
+    return tuple(angles), tuple(rates)
 
 
 def max_rate_per_curvature_rate(vehicle: Vehicle, kappa_max: float) -> float:
