@@ -36,15 +36,18 @@ different shape trade places (the dip and the semicircle; see ``sweep``).
 lengthen with speed under a steering-rate limit, and so does the depth.
 """
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 import math
 
 import numpy as np
-from scipy.optimize import minimize_scalar
+from scipy.optimize import brentq, minimize_scalar
 
 from headland_turns.core import families as fam
-from headland_turns.core.limits import curvature_bounds
+from headland_turns.core.limits import (
+    BOUND_RTOL, curvature_bounds, CurvatureBounds, peak_curvature, peak_transition_rate,
+    SteeringLimits, transition_rate_gains)
 from headland_turns.core.request import TurnRequest
+from headland_turns.core.steering import Vehicle
 from headland_turns.core.turn import Candidate, Turn
 from headland_turns.core.validation import require_positive
 
@@ -54,6 +57,89 @@ _TIE_RTOL = 1e-12
 _SPEED_RTOL = 1e-6
 #: Speeds tried between the minimum and the turn speed for the fastest turn.
 _SPEED_GRID = 17
+#: A family's sharpest turn peaks within this fraction below the rate limit.
+_RATE_RTOL = 1e-9
+#: The rate searches aim this far below the limit, inside the window above.
+_RATE_AIM = 0.5 * _RATE_RTOL
+#: Steps of the search for a family's sharpest turn (it takes 1 to 4).
+_RATE_STEPS = 12
+#: Relative resolution of the curvature rate of the gentlest turn.
+_GENTLE_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class _Option:
+    """
+    One candidate: a family's half, the bounds it was built within, its peak wheel rate.
+
+    The peak (rad/s) is None where nothing needed it (no rate limit, the
+    shortest turn asked for); ``_Machine.rated`` fills it in.
+    """
+
+    half: fam.Half
+    bounds: CurvatureBounds
+    peak_rate: float | None = None
+
+    @property
+    def length(self) -> float:
+        return self.half.length
+
+    @property
+    def depth(self) -> float:
+        return self.half.depth
+
+    @property
+    def family(self) -> str:
+        return self.half.family
+
+
+@dataclass(frozen=True)
+class _Machine:
+    """What every candidate is built for and checked against at one speed."""
+
+    width: float
+    rmin: float
+    speed: float
+    vehicle: Vehicle
+    limits: SteeringLimits
+    bounds: CurvatureBounds
+
+    @property
+    def max_rate(self) -> float | None:
+        return self.limits.max_rate
+
+    def peak(self, half: fam.Half) -> float:
+        """Return the exact peak wheel steering rate of the whole turn of ``half``, rad/s."""
+        return peak_transition_rate(half.segments, self.speed, self.vehicle)[0]
+
+    def rated(self, option: '_Option') -> '_Option':
+        """Return ``option`` with its peak wheel rate."""
+        if option.peak_rate is not None:
+            return option
+        return replace(option, peak_rate=self.peak(option.half))
+
+    def fits(self, rate: float) -> bool:
+        return self.max_rate is None or rate <= self.max_rate * (1.0 + BOUND_RTOL)
+
+
+def design_limits(request: TurnRequest) -> SteeringLimits:
+    """
+    Return the limits auto plans within: the rate limit times the design fraction.
+
+    The angle limit and Rmin stay the machine's: only steering rate is kept
+    in reserve, for the follower's corrections and the lag inversion.
+    """
+    lim = SteeringLimits() if request.limits is None else request.limits
+    if lim.max_rate is None or request.design_rate_fraction == 1.0:
+        return lim
+    return SteeringLimits(lim.max_angle, lim.max_rate * request.design_rate_fraction)
+
+
+def _machine(request: TurnRequest, speed: float) -> _Machine:
+    vehicle = Vehicle() if request.vehicle is None else request.vehicle
+    limits = design_limits(request)
+    bounds = curvature_bounds(request.rmin, speed, vehicle, limits)
+    return _Machine(request.span, request.rmin, speed, vehicle, limits, bounds)
 
 
 def candidates(width: float, rmin: float, bounds) -> tuple:
@@ -63,9 +149,101 @@ def candidates(width: float, rmin: float, bounds) -> tuple:
     return tuple(h for h in halves if h is not None)
 
 
-def shortest(halves, max_depth: float | None = None):
+def _paper_option(name: str, m: _Machine) -> _Option | None:
     """
-    Return the shortest half whose depth fits ``max_depth`` (None: no limit).
+    Return the paper's turn ``name`` if it reaches the width within the limits, exactly.
+
+    Without a rate limit the curvature rate is bounded by the paper's own
+    sharpness, as for every family; with one, its wheel rates are checked
+    (``limits.peak_transition_rate``), not a bound on its curvature rate.
+    """
+    build = fam.paper_u if name == 'u' else fam.paper_omega
+    if m.max_rate is None:
+        half = build(m.bounds, m.width, m.rmin)
+        return None if half is None else _Option(half, m.bounds)
+    half = build(None, m.width, m.rmin)
+    if half is None or peak_curvature(half.segments) > m.bounds.kappa_max * (1.0 + BOUND_RTOL):
+        return None
+    rate = m.peak(half)
+    return _Option(half, m.bounds, rate) if m.fits(rate) else None
+
+
+def _build(name: str, m: _Machine, sigma: float, rated: bool = True) -> _Option | None:
+    """Return the family's half at curvature rate ``sigma`` (with its peak wheel rate)."""
+    bounds = replace(m.bounds, sigma=sigma)
+    half = fam.family_half(name, bounds, m.width, m.rmin)
+    if half is None:
+        return None
+    return _Option(half, bounds, m.peak(half) if rated else None)
+
+
+def _sharpest(name: str, m: _Machine, first_guess: float) -> _Option | None:
+    """
+    Return the family's turn whose exact peak wheel rate meets the rate limit.
+
+    The peak is v sigma G, G depending on sigma only through the family's
+    curvatures, so a secant search on log sigma for peak = limit converges
+    in a few steps.  It starts from the conservative bound (always within
+    the limit) or, where the family does not reach the width there, from
+    ``first_guess``; it keeps the sharpest turn found within the limit and
+    never returns one beyond it (the conservative turn if it misbehaves).
+    """
+    limit, target = m.max_rate, m.max_rate * (1.0 - _RATE_AIM)
+    best = None
+    sigma = m.bounds.sigma
+    option = _build(name, m, sigma)
+    if option is None:
+        sigma = first_guess
+        option = _build(name, m, sigma)
+    prev = None
+    for _ in range(_RATE_STEPS):
+        if option is None or option.peak_rate <= 0.0:
+            break
+        # Within the limit itself, not its checking slack: the guard.
+        if option.peak_rate <= limit and (best is None
+                                          or option.bounds.sigma > best.bounds.sigma):
+            best = option
+        if best is not None and best.peak_rate >= limit * (1.0 - _RATE_RTOL):
+            break
+        err = math.log(option.peak_rate / target)
+        # Secant on log peak against log sigma; slope 1 (peak linear in sigma) at first.
+        slope = 1.0
+        if prev is not None and prev[0] != math.log(sigma):
+            slope = (err - prev[1]) / (math.log(sigma) - prev[0])
+            if not 0.2 < slope < 5.0:
+                slope = 1.0
+        prev = (math.log(sigma), err)
+        sigma = math.exp(math.log(sigma) - err / slope)
+        option = _build(name, m, sigma)
+    return best
+
+
+def _options(m: _Machine) -> tuple:
+    """Return every family's sharpest turn within the limits, in FAMILIES order."""
+    if m.max_rate is None:
+        found = [_paper_option(n, m) for n in fam.PAPER_FAMILIES]
+        found += [_build(n, m, m.bounds.sigma, rated=False) for n in fam.FAMILIES
+                  if n not in fam.PAPER_FAMILIES]
+        return tuple(o for o in found if o is not None)
+    # Every family starts with a transition 0 -> kp, kp <= kappa_max: its
+    # exact gain at kappa_max is where a family that does not reach the width
+    # at the conservative bound starts searching.
+    gain = float(transition_rate_gains(m.vehicle, [0.0], [m.bounds.kappa_max])[0][0])
+    guess = m.max_rate / (m.speed * gain)
+    found = [_paper_option(n, m) if n in fam.PAPER_FAMILIES else _sharpest(n, m, guess)
+             for n in fam.FAMILIES]
+    return tuple(o for o in found if o is not None)
+
+
+def _within_budgets(option, request) -> bool:
+    return ((request.max_depth is None or option.depth <= request.max_depth * (1.0 + 1e-12))
+            and (request.max_length is None
+                 or option.length <= request.max_length * (1.0 + 1e-12)))
+
+
+def shortest(halves, max_depth: float | None = None, max_length: float | None = None):
+    """
+    Return the shortest half whose depth and length fit the budgets (None: no limit).
 
     Ties within a relative 1e-12 go to the earlier family.  Returns None when
     nothing fits.
@@ -74,9 +252,59 @@ def shortest(halves, max_depth: float | None = None):
     for half in halves:
         if max_depth is not None and half.depth > max_depth * (1.0 + 1e-12):
             continue
+        if max_length is not None and half.length > max_length * (1.0 + 1e-12):
+            continue
         if best is None or half.length < best.length * (1.0 - _TIE_RTOL):
             best = half
     return best
+
+
+def _gentlest_of(option: _Option, m: _Machine, request) -> _Option:
+    """
+    Return the family's turn of least curvature rate (and so wheel rate) within the budgets.
+
+    ``option`` is its sharpest turn, within the budgets; lowering sigma
+    lengthens and deepens the turn, so the gentlest one meets a budget (or
+    the end of the family's working widths): Brent's method on log sigma.
+    """
+    if option.family in fam.PAPER_FAMILIES:
+        return option
+
+    def excess(log_sigma):
+        o = _build(option.family, m, math.exp(log_sigma))
+        if o is None:
+            return 1.0
+        return max(-1.0 if request.max_depth is None else o.depth / request.max_depth - 1.0,
+                   -1.0 if request.max_length is None else o.length / request.max_length - 1.0)
+    hi = math.log(option.bounds.sigma)
+    lo = hi
+    for _ in range(60):
+        lo -= math.log(4.0)
+        if excess(lo) > 0.0:
+            break
+    else:
+        return _build(option.family, m, math.exp(lo)) or option
+    if excess(hi) >= 0.0:
+        return option
+    root = brentq(excess, lo, hi, xtol=_GENTLE_RTOL, rtol=_GENTLE_RTOL)
+    # Brent brackets the root; the side within the budgets is the one returned.
+    for log_sigma in (root, root + 2.0 * _GENTLE_RTOL * max(1.0, abs(root)), hi):
+        got = _build(option.family, m, math.exp(log_sigma))
+        if got is not None and _within_budgets(got, request):
+            return got
+    return option
+
+
+def _gentlest(options, m: _Machine, request):
+    """Return the candidate of least peak wheel rate within the budgets, and all of them."""
+    fitting = [m.rated(_gentlest_of(o, m, request)) for o in options
+               if _within_budgets(o, request)]
+    best = None
+    for o in fitting:
+        if best is None or o.peak_rate < best.peak_rate * (1.0 - _TIE_RTOL):
+            best = o
+    planned = {o.family: o for o in fitting}
+    return best, tuple(planned.get(o.family, o) for o in options)
 
 
 def _depth_error(request, halves, bounds, speed, note=''):
@@ -88,6 +316,21 @@ def _depth_error(request, halves, bounds, speed, note=''):
         f'{request.max_depth:.6g} m, with |kappa| <= {bounds.kappa_max:.6g} 1/m '
         f'({bounds.kappa_source}) and |dkappa/dl| <= {bounds.sigma:.6g} 1/m^2 '
         f'({bounds.sigma_source}){note}')
+
+
+def _budget_error(request, options, bounds, speed, note=''):
+    """Name the budget that nothing fits: the depth first, then the length."""
+    if request.max_depth is not None and not any(
+            o.depth <= request.max_depth * (1.0 + 1e-12) for o in options):
+        return _depth_error(request, options, bounds, speed, note)
+    fit = [o for o in options if request.max_depth is None
+           or o.depth <= request.max_depth * (1.0 + 1e-12)]
+    need = min(fit, key=lambda o: o.length)
+    return ValueError(
+        f'max turn length: a working width of {request.span:.6g} m needs a turn of '
+        f'{need.length:.6g} m (family {need.family}) at {speed:.6g} m/s, '
+        f'{need.length - request.max_length:.6g} m more than the limit of '
+        f'{request.max_length:.6g} m{note}')
 
 
 def _require_auto(request):
@@ -102,12 +345,15 @@ def _rate_limited(request) -> bool:
 
 
 def _plan_at(request, speed):
-    """Return (best half or None, all halves, bounds) for ``request`` at one speed."""
-    bounds = curvature_bounds(request.rmin, speed, request.vehicle, request.limits)
-    halves = candidates(request.span, request.rmin, bounds)
-    if not halves:
+    """Return (best candidate or None, all candidates, conservative bounds) at one speed."""
+    m = _machine(request, speed)
+    options = _options(m)
+    if not options:
         raise ValueError(f'internal: no turn family reaches W = {request.span!r} m')
-    return shortest(halves, request.max_depth), halves, bounds
+    if request.objective == 'gentlest':
+        best, options = _gentlest(options, m, request)
+        return best, options, m.bounds
+    return shortest(options, request.max_depth, request.max_length), options, m.bounds
 
 
 def plan_auto(request: TurnRequest) -> Turn:
@@ -137,11 +383,12 @@ def plan_auto(request: TurnRequest) -> Turn:
     if best is None:
         hint = ('; a lower turn speed shortens the transitions (give a minimum speed)'
                 if bounds.sigma_source == 'max steering rate' and request.min_speed is None
-                else '')
-        raise _depth_error(request, halves, bounds, speed, hint)
-    info = replace(best.info, bounds=bounds,
+                and request.objective == 'shortest' else '')
+        raise _budget_error(request, halves, bounds, speed, hint)
+    half = best.half
+    info = replace(half.info, bounds=best.bounds,
                    candidates=tuple(Candidate(h.family, h.length, h.depth) for h in halves))
-    return replace(best, info=info).turn(speed, request.side, kind=f'auto:{best.family}')
+    return replace(half, info=info).turn(speed, request.side, kind=f'auto:{half.family}')
 
 
 def _fastest(request):

@@ -43,6 +43,7 @@ from headland_turns.core.follow import FollowOptions
 from headland_turns.core.frames import LEVEL_TOLERANCE
 from headland_turns.core.limits import curvature_bounds, SteeringLimits
 from headland_turns.core.plan import plan_turn, SIDES, TURN_KINDS, TurnRequest
+from headland_turns.core.request import OBJECTIVES
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.tracking import FeedbackGains
 from headland_turns.core.validation import require_choice, require_finite, require_positive
@@ -114,6 +115,21 @@ PARAMETERS = tuple(Parameter(*p) for p in (
     ('turn.curvature_margin', 0.0,
      'plan turns no tighter than Rmin / (1 - margin), so that the feedback and the grip '
      'estimate have curvature to spare', (0.0, 0.5)),
+    # 0.8: the follower adds up to follow.max_correction of curvature, whose
+    # rate rides on the plan's, and the lag inversion streams angle + lag *
+    # rate, which steers ahead of the plan; both need steering rate the plan
+    # does not use.  Before the planner bounded the exact peak, its
+    # conservative bound left auto turns at 80 to 82 % of the limit, and the
+    # closed-loop tests were verified with that reserve: 0.8 keeps it, now
+    # explicit and the same for every machine.
+    ('turn.design_rate_fraction', 0.8,
+     'fraction of vehicle.max_steering_rate that auto turns are planned to (0 < f <= 1), '
+     'leaving the rest to the follower and the lag inversion; named turns (u, omega) are '
+     "checked against the machine's full limit", (0.0, 1.0)),
+    ('turn.objective', 'shortest',
+     "what auto optimises: 'shortest' (the shortest turn within the limits) or 'gentlest' "
+     '(the lowest peak steering rate within turn.max_length and turn.max_depth)', None),
+    ('turn.max_length', 0.0, 'longest turn auto may plan, m (0: no limit)', (0.0, 100000.0)),
 ))
 
 _BY_NAME = {p.name: p for p in PARAMETERS}
@@ -284,6 +300,9 @@ class Settings:
     grip_distance: float
     curvature_margin: float
     kappa_max: float
+    design_rate_fraction: float = 1.0
+    objective: str = 'shortest'
+    max_length: float | None = None
 
 
 def settings_from(values: dict, limited: bool = True, trial: bool = True) -> Settings:
@@ -337,7 +356,14 @@ def settings_from(values: dict, limited: bool = True, trial: bool = True) -> Set
         estimate_grip=bool(v['follow.estimate_grip']),
         grip_distance=require_positive('follow.grip_distance', v['follow.grip_distance']),
         curvature_margin=_margin(v['turn.curvature_margin']),
-        kappa_max=curvature_bounds(rmin, v['turn.speed'], vehicle, limits).kappa_max)
+        kappa_max=curvature_bounds(rmin, v['turn.speed'], vehicle, limits).kappa_max,
+        design_rate_fraction=_design_fraction(v['turn.design_rate_fraction']),
+        objective=require_choice('turn.objective', v['turn.objective'], OBJECTIVES),
+        max_length=float(v['turn.max_length']) or None)
+    if settings.objective == 'gentlest' and settings.kind == 'auto' and not (
+            settings.max_length or settings.max_depth):
+        raise ValueError("turn.objective 'gentlest' needs a budget: turn.max_length or "
+                         'turn.max_depth > 0 (without one the gentlest turn is infinitely long)')
     if trial:
         # A trial plan refuses a width the chosen turn cannot reach within the
         # limits, now rather than at the next pass end.
@@ -349,6 +375,14 @@ def settings_from(values: dict, limited: bool = True, trial: bool = True) -> Set
 def first_side(settings: Settings) -> str:
     """Return the side of the first turn: ``turn.side``, or left when it alternates."""
     return 'left' if settings.side == 'alternate' else settings.side
+
+
+def _design_fraction(value) -> float:
+    f = require_finite('turn.design_rate_fraction', value)
+    if not 0.0 < f <= 1.0:
+        raise ValueError(f'turn.design_rate_fraction must be within (0, 1] (the share of '
+                         f'vehicle.max_steering_rate that turns are planned to), got {value!r}')
+    return f
 
 
 def _margin(value) -> float:
@@ -385,7 +419,9 @@ def request(settings: Settings, side: str) -> TurnRequest:
     # The machine's Rmin stays its curvature limit (kappa_max); only the plan
     # keeps the margin.
     return TurnRequest(s.kind, s.width, s.rmin / (1.0 - s.curvature_margin), s.speed, side,
-                       skip=s.skip, max_depth=s.max_depth, vehicle=s.vehicle, limits=s.limits)
+                       skip=s.skip, max_depth=s.max_depth, vehicle=s.vehicle, limits=s.limits,
+                       design_rate_fraction=s.design_rate_fraction, objective=s.objective,
+                       max_length=s.max_length)
 
 
 def follow_options(settings: Settings) -> FollowOptions:

@@ -48,7 +48,9 @@ uses that shortest length, so the turns are as tight as the limits allow.
   [-phi, pi/2] on the half with phi < pi/2, so x never decreases there: the
   turn never goes behind the pass-end line.
 - ``u`` and ``omega``: the paper's own turns (Tables 1 and 2, solved by
-  ``width``), admitted when they happen to respect the bounds.
+  ``width``), admitted when they happen to respect the bounds; with bounds
+  None they are built unchecked, for a caller that checks them exactly
+  (the auto planner checks their wheel rates, not their curvature rate).
 
 Each family's free parameter for a working width is found in closed form
 (u-arc, u) or by Brent's method on a strictly monotonic W(parameter).
@@ -69,6 +71,8 @@ from headland_turns.core.validation import require_choice
 #: Families in the order the planner tries them; on equal length the earlier
 #: one wins, so that the paper's U-turn keeps its name when it is the shortest.
 FAMILIES = ('u', 'omega', 'u-arc', 'dip', 'semicircle', 'omega-lobe')
+#: The paper's turns, whose shape Rmin and W fix (no curvature rate to choose).
+PAPER_FAMILIES = ('u', 'omega')
 
 #: Brent tolerances: parameters to ~1e-15, widths then to ~1e-12 m.
 _XTOL = 1e-15
@@ -280,24 +284,24 @@ def omega_lobe(bounds: CurvatureBounds, width: float) -> Half | None:
 
 # --- the paper's turns --------------------------------------------------------------
 
-def paper_u(bounds: CurvatureBounds, width: float, rmin: float) -> Half | None:
-    """Return the paper's modified U-turn if it reaches ``width`` within the bounds."""
+def paper_u(bounds: CurvatureBounds | None, width: float, rmin: float) -> Half | None:
+    """Return the paper's modified U-turn if it reaches ``width`` within the bounds (None: any)."""
     if width < width_solve.u_turn_min_width(rmin):
         return None
     l3 = width_solve.u_turn_l3(width, rmin)
     segs = manoeuvres.u_turn_half(rmin, l3)
-    if not within_bounds(segs, bounds):
+    if bounds is not None and not within_bounds(segs, bounds):
         return None
     return _half('u', segs, TurnInfo(l3=l3, rmin=rmin), names=('P1', 'P2', 'H'))
 
 
-def paper_omega(bounds: CurvatureBounds, width: float, rmin: float) -> Half | None:
-    """Return the paper's modified Omega-turn (turned left) if it is within the bounds."""
+def paper_omega(bounds: CurvatureBounds | None, width: float, rmin: float) -> Half | None:
+    """Return the paper's modified Omega-turn, turned left, if within the bounds (None: any)."""
     if width >= 2.0 * rmin:
         return None
     theta = width_solve.omega_theta(width, rmin)
     segs = tuple(seg.mirrored() for seg in manoeuvres.omega_turn_half(rmin, theta))
-    if not within_bounds(segs, bounds):
+    if bounds is not None and not within_bounds(segs, bounds):
         return None
     return _half('omega', segs, TurnInfo(theta=theta, rmin=rmin),
                  names=('P1', 'P2', 'P3', 'H'))

@@ -48,16 +48,21 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from headland_turns.core.steering import (
-    max_rate_per_curvature_rate, Vehicle, WHEELS, wheel_angles, wheel_rates)
+    max_rate_per_curvature_rate, Vehicle, WHEELS, wheel_angles)
 from headland_turns.core.validation import require_positive
 
 #: Relative slack when comparing a turn with a bound it was built to meet.
 BOUND_RTOL = 1e-9
-#: Samples per transition before the peak wheel rate is refined.
-_RATE_GRID = 129
+#: Samples per transition before the peak wheel rate is refined, and the
+#: Newton steps that refine it (quadratic convergence from within half a
+#: sample spacing, 1/128: the value's error falls ~1e-4, 1e-8, 1e-16).
+_RATE_GRID = 65
+_NEWTON_STEPS = 3
+#: Wheels whose largest sample is this far below the best one's are not
+#: refined: between samples f exceeds them by at most ~(pi / 64)^2 / 8.
+_WHEEL_SCREEN = 1e-2
 
 
 @dataclass(frozen=True)
@@ -202,39 +207,130 @@ def peak_wheel_angle(turn, vehicle: Vehicle) -> tuple:
     return float(angles[:, i].max()), WHEELS[i]
 
 
+def _wheel_levers(vehicle: Vehicle) -> tuple:
+    """
+    Return (a, b) arrays of the steered wheels, in WHEELS order, shape (1, 1, n).
+
+    |d delta/d kappa| = a / ((1 - b kappa)^2 + a^2 kappa^2) for every wheel of
+    eqs. (15)-(18): the left wheels have b = +track/2, the right ones -track/2
+    (the rear wheels' counter-steering only flips the sign of the rate).
+    """
+    a = [vehicle.ltf, vehicle.ltf]
+    b = [0.5 * vehicle.btf, -0.5 * vehicle.btf]
+    if vehicle.model == 'II':
+        a += [vehicle.ltr, vehicle.ltr]
+        b += [0.5 * vehicle.btr, -0.5 * vehicle.btr]
+    return np.array(a)[None, None, :], np.array(b)[None, None, :]
+
+
+def _gain(a, b, k1, dk, u):
+    """
+    Return f(u) = |d delta/d kappa|(kappa(u)) sin(pi u) of each wheel.
+
+    kappa(u) = k1 + dk (1 - cos(pi u)) / 2 is the transition of eq. (3) at
+    u = s / L, so a wheel's rate there is v (|dk| pi / (2 L)) f(u).
+    """
+    k = k1 + 0.5 * dk * (1.0 - np.cos(np.pi * u))
+    m = 1.0 - b * k
+    return a * np.sin(np.pi * u) / (m * m + a * a * k * k)
+
+
+def _refine(a, b, k1, dk, u, lo, hi) -> float:
+    """
+    Return the largest f(u) of one wheel near sample ``u``, by Newton's method in [lo, hi].
+
+    Plain floats: a handful of scalar steps costs less than numpy's overhead
+    on such small arrays.  f' and f'' follow by the chain rule through
+    g(kappa) = a / D, D = (1 - b kappa)^2 + a^2 kappa^2, and sin(pi u).
+    """
+    pi = math.pi
+    for _ in range(_NEWTON_STEPS):
+        s, c = math.sin(pi * u), math.cos(pi * u)
+        k = k1 + 0.5 * dk * (1.0 - c)
+        kd1, kd2 = 0.5 * pi * dk * s, 0.5 * pi * pi * dk * c
+        m = 1.0 - b * k
+        d = m * m + a * a * k * k
+        d1 = 2.0 * (a * a * k - b * m)
+        g = a / d
+        g1 = -g * d1 / d
+        g2 = g * (2.0 * d1 * d1 - 2.0 * (a * a + b * b) * d) / (d * d)
+        f1 = g1 * kd1 * s + pi * g * c
+        f2 = (g2 * kd1 * kd1 + g1 * kd2 - pi * pi * g) * s + 2.0 * pi * g1 * kd1 * c
+        if not f2 < 0.0:
+            break
+        u = min(max(u - f1 / f2, lo), hi)
+    k = k1 + 0.5 * dk * (1.0 - math.cos(pi * u))
+    return a * math.sin(pi * u) / ((1.0 - b * k) ** 2 + (a * k) ** 2)
+
+
+def transition_rate_gains(vehicle: Vehicle, k1, k2) -> tuple:
+    """
+    Return (G, wheel index) of each transition k1 -> k2: max over u and wheels of f(u).
+
+    G (m) is the largest |d delta/d kappa| sin(pi u) over the transition
+    (``_gain``), so a transition of length L driven at v peaks at a wheel
+    rate v (|k2 - k1| pi / (2 L)) G: linear in the curvature rate for fixed
+    end curvatures.  The largest of _RATE_GRID samples of every wheel that
+    could hold the maximum is refined by Newton's method on f'(u) = 0 inside
+    its neighbouring samples, to ~1e-15 relative; a refined value is kept
+    only if it beats the samples, so G never exceeds the true maximum.
+    """
+    k1 = np.asarray(k1, dtype=float).reshape(-1, 1, 1)
+    dk = np.asarray(k2, dtype=float).reshape(-1, 1, 1) - k1
+    a, b = _wheel_levers(vehicle)
+    h = 1.0 / (_RATE_GRID - 1)
+    f = _gain(a, b, k1, dk, h * np.arange(_RATE_GRID)[None, :, None])
+    i = np.argmax(f, axis=1)
+    grid = np.take_along_axis(f, i[:, None, :], axis=1)[:, 0, :]
+    gains, wheels = [], []
+    for t in range(len(grid)):
+        best, wheel = -1.0, 0
+        for w in np.flatnonzero(grid[t] >= grid[t].max() * (1.0 - _WHEEL_SCREEN)):
+            j = int(i[t, w])
+            value = max(float(grid[t, w]), _refine(
+                float(a[0, 0, w]), float(b[0, 0, w]), float(k1[t, 0, 0]), float(dk[t, 0, 0]),
+                j * h, max(j - 1, 0) * h, min(j + 1, _RATE_GRID - 1) * h))
+            if value > best:
+                best, wheel = value, int(w)
+        gains.append(best)
+        wheels.append(wheel)
+    return np.array(gains), np.array(wheels, dtype=int)
+
+
+def peak_transition_rate(segments, speed: float, vehicle: Vehicle) -> tuple:
+    """
+    Return (largest |wheel steering rate| over the transitions of a chain, rad/s, wheel).
+
+    Straights and arcs have no rate; a jump between segments is not looked
+    at (``peak_wheel_rate`` is).  A half turn gives the whole turn's peak:
+    its mirror drives the same transitions backwards, at the same rates.
+    """
+    trans = [seg for seg in segments if seg.is_transition]
+    if not trans:
+        return 0.0, WHEELS[0]
+    gains, wheels = transition_rate_gains(vehicle, [s.k1 for s in trans],
+                                          [s.k2 for s in trans])
+    amp = np.array([abs(s.k2 - s.k1) * math.pi / (2.0 * s.length) for s in trans])
+    rates = speed * amp * gains
+    j = int(np.argmax(rates))
+    return float(rates[j]), WHEELS[int(wheels[j])]
+
+
 def peak_wheel_rate(turn, vehicle: Vehicle) -> tuple:
     """
     Return (largest |wheel steering rate| over the turn, rad/s, the wheel).
 
-    Rates vanish on straights and arcs; on each transition the rate is
-    sampled densely and its largest sample refined by a bounded scalar search,
-    which converges to ~1e-10 relative.  A curvature jump anywhere, also from
-    or onto the straight passes (kappa = 0 there), needs an infinite rate.
+    Rates vanish on straights and arcs; on each transition the largest of a
+    dense sampling is refined by Newton's method on the analytic derivative
+    (``transition_rate_gains``), to ~1e-15 relative.  A curvature jump
+    anywhere, also from or onto the straight passes (kappa = 0 there), needs
+    an infinite rate.
     """
     jump = curvature_jump(turn.segments)
     if jump[0] > 0.0:
         angles = np.abs(wheel_angles(vehicle, np.array([jump[1]])))[0]
         return math.inf, WHEELS[int(np.argmax(angles))]
-    best, best_wheel = 0.0, WHEELS[0]
-    u = np.linspace(0.0, 1.0, _RATE_GRID)
-    for seg in turn.segments:
-        if not seg.is_transition:
-            continue
-
-        def rate(fraction, seg=seg):
-            s = np.atleast_1d(fraction) * seg.length
-            return np.abs(wheel_rates(vehicle, seg.kappa(s), seg.dkappa_dl(s) * turn.speed))
-
-        grid = rate(u)
-        # Plain ints: they index the grid, the wheels and the bounds of u.
-        i, w = map(int, np.unravel_index(int(np.argmax(grid)), grid.shape))
-        lo, hi = u[max(i - 1, 0)], u[min(i + 1, len(u) - 1)]
-        res = minimize_scalar(lambda f, w=w: -float(rate(f)[0, w]), bounds=(lo, hi),
-                              method='bounded', options={'xatol': 1e-12})
-        value = max(float(grid[i, w]), -float(res.fun))
-        if value > best:
-            best, best_wheel = value, WHEELS[w]
-    return best, best_wheel
+    return peak_transition_rate(turn.segments, turn.speed, vehicle)
 
 
 def limit_violations(turn, rmin: float, vehicle: Vehicle | None = None,

@@ -32,6 +32,9 @@ from headland_turns.core.validation import require_choice, require_positive
 #: The paper's manoeuvres by name, then the automatic planner.
 TURN_KINDS = ('u', 'omega', 'classic-u', 'classic-omega', 'auto')
 SIDES = ('left', 'right')
+#: What the auto planner optimises: the shortest turn within the limits, or
+#: the gentlest (lowest peak wheel steering rate) within a length or depth budget.
+OBJECTIVES = ('shortest', 'gentlest')
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,17 @@ class TurnRequest:
     Optional: ``skip`` (int >= 1), ``max_depth`` (m), ``vehicle``
     (``Vehicle``, default the paper's), ``limits`` (``SteeringLimits``) and
     ``min_speed`` (m/s, auto only, <= speed).
+
+    The auto planner's own options: ``design_rate_fraction`` (0 < f <= 1,
+    default 1) is the fraction of ``limits.max_rate`` that its turns are
+    planned to, so that the follower's corrections and the lag inversion
+    have steering rate to spare; ``objective`` ('shortest' or 'gentlest')
+    and ``max_length`` (m, a budget on the turn's length).  'gentlest' needs
+    a budget (``max_length`` or ``max_depth``) and is planned at the turn
+    speed (no ``min_speed``).  The paper's named turns take none of these:
+    they are the user's explicit choice, planned as printed and refused only
+    if they break the machine's own limits (``limits``, not the design
+    fraction of them) or the depth.
     """
 
     kind: str
@@ -54,6 +68,9 @@ class TurnRequest:
     vehicle: Vehicle | None = None
     limits: SteeringLimits | None = None
     min_speed: float | None = None
+    design_rate_fraction: float = 1.0
+    objective: str = 'shortest'
+    max_length: float | None = None
 
     def __post_init__(self):
         require_choice('turn type', self.kind, TURN_KINDS)
@@ -78,6 +95,26 @@ class TurnRequest:
                 raise ValueError(f'minimum turn speed {v!r} m/s exceeds the turn speed '
                                  f'{self.speed!r} m/s')
             object.__setattr__(self, 'min_speed', v)
+        self._check_auto_options()
+
+    def _check_auto_options(self):
+        f = require_positive('design steering-rate fraction', self.design_rate_fraction)
+        if f > 1.0:
+            raise ValueError(f'design steering-rate fraction must be within (0, 1] (the share '
+                             f'of the max steering rate that turns are planned to), got {f!r}')
+        object.__setattr__(self, 'design_rate_fraction', f)
+        require_choice('objective', self.objective, OBJECTIVES)
+        if self.max_length is not None:
+            object.__setattr__(self, 'max_length',
+                               require_positive('max turn length', self.max_length))
+        if self.kind == 'auto' and self.objective == 'gentlest':
+            if self.max_length is None and self.max_depth is None:
+                raise ValueError("objective 'gentlest' needs a budget: a max turn length or a "
+                                 'max headland depth (without one the gentlest turn is '
+                                 'infinitely long)')
+            if self.min_speed is not None:
+                raise ValueError("objective 'gentlest' plans at the turn speed; a minimum "
+                                 "turn speed is for objective 'shortest' (the fastest turn)")
 
     @property
     def span(self) -> float:

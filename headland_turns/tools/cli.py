@@ -62,7 +62,9 @@ OPTIONS = {'turn': 'turn.type', 'width': 'turn.width', 'rmin': 'vehicle.rmin',
            'speed': 'turn.speed', 'side': 'turn.side', 'skip': 'turn.skip',
            'model': 'vehicle.model', 'ltf': 'vehicle.ltf', 'ltr': 'vehicle.ltr',
            'btf': 'vehicle.btf', 'btr': 'vehicle.btr', 'max_angle': 'vehicle.max_steering_angle',
-           'max_rate': 'vehicle.max_steering_rate', 'max_depth': 'turn.max_depth'}
+           'max_rate': 'vehicle.max_steering_rate', 'max_depth': 'turn.max_depth',
+           'design_rate_fraction': 'turn.design_rate_fraction', 'objective': 'turn.objective',
+           'max_length': 'turn.max_length'}
 
 # CLI-only conveniences of ``plan`` without --config, for what no option
 # gives: the paper's U-turn rather than the node's 'auto', the paper's working
@@ -100,6 +102,11 @@ def _add_machine_options(p):
                         "1.0 rad/s, or those of --config)")
     p.add_argument('--max-depth', type=float,
                    help='headland depth available past the pass-end line, m')
+    p.add_argument('--design-rate-fraction', type=float, dest='design_rate_fraction',
+                   help='auto: fraction of the max steering rate turns are planned to, (0, 1]')
+    p.add_argument('--objective', choices=('shortest', 'gentlest'),
+                   help='auto: the shortest turn, or the gentlest within the budgets')
+    p.add_argument('--max-length', type=float, help='auto: longest turn allowed, m')
 
 
 def build_parser() -> argparse.ArgumentParser:
