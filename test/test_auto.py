@@ -14,6 +14,7 @@
 
 """The auto planner: every constraint of issue 3 on random machines, widths, sides, skips."""
 
+from dataclasses import replace
 import math
 
 from hypothesis import assume, given, settings, strategies as st
@@ -159,7 +160,13 @@ def test_auto_is_never_longer_than_a_papers_turn_within_its_bounds(
     bounds = curvature_bounds(rmin, speed, None, limits)
     for kind in kinds:
         paper = plan_turn(TurnRequest(kind, w, rmin, speed, side))
-        if within_bounds(paper.segments, bounds):
+        # Under a rate limit the exact wheel rates decide; without one the
+        # paper's own sharpness bounds every family's curvature rate.
+        if limits is not None and limits.max_rate is not None:
+            fits = limit_violations(paper, rmin, None, limits) == ()
+        else:
+            fits = within_bounds(paper.segments, bounds)
+        if fits:
             assert auto.length <= paper.length * (1 + 1e-12)
             assert kind in _candidate_families(auto)
         else:
@@ -180,7 +187,13 @@ def test_auto_info_names_the_family_its_bounds_and_every_candidate(
     turn = plan_turn(TurnRequest('auto', w, rmin, speed, side, limits=limits))
     info = turn.info
     assert turn.family == info.family and turn.kind == f'auto:{info.family}'
-    assert info.bounds == curvature_bounds(rmin, speed, None, limits)
+    # The bounds the chosen turn was built within: the machine's curvature,
+    # and a curvature rate at least the conservative one (its exact peak).
+    conservative = curvature_bounds(rmin, speed, None, limits)
+    assert info.bounds == replace(conservative, sigma=info.bounds.sigma)
+    assert info.bounds.sigma >= conservative.sigma * (1 - 1e-12)
+    if limits is None or limits.max_rate is None:
+        assert info.bounds.sigma == conservative.sigma
     # The candidates in the order tried, the chosen one among them and the shortest.
     families = [c.family for c in info.candidates]
     assert families == [f for f in fam.FAMILIES if f in families]

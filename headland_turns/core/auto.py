@@ -63,8 +63,11 @@ _RATE_RTOL = 1e-9
 _RATE_AIM = 0.5 * _RATE_RTOL
 #: Steps of the search for a family's sharpest turn (it takes 1 to 4).
 _RATE_STEPS = 12
-#: Relative resolution of the curvature rate of the gentlest turn.
+#: Relative resolution of the curvature rate of the gentlest turn, and the
+#: log-sigma step (a factor 2) and number of steps of its scans.
 _GENTLE_RTOL = 1e-9
+_STEP = math.log(2.0)
+_SCAN_STEPS = 40
 
 
 @dataclass(frozen=True)
@@ -177,7 +180,35 @@ def _build(name: str, m: _Machine, sigma: float, rated: bool = True) -> _Option 
     return _Option(half, bounds, m.peak(half) if rated else None)
 
 
-def _sharpest(name: str, m: _Machine, first_guess: float) -> _Option | None:
+#: Each family's first transition rises from 0 to min(kappa_max, sqrt(c sigma)),
+#: c for its tightest shapes (the u-arc and the dip at r = 0: 1; the
+#: semicircle and the dip at r = 1: 2).  The Omega lobe exists at every sigma
+#: below one, so it needs no guess.
+_RISE_FACTORS = {'u-arc': (1.0,), 'dip': (1.0, 2.0), 'semicircle': (2.0,), 'omega-lobe': ()}
+#: Fixed-point steps of each first guess.
+_GUESS_STEPS = 3
+
+
+def _first_guesses(name: str, m: _Machine):
+    """
+    Yield curvature rates at which the family's tightest shape peaks at the rate limit.
+
+    Where a family does not reach the width at the conservative bound, a
+    higher sigma may shrink its smallest width below W.  Its first
+    transition 0 -> kp, kp = min(kappa_max, sqrt(c sigma)), peaks at
+    v sigma G(0, kp): a fixed point in sigma, a few cheap steps from the
+    conservative bound.
+    """
+    for c in _RISE_FACTORS[name]:
+        sigma = m.bounds.sigma
+        for _ in range(_GUESS_STEPS):
+            kp = min(m.bounds.kappa_max, math.sqrt(c * sigma))
+            sigma = m.max_rate / (m.speed * float(transition_rate_gains(m.vehicle, [0.0],
+                                                                        [kp])[0][0]))
+        yield sigma
+
+
+def _sharpest(name: str, m: _Machine) -> _Option | None:
     """
     Return the family's turn whose exact peak wheel rate meets the rate limit.
 
@@ -185,19 +216,30 @@ def _sharpest(name: str, m: _Machine, first_guess: float) -> _Option | None:
     curvatures, so a secant search on log sigma for peak = limit converges
     in a few steps.  It starts from the conservative bound (always within
     the limit) or, where the family does not reach the width there, from
-    ``first_guess``; it keeps the sharpest turn found within the limit and
-    never returns one beyond it (the conservative turn if it misbehaves).
+    ``_first_guesses``; it keeps the sharpest turn found within the limit
+    and never returns one beyond it (the conservative turn if it misbehaves).
     """
     limit, target = m.max_rate, m.max_rate * (1.0 - _RATE_AIM)
     best = None
     sigma = m.bounds.sigma
     option = _build(name, m, sigma)
-    if option is None:
-        sigma = first_guess
+    guesses = _first_guesses(name, m)
+    while option is None:
+        sigma = next(guesses, None)
+        if sigma is None:
+            return None
         option = _build(name, m, sigma)
-    prev = None
+    prev, missing = None, None
     for _ in range(_RATE_STEPS):
-        if option is None or option.peak_rate <= 0.0:
+        if option is None:
+            # Past the end of the family's widths: back towards its sharpest turn.
+            if best is None:
+                break
+            missing = sigma
+            sigma = math.sqrt(best.bounds.sigma * missing)
+            option = _build(name, m, sigma)
+            continue
+        if option.peak_rate <= 0.0:
             break
         # Within the limit itself, not its checking slack: the guard.
         if option.peak_rate <= limit and (best is None
@@ -214,6 +256,8 @@ def _sharpest(name: str, m: _Machine, first_guess: float) -> _Option | None:
                 slope = 1.0
         prev = (math.log(sigma), err)
         sigma = math.exp(math.log(sigma) - err / slope)
+        if missing is not None and sigma >= missing:
+            sigma = math.sqrt(best.bounds.sigma * missing) if best is not None else sigma
         option = _build(name, m, sigma)
     return best
 
@@ -225,12 +269,7 @@ def _options(m: _Machine) -> tuple:
         found += [_build(n, m, m.bounds.sigma, rated=False) for n in fam.FAMILIES
                   if n not in fam.PAPER_FAMILIES]
         return tuple(o for o in found if o is not None)
-    # Every family starts with a transition 0 -> kp, kp <= kappa_max: its
-    # exact gain at kappa_max is where a family that does not reach the width
-    # at the conservative bound starts searching.
-    gain = float(transition_rate_gains(m.vehicle, [0.0], [m.bounds.kappa_max])[0][0])
-    guess = m.max_rate / (m.speed * gain)
-    found = [_paper_option(n, m) if n in fam.PAPER_FAMILIES else _sharpest(n, m, guess)
+    found = [_paper_option(n, m) if n in fam.PAPER_FAMILIES else _sharpest(n, m)
              for n in fam.FAMILIES]
     return tuple(o for o in found if o is not None)
 
@@ -259,52 +298,82 @@ def shortest(halves, max_depth: float | None = None, max_length: float | None = 
     return best
 
 
-def _gentlest_of(option: _Option, m: _Machine, request) -> _Option:
+def _gentlest_of(name: str, m: _Machine, request, sharpest, seeds=()) -> _Option | None:
     """
-    Return the family's turn of least curvature rate (and so wheel rate) within the budgets.
+    Return the family's turn of least curvature rate (so wheel rate) within the budgets.
 
-    ``option`` is its sharpest turn, within the budgets; lowering sigma
-    lengthens and deepens the turn, so the gentlest one meets a budget (or
-    the end of the family's working widths): Brent's method on log sigma.
+    ``sharpest`` is its sharpest turn within the limits, or None.  Lowering
+    sigma lowers the peak wheel rate (v sigma G) and lengthens and deepens
+    the turn, so the gentlest one meets a budget or the end of the family's
+    widths: Brent's method on log sigma, from a turn within the budgets.
+    That is the sharpest, or one at a ``seeds`` sigma (where another
+    family's gentlest turn ended: the families meet at the ends of their
+    widths, and the dip may reach W only in a narrow band of sigma), or the
+    first of a downward scan from above the conservative bound.
     """
-    if option.family in fam.PAPER_FAMILIES:
-        return option
+    if name in fam.PAPER_FAMILIES:
+        return sharpest if sharpest is not None and _within_budgets(sharpest, request) else None
+    top = math.inf if m.max_rate is not None else m.bounds.sigma * (1.0 + 1e-12)
+
+    def fit(log_sigma):
+        o = _build(name, m, math.exp(log_sigma))
+        ok = (o is not None and math.exp(log_sigma) <= top and _within_budgets(o, request)
+              and (m.max_rate is None or o.peak_rate <= m.max_rate))
+        return o if ok else None
 
     def excess(log_sigma):
-        o = _build(option.family, m, math.exp(log_sigma))
+        o = _build(name, m, math.exp(log_sigma), rated=False)
         if o is None:
             return 1.0
         return max(-1.0 if request.max_depth is None else o.depth / request.max_depth - 1.0,
                    -1.0 if request.max_length is None else o.length / request.max_length - 1.0)
-    hi = math.log(option.bounds.sigma)
-    lo = hi
-    for _ in range(60):
-        lo -= math.log(4.0)
-        if excess(lo) > 0.0:
-            break
+    if sharpest is not None and _within_budgets(sharpest, request):
+        hi = math.log(sharpest.bounds.sigma)
     else:
-        return _build(option.family, m, math.exp(lo)) or option
-    if excess(hi) >= 0.0:
-        return option
+        start = math.log(m.bounds.sigma) + (_STEP if m.max_rate is not None else 0.0)
+        # Just past the ends found to Brent's tolerance on log sigma.
+        near = [math.log(x) + d * 10.0 * _GENTLE_RTOL * (1.0 + abs(math.log(x)))
+                for x in seeds for d in (-1.0, 1.0)]
+        hi = next((x for x in near + [start - k * _STEP for k in range(_SCAN_STEPS)]
+                   if fit(x) is not None), None)
+        if hi is None:
+            return None
+    lo = hi
+    for _ in range(_SCAN_STEPS):
+        lo -= _STEP
+        if fit(lo) is None:
+            break
+        hi = lo
+    else:
+        return fit(hi)
     root = brentq(excess, lo, hi, xtol=_GENTLE_RTOL, rtol=_GENTLE_RTOL)
     # Brent brackets the root; the side within the budgets is the one returned.
     for log_sigma in (root, root + 2.0 * _GENTLE_RTOL * max(1.0, abs(root)), hi):
-        got = _build(option.family, m, math.exp(log_sigma))
-        if got is not None and _within_budgets(got, request):
+        got = fit(log_sigma)
+        if got is not None:
             return got
-    return option
+    return None
 
 
 def _gentlest(options, m: _Machine, request):
     """Return the candidate of least peak wheel rate within the budgets, and all of them."""
-    fitting = [m.rated(_gentlest_of(o, m, request)) for o in options
-               if _within_budgets(o, request)]
+    sharpest = {o.family: o for o in options}
+    gentle: dict = {}
+    for _ in range(len(fam.FAMILIES)):
+        seeds = tuple(o.bounds.sigma for o in gentle.values())
+        for n in fam.FAMILIES:
+            if n not in gentle:
+                found = _gentlest_of(n, m, request, sharpest.get(n), seeds)
+                if found is not None:
+                    gentle[n] = found
+        if len(seeds) == len(gentle):
+            break
+    fitting = [m.rated(gentle[n]) for n in fam.FAMILIES if n in gentle]
     best = None
     for o in fitting:
         if best is None or o.peak_rate < best.peak_rate * (1.0 - _TIE_RTOL):
             best = o
-    planned = {o.family: o for o in fitting}
-    return best, tuple(planned.get(o.family, o) for o in options)
+    return best, tuple(fitting) if fitting else options
 
 
 def _depth_error(request, halves, bounds, speed, note=''):
