@@ -392,10 +392,10 @@ def test_min_speed_slows_down_just_enough_to_fit_the_depth():
 
 
 def test_min_speed_picks_the_fastest_even_when_a_slower_turn_is_quicker():
-    # At 2 m/s a 3.8 m width needs an Omega lobe (W_semi has grown past it);
+    # At 2 m/s a 3.65 m width needs an Omega lobe (W_semi has grown past it);
     # a little slower a semicircle does it in less time, which the
     # fastest-turn search finds.
-    args = dict(width=3.8, rmin=1.7, limits=SteeringLimits(max_rate=0.66))
+    args = dict(width=3.65, rmin=1.7, limits=SteeringLimits(max_rate=0.66))
     fixed = _auto(speed=2.0, **args)
     varied = _auto(speed=2.0, min_speed=0.5, **args)
     assert fixed.info.family == 'omega-lobe'
@@ -535,11 +535,12 @@ def test_cli_depth_refusal_names_the_depth_and_a_minimum_speed_fits_it(capsys):
             '--max-depth', '8']
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert 'max headland depth' in err and 'needs a headland depth of 8.38' in err
+    # At the node's design fraction of the rate (0.8), peaking there exactly.
+    assert 'max headland depth' in err and 'needs a headland depth of 8.41' in err
     assert 'Traceback' not in err
     assert main(args + ['--min-speed', '0.5']) == 0
     out = capsys.readouterr().out
-    assert 'slowed down to 1.04' in out and 'auto fits the headland depth up to 1.04' in out
+    assert 'slowed down to 1.015' in out and 'auto fits the headland depth up to 1.015' in out
 
 
 @pytest.mark.parametrize('width, speed, min_speed', [
