@@ -128,7 +128,7 @@ def test_the_default_limits_are_the_nodes(capsys):
     # the node within 0.6 rad and 1.0 rad/s (20.80 m); both now plan the latter.
     data = _json(capsys, 'plan', '--turn', 'auto', '--json')
     assert (data['inputs']['max_angle'], data['inputs']['max_rate']) == (0.6, 1.0)
-    assert data['length'] == pytest.approx(20.7955, abs=1e-4)
+    assert data['length'] == pytest.approx(20.8268, abs=1e-4)  # 0.8 of the rate (issue 11)
     free = _json(capsys, 'plan', '--turn', 'auto', '--no-limits', '--json')
     assert free['inputs']['max_angle'] is None
     assert free['length'] == pytest.approx(24.487, abs=1e-3)
@@ -151,9 +151,10 @@ def test_a_config_file_margin_plans_the_nodes_turn(tmp_path, capsys):
     cfg.write_text('/**:\n  ros__parameters:\n    turn:\n      curvature_margin: 0.2\n',
                    encoding='utf-8')
     data = _json(capsys, 'plan', '--config', str(cfg), '--json')
-    # The node's default auto turn with the margin (issue 10: 21.43 m, 4.46 m deep).
+    # The node's default auto turn with the margin (issue 10: 21.43 m, 4.46 m deep;
+    # issue 11: 21.52 m, 4.51 m at the design fraction 0.8 of the rate).
     assert data['turn'].startswith('auto')
-    assert (data['length'], data['headland_depth']) == pytest.approx((21.4271, 4.4645),
+    assert (data['length'], data['headland_depth']) == pytest.approx((21.5179, 4.5116),
                                                                      abs=1e-4)
     assert data['inputs']['curvature_margin'] == 0.2 and data['inputs']['rmin'] == 3.25
     rows = _json(capsys, 'sweep', '--config', str(cfg), '--widths', '16:16:1', '--kinds',

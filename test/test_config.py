@@ -57,8 +57,9 @@ def test_the_defaults_are_the_papers_tractor_with_its_steering_limits():
     assert (s.kind, s.width, s.side, s.skip, s.max_depth) == ('auto', 16.0, 'alternate', 1,
                                                               None)
     assert s.curvature_margin == 0.0 and s.steering_lag == 0.0
-    # The node's default turn (issue 10): 20.80 m within the limits.
-    assert plan_turn(request(s, first_side(s))).length == pytest.approx(20.7955, abs=1e-4)
+    # The node's default turn: 20.83 m, peaking at the design fraction (0.8)
+    # of the rate limit exactly (issue 11; 20.80 m at the old bound's 82 %).
+    assert plan_turn(request(s, first_side(s))).length == pytest.approx(20.8268, abs=1e-4)
 
 
 def test_parameters_picks_entries_in_the_order_asked():
@@ -202,9 +203,10 @@ def test_the_margin_widens_the_plan_but_not_the_machines_curvature_limit():
     assert r.rmin == pytest.approx(3.25 / 0.8, rel=1e-15) and r.side == 'right'
     assert s.kappa_max == pytest.approx(1 / 3.25)
     assert follow_options(s).kappa_max == s.kappa_max
-    # Issue 10's figures for this file: 21.43 m, 4.46 m deep.
+    # Issue 10's figures for this file at the design rate fraction 0.8 (issue 11):
+    # 21.52 m, 4.51 m deep (21.43 m, 4.46 m at the old conservative bound).
     turn = plan_turn(r)
-    assert (turn.length, turn.headland_depth) == pytest.approx((21.4271, 4.4645), abs=1e-4)
+    assert (turn.length, turn.headland_depth) == pytest.approx((21.5179, 4.5116), abs=1e-4)
 
 
 def test_the_first_side_of_an_alternating_field_is_left():

@@ -84,12 +84,19 @@ def test_papers_omega_breaks_the_rate_limit_as_it_nears_2_rmin(rows):
 
 def test_length_and_depth_do_not_jump_where_the_family_changes(rows):
     changes = family_changes(rows, SETTINGS)
-    assert [(c['before'], c['after']) for c in changes] == [('omega-lobe', 'dip'),
-                                                            ('dip', 'u-arc')]
+    # Each family at its own exact rate bound (issue 11): the semicircle, whose
+    # peak curvature falls below sqrt(2 sigma) as W grows, beats the dip just
+    # above W_semi until the two trade places at equal length.
+    assert [(c['before'], c['after']) for c in changes] == [
+        ('omega-lobe', 'semicircle'), ('semicircle', 'dip'), ('dip', 'u-arc')]
     for c in changes:
-        assert abs(c['d_length']) < 1e-3 and abs(c['d_depth']) < 1e-3
-    assert changes[0]['width'] == pytest.approx(6.5177, abs=1e-4)  # W_semi = 2.005 Rmin
-    assert changes[1]['width'] == pytest.approx(7.6198, abs=1e-4)  # W_uarc = 2.345 Rmin
+        assert abs(c['d_length']) < 1e-3
+    assert abs(changes[0]['d_depth']) < 1e-3 and abs(changes[2]['d_depth']) < 1e-3
+    # The one explained step: two curves of equal length, 3.7 cm apart in depth.
+    assert abs(changes[1]['d_length']) < 1e-8 and 0.02 < -changes[1]['d_depth'] < 0.05
+    assert changes[0]['width'] == pytest.approx(6.5120, abs=1e-4)  # W_semi = 2.004 Rmin
+    assert changes[1]['width'] == pytest.approx(6.7039, abs=1e-4)
+    assert changes[2]['width'] == pytest.approx(7.4196, abs=1e-4)  # W_uarc = 2.283 Rmin
     # Above W_uarc only the straight grows: length + 1 m per metre of width.
     auto = [r for r in rows if r.kind == 'auto' and r.width >= 8.0]
     assert np.diff([r.length for r in auto]) == pytest.approx(0.5, abs=1e-9)

@@ -285,7 +285,8 @@ def run_sweep(args) -> int:
     # The node's request (its margin included) sets what every width shares.
     req = request(s, first_side(s))
     settings = sw.SweepSettings(req.rmin, req.speed, vehicle, limits, req.side, req.skip,
-                                req.max_depth)
+                                req.max_depth, req.design_rate_fraction, req.objective,
+                                req.max_length)
     rows = sw.sweep(widths, settings, kinds)
     verdict = sw.summarise(rows) if 'auto' in kinds else {}
     changes = sw.family_changes(rows, settings) if 'auto' in kinds else []

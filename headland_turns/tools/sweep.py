@@ -140,6 +140,11 @@ class SweepSettings:
     side: str = 'left'
     skip: int = 1
     max_depth: float | None = None
+    #: The auto planner's options (``TurnRequest``): the node's, so that a
+    #: sweep plans the turns the node would.
+    design_rate_fraction: float = 1.0
+    objective: str = 'shortest'
+    max_length: float | None = None
 
     def __post_init__(self):
         if self.vehicle is None:
@@ -150,7 +155,9 @@ class SweepSettings:
         auto = kind == 'auto'
         return TurnRequest(kind, width, self.rmin, self.speed, self.side, skip=self.skip,
                            max_depth=self.max_depth if auto else None, vehicle=self.vehicle,
-                           limits=self.limits if auto else None)
+                           limits=self.limits if auto else None,
+                           design_rate_fraction=self.design_rate_fraction,
+                           objective=self.objective, max_length=self.max_length)
 
 
 def check_turn(turn, span: float, settings: SweepSettings) -> dict:
