@@ -511,7 +511,8 @@ def test_cli_plan_auto_with_limits(capsys):
     assert data['bounds']['sigma_source'] == 'max steering rate'
     assert data['advice']['max_speed'] > SPEED
     assert max(w['rate_deg_s'] for w in data['peaks']['wheels'].values()) < 57.3
-    assert set(data['candidates']) >= {'u-arc', 'semicircle'}
+    # The semicircle, at least pi W / 2 long, is not searched once a shorter u-arc is known.
+    assert data['length'] < math.pi * 9.0 / 2.0 and set(data['candidates']) == {'u-arc'}
 
 
 def test_cli_reads_the_limits_of_the_parameter_file_and_can_ignore_them(capsys):

@@ -36,7 +36,7 @@ different shape trade places (the dip and the semicircle; see ``sweep``).
 lengthen with speed under a steering-rate limit, and so does the depth.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 import math
 
 import numpy as np
@@ -63,6 +63,9 @@ _RATE_RTOL = 1e-9
 _RATE_AIM = 0.5 * _RATE_RTOL
 #: Steps of the search for a family's sharpest turn (it takes 1 to 4).
 _RATE_STEPS = 12
+#: The order in which the families are searched under a rate limit: the
+#: u-arc (closed form) first, so that its length can spare the others' search.
+_SEARCH_ORDER = ('u-arc', 'dip', 'omega-lobe', 'semicircle')
 #: Relative resolution of the curvature rate of the gentlest turn, and the
 #: log-sigma step (a factor 2) and number of steps of its scans.
 _GENTLE_RTOL = 1e-9
@@ -111,9 +114,22 @@ class _Machine:
     def max_rate(self) -> float | None:
         return self.limits.max_rate
 
+    #: Gain G of each transition (k1, k2) met so far (``limits.transition_rate_gains``):
+    #: the families' rises to a kappa_max they reach share it.  One plan's scratch.
+    known: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def gain(self, k1: float, k2: float) -> float:
+        """Return the transition's G, m: a wheel's peak rate is v |dkappa/dl| G."""
+        key = (k1, k2) if k1 <= k2 else (k2, k1)  # driven backwards: the same rates
+        if key not in self.known:
+            self.known[key] = float(transition_rate_gains(self.vehicle, [k1], [k2])[0][0])
+        return self.known[key]
+
     def peak(self, half: fam.Half) -> float:
         """Return the exact peak wheel steering rate of the whole turn of ``half``, rad/s."""
-        return peak_transition_rate(half.segments, self.speed, self.vehicle)[0]
+        return self.speed * max([self.gain(seg.k1, seg.k2) * abs(seg.k2 - seg.k1) * math.pi
+                                 / (2.0 * seg.length)
+                                 for seg in half.segments if seg.is_transition] or [0.0])
 
     def rated(self, option: '_Option') -> '_Option':
         """Return ``option`` with its peak wheel rate."""
@@ -182,30 +198,30 @@ def _build(name: str, m: _Machine, sigma: float, rated: bool = True) -> _Option 
 
 #: Each family's first transition rises from 0 to min(kappa_max, sqrt(c sigma)),
 #: c for its tightest shapes (the u-arc and the dip at r = 0: 1; the
-#: semicircle and the dip at r = 1: 2).  The Omega lobe exists at every sigma
-#: below one, so it needs no guess.
-_RISE_FACTORS = {'u-arc': (1.0,), 'dip': (1.0, 2.0), 'semicircle': (2.0,), 'omega-lobe': ()}
+#: semicircle, the dip at r = 1 and the Omega lobe at phi = 0: 2).
+_RISE_FACTORS = {'u-arc': (1.0,), 'dip': (1.0, 2.0), 'semicircle': (2.0,), 'omega-lobe': (2.0,)}
 #: Fixed-point steps of each first guess.
-_GUESS_STEPS = 3
+_GUESS_STEPS = 2
 
 
 def _first_guesses(name: str, m: _Machine):
     """
-    Yield curvature rates at which the family's tightest shape peaks at the rate limit.
+    Yield curvature rates to start a family's search from, the conservative bound last.
 
-    Where a family does not reach the width at the conservative bound, a
-    higher sigma may shrink its smallest width below W.  Its first
-    transition 0 -> kp, kp = min(kappa_max, sqrt(c sigma)), peaks at
-    v sigma G(0, kp): a fixed point in sigma, a few cheap steps from the
-    conservative bound.
+    The family's first transition 0 -> kp, kp = min(kappa_max, sqrt(c sigma)),
+    peaks at v sigma G(0, kp): a fixed point in sigma, a few cheap steps from
+    the conservative bound, and exact for a family whose peak is there (the
+    u-arc at kappa_max).  The conservative bound is always within the limit;
+    a family that does not reach W there may at a higher sigma, which
+    shrinks its smallest width.
     """
     for c in _RISE_FACTORS[name]:
         sigma = m.bounds.sigma
         for _ in range(_GUESS_STEPS):
             kp = min(m.bounds.kappa_max, math.sqrt(c * sigma))
-            sigma = m.max_rate / (m.speed * float(transition_rate_gains(m.vehicle, [0.0],
-                                                                        [kp])[0][0]))
+            sigma = m.max_rate * (1.0 - _RATE_AIM) / (m.speed * m.gain(0.0, kp))
         yield sigma
+    yield m.bounds.sigma
 
 
 def _sharpest(name: str, m: _Machine) -> _Option | None:
@@ -214,32 +230,25 @@ def _sharpest(name: str, m: _Machine) -> _Option | None:
 
     The peak is v sigma G, G depending on sigma only through the family's
     curvatures, so a secant search on log sigma for peak = limit converges
-    in a few steps.  It starts from the conservative bound (always within
-    the limit) or, where the family does not reach the width there, from
-    ``_first_guesses``; it keeps the sharpest turn found within the limit
-    and never returns one beyond it (the conservative turn if it misbehaves).
+    in a few steps, from the first of ``_first_guesses`` at which the family
+    reaches W.  It keeps the sharpest turn found within the limit and never
+    returns one beyond it: the conservative turn if the search misbehaves.
     """
     limit, target = m.max_rate, m.max_rate * (1.0 - _RATE_AIM)
     best = None
-    sigma = m.bounds.sigma
-    option = _build(name, m, sigma)
+    option = None
     guesses = _first_guesses(name, m)
     while option is None:
         sigma = next(guesses, None)
         if sigma is None:
             return None
         option = _build(name, m, sigma)
-    prev, missing = None, None
+    prev = None
     for _ in range(_RATE_STEPS):
-        if option is None:
-            # Past the end of the family's widths: back towards its sharpest turn.
-            if best is None:
-                break
-            missing = sigma
-            sigma = math.sqrt(best.bounds.sigma * missing)
-            option = _build(name, m, sigma)
-            continue
-        if option.peak_rate <= 0.0:
+        # Past the end of the family's widths the search stops: there it is
+        # the neighbouring family's turn (the u-arc, the semicircle), which
+        # reaches W at a higher curvature rate and is shorter there.
+        if option is None or option.peak_rate <= 0.0:
             break
         # Within the limit itself, not its checking slack: the guard.
         if option.peak_rate <= limit and (best is None
@@ -256,22 +265,39 @@ def _sharpest(name: str, m: _Machine) -> _Option | None:
                 slope = 1.0
         prev = (math.log(sigma), err)
         sigma = math.exp(math.log(sigma) - err / slope)
-        if missing is not None and sigma >= missing:
-            sigma = math.sqrt(best.bounds.sigma * missing) if best is not None else sigma
         option = _build(name, m, sigma)
+    if best is None:
+        fallback = _build(name, m, m.bounds.sigma)
+        best = fallback if fallback is not None and fallback.peak_rate <= limit else None
     return best
 
 
-def _options(m: _Machine) -> tuple:
-    """Return every family's sharpest turn within the limits, in FAMILIES order."""
+def _options(m: _Machine, request) -> tuple:
+    """
+    Return every family's sharpest turn within the limits, in FAMILIES order.
+
+    Under a rate limit the semicircle is left out where it cannot be the
+    shortest turn within the budgets (see below).
+    """
     if m.max_rate is None:
         found = [_paper_option(n, m) for n in fam.PAPER_FAMILIES]
         found += [_build(n, m, m.bounds.sigma, rated=False) for n in fam.FAMILIES
                   if n not in fam.PAPER_FAMILIES]
         return tuple(o for o in found if o is not None)
-    found = [_paper_option(n, m) if n in fam.PAPER_FAMILIES else _sharpest(n, m)
-             for n in fam.FAMILIES]
-    return tuple(o for o in found if o is not None)
+    found = {n: _paper_option(n, m) for n in fam.PAPER_FAMILIES}
+    for n in _SEARCH_ORDER:
+        # A semicircle's curvature never falls along its half, so by
+        # Chebyshev's integral inequality (y_H is the integral of sin(theta)
+        # / kappa over the heading, L/2 that of 1 / kappa) its length is at
+        # least pi W / 2 at any curvature rate: the shortest turn needs no
+        # search of it when a shorter one within the budgets is known.
+        known = [o.length for o in found.values()
+                 if o is not None and _within_budgets(o, request)]
+        if (n == 'semicircle' and request.objective == 'shortest' and known
+                and min(known) < 0.5 * math.pi * m.width * (1.0 - _TIE_RTOL)):
+            continue
+        found[n] = _sharpest(n, m)
+    return tuple(found[n] for n in fam.FAMILIES if found.get(n) is not None)
 
 
 def _within_budgets(option, request) -> bool:
@@ -416,7 +442,7 @@ def _rate_limited(request) -> bool:
 def _plan_at(request, speed):
     """Return (best candidate or None, all candidates, conservative bounds) at one speed."""
     m = _machine(request, speed)
-    options = _options(m)
+    options = _options(m, request)
     if not options:
         raise ValueError(f'internal: no turn family reaches W = {request.span!r} m')
     if request.objective == 'gentlest':

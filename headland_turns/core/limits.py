@@ -63,6 +63,10 @@ _NEWTON_STEPS = 3
 #: Wheels whose largest sample is this far below the best one's are not
 #: refined: between samples f exceeds them by at most ~(pi / 64)^2 / 8.
 _WHEEL_SCREEN = 1e-2
+#: The grid of u = s / L: (1 - cos(pi u)) / 2 and sin(pi u), shape (1, n, 1).
+_GRID_U = np.linspace(0.0, 1.0, _RATE_GRID)[None, :, None]
+_GRID_RISE = 0.5 * (1.0 - np.cos(np.pi * _GRID_U))
+_GRID_SIN = np.sin(np.pi * _GRID_U)
 
 
 @dataclass(frozen=True)
@@ -223,16 +227,17 @@ def _wheel_levers(vehicle: Vehicle) -> tuple:
     return np.array(a)[None, None, :], np.array(b)[None, None, :]
 
 
-def _gain(a, b, k1, dk, u):
+def _gain(a, b, k1, dk):
     """
-    Return f(u) = |d delta/d kappa|(kappa(u)) sin(pi u) of each wheel.
+    Return f(u) = |d delta/d kappa|(kappa(u)) sin(pi u) of each wheel on the grid of u.
 
     kappa(u) = k1 + dk (1 - cos(pi u)) / 2 is the transition of eq. (3) at
     u = s / L, so a wheel's rate there is v (|dk| pi / (2 L)) f(u).
     """
-    k = k1 + 0.5 * dk * (1.0 - np.cos(np.pi * u))
+    k = k1 + dk * _GRID_RISE
     m = 1.0 - b * k
-    return a * np.sin(np.pi * u) / (m * m + a * a * k * k)
+    ak = a * k
+    return a * _GRID_SIN / (m * m + ak * ak)
 
 
 def _refine(a, b, k1, dk, u, lo, hi) -> float:
@@ -275,23 +280,24 @@ def transition_rate_gains(vehicle: Vehicle, k1, k2) -> tuple:
     its neighbouring samples, to ~1e-15 relative; a refined value is kept
     only if it beats the samples, so G never exceeds the true maximum.
     """
-    k1 = np.asarray(k1, dtype=float).reshape(-1, 1, 1)
-    dk = np.asarray(k2, dtype=float).reshape(-1, 1, 1) - k1
+    k1s = [float(k) for k in np.ravel(k1)]
+    dks = [float(k) - k0 for k, k0 in zip(np.ravel(k2), k1s)]
     a, b = _wheel_levers(vehicle)
     h = 1.0 / (_RATE_GRID - 1)
-    f = _gain(a, b, k1, dk, h * np.arange(_RATE_GRID)[None, :, None])
+    f = _gain(a, b, np.array(k1s)[:, None, None], np.array(dks)[:, None, None])
     i = np.argmax(f, axis=1)
-    grid = np.take_along_axis(f, i[:, None, :], axis=1)[:, 0, :]
+    grid = f.max(axis=1)
+    screen = grid.max(axis=1) * (1.0 - _WHEEL_SCREEN)
+    levers = list(zip(a.ravel().tolist(), b.ravel().tolist()))
     gains, wheels = [], []
-    for t in range(len(grid)):
+    for t, (k0, dk) in enumerate(zip(k1s, dks)):
         best, wheel = -1.0, 0
-        for w in np.flatnonzero(grid[t] >= grid[t].max() * (1.0 - _WHEEL_SCREEN)):
+        for w in np.flatnonzero(grid[t] >= screen[t]).tolist():
             j = int(i[t, w])
             value = max(float(grid[t, w]), _refine(
-                float(a[0, 0, w]), float(b[0, 0, w]), float(k1[t, 0, 0]), float(dk[t, 0, 0]),
-                j * h, max(j - 1, 0) * h, min(j + 1, _RATE_GRID - 1) * h))
+                *levers[w], k0, dk, j * h, max(j - 1, 0) * h, min(j + 1, _RATE_GRID - 1) * h))
             if value > best:
-                best, wheel = value, int(w)
+                best, wheel = value, w
         gains.append(best)
         wheels.append(wheel)
     return np.array(gains), np.array(wheels, dtype=int)
