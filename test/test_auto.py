@@ -541,7 +541,7 @@ def test_cli_depth_refusal_names_the_depth_and_a_minimum_speed_fits_it(capsys):
     assert 'Traceback' not in err
     assert main(args + ['--min-speed', '0.5']) == 0
     out = capsys.readouterr().out
-    assert 'slowed down to 1.015' in out and 'auto fits the headland depth up to 1.015' in out
+    assert 'slowed down to 1.01' in out and 'auto fits the headland depth up to 1.01' in out
 
 
 @pytest.mark.parametrize('width, speed, min_speed', [

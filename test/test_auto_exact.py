@@ -97,7 +97,7 @@ def test_auto_peaks_at_the_design_rate_and_within_the_machine(
     assert limit_violations(turn, rmin, vehicle, design_limits(r)) == ()
     if turn.info.family not in fam.PAPER_FAMILIES:
         # The family's sharpest turn: its peak is the binding limit.
-        assert rate >= design * (1 - 1e-8)
+        assert rate >= design * (1 - 1e-5)
 
 
 @settings(max_examples=150, deadline=None)
@@ -119,7 +119,8 @@ def test_auto_is_never_longer_than_any_turn_within_the_limits(
     assume(rivals)
     for rival in rivals:
         q = replace_depth(r, rival.headland_depth * (1 + 1e-9)) if depth_limited else r
-        assert plan_turn(q).length <= rival.length * (1 + 1e-8)
+        # Auto's rate is within 1e-5 of the limit, its length within ~1e-6.
+        assert plan_turn(q).length <= rival.length * (1 + 1e-5)
 
 
 def replace_depth(r, depth):
@@ -154,13 +155,13 @@ def test_the_issues_cases_are_no_longer_than_the_papers_u_turn(vehicle, rate_deg
     u = plan_turn(TurnRequest('u', 16.0, RMIN, SPEED, vehicle=vehicle, limits=limits))
     auto = plan_turn(TurnRequest('auto', 16.0, RMIN, SPEED, vehicle=vehicle, limits=limits))
     assert auto.length <= u.length
-    assert peak_wheel_rate(auto, vehicle)[0] == pytest.approx(limits.max_rate, rel=1e-8)
+    assert peak_wheel_rate(auto, vehicle)[0] == pytest.approx(limits.max_rate, rel=1e-5)
     # With the design fraction the plan keeps a reserve, the named U is still accepted
     # against the machine's own limit.
     reserve = plan_turn(TurnRequest('auto', 16.0, RMIN, SPEED, vehicle=vehicle, limits=limits,
                                     design_rate_fraction=0.8))
     assert peak_wheel_rate(reserve, vehicle)[0] == pytest.approx(0.8 * limits.max_rate,
-                                                                 rel=1e-8)
+                                                                 rel=1e-5)
     assert reserve.length > auto.length
     assert 'u' not in {c.family for c in reserve.info.candidates}
     assert plan_turn(TurnRequest('u', 16.0, RMIN, SPEED, vehicle=vehicle, limits=limits,
@@ -270,7 +271,7 @@ def test_the_parameters_reach_the_planner():
     assert (r.design_rate_fraction, r.objective, r.max_length) == (0.8, 'shortest', None)
     turn = plan_auto(r)
     assert peak_wheel_rate(turn, r.vehicle)[0] == pytest.approx(0.8 * r.limits.max_rate,
-                                                                rel=1e-8)
+                                                                rel=1e-5)
     s = settings_from(with_defaults({'turn.objective': 'gentlest', 'turn.max_length': 30.0,
                                      'turn.design_rate_fraction': 1.0}))
     r = request(s, 'left')
@@ -287,3 +288,13 @@ def test_the_parameters_reach_the_planner():
 def test_the_parameters_are_checked(values, message):
     with pytest.raises(ValueError, match=message):
         settings_from(with_defaults(values))
+
+
+@settings(max_examples=60, deadline=None)
+@given(km=st.floats(0.05, 1.0), log_q=st.floats(-2.0, 2.0), stretch=st.floats(1.0, 20.0))
+def test_a_semicircle_is_at_least_pi_w_over_2_long(km, log_q, stretch):
+    """The bound that lets auto skip the semicircle: its curvature never falls on its half."""
+    b = CurvatureBounds(km, km * km * 10 ** log_q)
+    w = fam.semicircle_min_width(b) * stretch
+    half = fam.semicircle(b, w)
+    assert half.length >= 0.5 * math.pi * w * (1 - 1e-12)

@@ -57,8 +57,10 @@ _TIE_RTOL = 1e-12
 _SPEED_RTOL = 1e-6
 #: Speeds tried between the minimum and the turn speed for the fastest turn.
 _SPEED_GRID = 17
-#: A family's sharpest turn peaks within this fraction below the rate limit.
-_RATE_RTOL = 1e-9
+#: A family's sharpest turn peaks within this fraction below the rate limit
+#: (the issue asks for 1 %; 1e-5 costs one build less per family than 1e-9
+#: and leaves the length within ~1e-6 of the limit's).
+_RATE_RTOL = 1e-5
 #: The rate searches aim this far below the limit, inside the window above.
 _RATE_AIM = 0.5 * _RATE_RTOL
 #: Steps of the search for a family's sharpest turn (it takes 1 to 4).
@@ -295,6 +297,12 @@ def _options(m: _Machine, request) -> tuple:
                  if o is not None and _within_budgets(o, request)]
         if (n == 'semicircle' and request.objective == 'shortest' and known
                 and min(known) < 0.5 * math.pi * m.width * (1.0 - _TIE_RTOL)):
+            continue
+        # The dip reaches W only below the curvature rate where the u-arc
+        # starts to (its r = 0 end is the u-arc with L3 = 0), and both
+        # lengthen and deepen as sigma falls: a u-arc within the limits is
+        # shorter and shallower than any dip.
+        if n == 'dip' and found.get('u-arc') is not None:
             continue
         found[n] = _sharpest(n, m)
     return tuple(found[n] for n in fam.FAMILIES if found.get(n) is not None)
