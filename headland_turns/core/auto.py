@@ -44,8 +44,8 @@ from scipy.optimize import brentq, minimize_scalar
 
 from headland_turns.core import families as fam
 from headland_turns.core.limits import (
-    BOUND_RTOL, curvature_bounds, CurvatureBounds, peak_curvature, peak_transition_rate,
-    SteeringLimits, transition_rate_gains)
+    BOUND_RTOL, curvature_bounds, CurvatureBounds, peak_curvature, SteeringLimits,
+    transition_rate_gains)
 from headland_turns.core.request import TurnRequest
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.turn import Candidate, Turn
@@ -87,6 +87,12 @@ class _Option:
     half: fam.Half
     bounds: CurvatureBounds
     peak_rate: float | None = None
+
+    @property
+    def rate(self) -> float:
+        """Return the peak wheel rate, rad/s, of a rated candidate."""
+        assert self.peak_rate is not None, 'an unrated candidate (see _Machine.rated)'
+        return self.peak_rate
 
     @property
     def length(self) -> float:
@@ -217,6 +223,7 @@ def _first_guesses(name: str, m: _Machine):
     a family that does not reach W there may at a higher sigma, which
     shrinks its smallest width.
     """
+    assert m.max_rate is not None, 'only a rate limit is searched'
     for c in _RISE_FACTORS[name]:
         sigma = m.bounds.sigma
         for _ in range(_GUESS_STEPS):
@@ -236,29 +243,32 @@ def _sharpest(name: str, m: _Machine) -> _Option | None:
     reaches W.  It keeps the sharpest turn found within the limit and never
     returns one beyond it: the conservative turn if the search misbehaves.
     """
-    limit, target = m.max_rate, m.max_rate * (1.0 - _RATE_AIM)
-    best = None
-    option = None
+    limit = m.max_rate
+    assert limit is not None, 'only a rate limit is searched'
+    target = limit * (1.0 - _RATE_AIM)
+    best: _Option | None = None
+    option: _Option | None = None
     guesses = _first_guesses(name, m)
+    sigma = m.bounds.sigma
     while option is None:
-        sigma = next(guesses, None)
-        if sigma is None:
+        start = next(guesses, None)
+        if start is None:
             return None
+        sigma = start
         option = _build(name, m, sigma)
     prev = None
     for _ in range(_RATE_STEPS):
         # Past the end of the family's widths the search stops: there it is
         # the neighbouring family's turn (the u-arc, the semicircle), which
         # reaches W at a higher curvature rate and is shorter there.
-        if option is None or option.peak_rate <= 0.0:
+        if option is None or option.rate <= 0.0:
             break
         # Within the limit itself, not its checking slack: the guard.
-        if option.peak_rate <= limit and (best is None
-                                          or option.bounds.sigma > best.bounds.sigma):
+        if option.rate <= limit and (best is None or option.bounds.sigma > best.bounds.sigma):
             best = option
-        if best is not None and best.peak_rate >= limit * (1.0 - _RATE_RTOL):
+        if best is not None and best.rate >= limit * (1.0 - _RATE_RTOL):
             break
-        err = math.log(option.peak_rate / target)
+        err = math.log(option.rate / target)
         # Secant on log peak against log sigma; slope 1 (peak linear in sigma) at first.
         slope = 1.0
         if prev is not None and prev[0] != math.log(sigma):
@@ -270,7 +280,7 @@ def _sharpest(name: str, m: _Machine) -> _Option | None:
         option = _build(name, m, sigma)
     if best is None:
         fallback = _build(name, m, m.bounds.sigma)
-        best = fallback if fallback is not None and fallback.peak_rate <= limit else None
+        best = fallback if fallback is not None and fallback.rate <= limit else None
     return best
 
 
@@ -282,11 +292,11 @@ def _options(m: _Machine, request) -> tuple:
     shortest turn within the budgets (see below).
     """
     if m.max_rate is None:
-        found = [_paper_option(n, m) for n in fam.PAPER_FAMILIES]
-        found += [_build(n, m, m.bounds.sigma, rated=False) for n in fam.FAMILIES
+        plain = [_paper_option(n, m) for n in fam.PAPER_FAMILIES]
+        plain += [_build(n, m, m.bounds.sigma, rated=False) for n in fam.FAMILIES
                   if n not in fam.PAPER_FAMILIES]
-        return tuple(o for o in found if o is not None)
-    found = {n: _paper_option(n, m) for n in fam.PAPER_FAMILIES}
+        return tuple(o for o in plain if o is not None)
+    found: dict = {n: _paper_option(n, m) for n in fam.PAPER_FAMILIES}
     for n in _SEARCH_ORDER:
         # A semicircle's curvature never falls along its half, so by
         # Chebyshev's integral inequality (y_H is the integral of sin(theta)
@@ -368,10 +378,11 @@ def _gentlest_of(name: str, m: _Machine, request, sharpest, seeds=()) -> _Option
         # Just past the ends found to Brent's tolerance on log sigma.
         near = [math.log(x) + d * 10.0 * _GENTLE_RTOL * (1.0 + abs(math.log(x)))
                 for x in seeds for d in (-1.0, 1.0)]
-        hi = next((x for x in near + [start - k * _STEP for k in range(_SCAN_STEPS)]
-                   if fit(x) is not None), None)
-        if hi is None:
+        first = next((x for x in near + [start - k * _STEP for k in range(_SCAN_STEPS)]
+                      if fit(x) is not None), None)
+        if first is None:
             return None
+        hi = first
     lo = hi
     for _ in range(_SCAN_STEPS):
         lo -= _STEP
@@ -405,7 +416,7 @@ def _gentlest(options, m: _Machine, request):
     fitting = [m.rated(gentle[n]) for n in fam.FAMILIES if n in gentle]
     best = None
     for o in fitting:
-        if best is None or o.peak_rate < best.peak_rate * (1.0 - _TIE_RTOL):
+        if best is None or o.rate < best.rate * (1.0 - _TIE_RTOL):
             best = o
     return best, tuple(fitting) if fitting else options
 
