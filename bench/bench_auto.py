@@ -15,6 +15,11 @@
 """
 Benchmark of the auto planner over the issue-3 sweep (target: under 5 ms a turn).
 
+Issue 11 adds the exact rate bound's figures: the peak wheel rate of every
+auto turn of the sweep as a fraction of the binding limit (the rate limit
+times the design fraction), and the time of the node's own request (design
+fraction 0.8) and of the gentlest objective.
+
 Run: ``.venv/bin/python bench/bench_auto.py``.  The paper's data (Rmin 3.25 m,
 v = 2 pi / 3 m/s, model II) with the limits of config/planner.yaml (0.6 rad,
 1 rad/s), W = 0.5 to 40 m in steps of 0.5 m, both sides.  Figures are
@@ -31,7 +36,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from headland_turns.core.limits import SteeringLimits  # noqa: E402
+from headland_turns.core.limits import peak_wheel_rate, SteeringLimits  # noqa: E402
 from headland_turns.core.plan import plan_turn, TurnRequest  # noqa: E402
 from headland_turns.core.steering import Vehicle  # noqa: E402
 
@@ -77,6 +82,20 @@ def main():
     depth = [TurnRequest('auto', 3.0, RMIN, SPEED, max_depth=8.0, vehicle=vehicle,
                          limits=LIMITS, min_speed=0.5)]
     describe('auto, W 3 m, depth 8 m, slowing down (fastest)', time_requests(depth * 4)[0])
+    node = [TurnRequest('auto', float(w), RMIN, SPEED, vehicle=vehicle, limits=LIMITS,
+                        design_rate_fraction=0.8) for w in WIDTHS]
+    describe('auto at the design fraction 0.8 (the node)', time_requests(node)[0])
+    gentle = [TurnRequest('auto', float(w), RMIN, SPEED, vehicle=vehicle, limits=LIMITS,
+                          objective='gentlest', max_length=1.1 * plan_turn(r).length)
+              for w, r in zip(WIDTHS[::8], node[::8])]
+    describe('auto, gentlest within 1.1 x the shortest length', time_requests(gentle)[0])
+    for fraction in (1.0, 0.8):
+        ratios = [peak_wheel_rate(plan_turn(TurnRequest(
+            'auto', float(w), RMIN, SPEED, vehicle=vehicle, limits=LIMITS,
+            design_rate_fraction=fraction)), vehicle)[0] / (fraction * LIMITS.max_rate)
+            for w in WIDTHS]
+        print(f'peak wheel rate / binding limit at fraction {fraction}: '
+              f'min {min(ratios):.7f}, max {max(ratios):.7f} (n={len(ratios)})')
     paper = ([TurnRequest('u', float(w), RMIN, SPEED) for w in WIDTHS if w >= 12.0]
              + [TurnRequest('omega', float(w), RMIN, SPEED) for w in WIDTHS if w < 6.5])
     describe("paper's u / omega by name, for scale", time_requests(paper)[0])

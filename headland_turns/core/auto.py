@@ -72,7 +72,7 @@ _SEARCH_ORDER = ('u-arc', 'dip', 'omega-lobe', 'semicircle')
 #: log-sigma step (a factor 2) and number of steps of its scans.
 _GENTLE_RTOL = 1e-9
 _STEP = math.log(2.0)
-_SCAN_STEPS = 40
+_SCAN_STEPS = 10
 
 
 @dataclass(frozen=True)
@@ -342,7 +342,8 @@ def shortest(halves, max_depth: float | None = None, max_length: float | None = 
     return best
 
 
-def _gentlest_of(name: str, m: _Machine, request, sharpest, seeds=()) -> _Option | None:
+def _gentlest_of(name: str, m: _Machine, request, sharpest, seeds=(),
+                 scan: bool = True) -> _Option | None:
     """
     Return the family's turn of least curvature rate (so wheel rate) within the budgets.
 
@@ -353,7 +354,7 @@ def _gentlest_of(name: str, m: _Machine, request, sharpest, seeds=()) -> _Option
     That is the sharpest, or one at a ``seeds`` sigma (where another
     family's gentlest turn ended: the families meet at the ends of their
     widths, and the dip may reach W only in a narrow band of sigma), or the
-    first of a downward scan from above the conservative bound.
+    first of a downward scan from above the conservative bound (``scan``).
     """
     if name in fam.PAPER_FAMILIES:
         return sharpest if sharpest is not None and _within_budgets(sharpest, request) else None
@@ -378,8 +379,8 @@ def _gentlest_of(name: str, m: _Machine, request, sharpest, seeds=()) -> _Option
         # Just past the ends found to Brent's tolerance on log sigma.
         near = [math.log(x) + d * 10.0 * _GENTLE_RTOL * (1.0 + abs(math.log(x)))
                 for x in seeds for d in (-1.0, 1.0)]
-        first = next((x for x in near + [start - k * _STEP for k in range(_SCAN_STEPS)]
-                      if fit(x) is not None), None)
+        scanned = [start - k * _STEP for k in range(_SCAN_STEPS)] if scan else []
+        first = next((x for x in near + scanned if fit(x) is not None), None)
         if first is None:
             return None
         hi = first
@@ -404,15 +405,19 @@ def _gentlest(options, m: _Machine, request):
     """Return the candidate of least peak wheel rate within the budgets, and all of them."""
     sharpest = {o.family: o for o in options}
     gentle: dict = {}
-    for _ in range(len(fam.FAMILIES)):
-        seeds = tuple(o.bounds.sigma for o in gentle.values())
+    seeds: tuple = ()
+    # First each family on its own, then the ones not found again from where
+    # the others' gentlest turns ended, until no new one is found.
+    for scan in [True] + [False] * len(fam.FAMILIES):
         for n in fam.FAMILIES:
             if n not in gentle:
-                found = _gentlest_of(n, m, request, sharpest.get(n), seeds)
+                found = _gentlest_of(n, m, request, sharpest.get(n), seeds, scan)
                 if found is not None:
                     gentle[n] = found
-        if len(seeds) == len(gentle):
+        new = tuple(o.bounds.sigma for o in gentle.values() if o.bounds.sigma not in seeds)
+        if not new:
             break
+        seeds = new
     fitting = [m.rated(gentle[n]) for n in fam.FAMILIES if n in gentle]
     best = None
     for o in fitting:
