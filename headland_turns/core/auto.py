@@ -19,7 +19,22 @@ For a working width W (times the skip: the next pass k working widths away)
 the planner turns Rmin, the steering limits and the turn speed into bounds on
 curvature and curvature rate (``limits``), asks every family of ``families``
 for its turn of width W, keeps those within the bounds and the headland depth
-limit, and returns the shortest.  At one constant speed per turn the shortest
+limit, and returns the shortest.
+
+Under a steering-rate limit the curvature-rate bound is each candidate's own:
+a trigonometric transition k1 -> k2 of length L peaks at a wheel rate
+v (|k2 - k1| pi / (2 L)) G(k1, k2) (``limits.transition_rate_gains``), linear
+in the curvature rate sigma at fixed curvatures, so a secant search on
+log sigma from the conservative bound (the worst wheel's gain at full lock,
+always within the limit) finds the sigma at which the family's exact peak
+meets the limit (to 1e-5, never above it).  The paper's U- and Omega-turns
+are candidates wherever their exact wheel rates and curvature fit.  The
+binding rate is the machine's times ``design_rate_fraction`` (the node's
+``turn.design_rate_fraction``), which keeps steering rate in reserve for
+the follower; the paper's named turns are the user's choice and ``plan``
+checks them against the machine's own limit.  The objective 'gentlest'
+returns instead the turn of least peak wheel rate whose length and depth
+fit ``max_length`` and ``max_depth``.  At one constant speed per turn the shortest
 is also the fastest; when the speed may vary (a minimum speed is given) the
 planner searches the speeds for the turn of least duration.  Every candidate
 drives forward only, keeps x >= 0 (never behind the pass-end line), has

@@ -30,7 +30,11 @@ steering rate of any steered wheel.  Through the wheel angles of eqs. (15)-(18)
   (``max_rate_per_curvature_rate``), so |dkappa/dl| <= sigma = max rate / (v M)
   keeps every wheel's rate within the limit, at every curvature.  The bound is
   sufficient, not necessary: a transition reaches its peak dkappa/dl at mid
-  curvature, where the slope is below M (``peak_wheel_rate`` tells the truth).
+  curvature, where the slope is below M (``peak_wheel_rate`` tells the truth),
+  so its turns peak at 74 to 90 % of the limit.  The auto planner starts
+  from it and searches each candidate's exact peak (``auto``): a transition
+  k1 -> k2 peaks at v (|k2 - k1| pi / (2 L)) G(k1, k2), G being the largest
+  |d delta/d kappa| sin(pi s / L) over it (``transition_rate_gains``).
 
 A trigonometric transition (eq. 3) changing curvature by dk over a length L
 peaks at |dkappa/dl| = |dk| pi / (2 L), so it respects sigma when
