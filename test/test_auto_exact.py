@@ -23,9 +23,10 @@ bound, nor the paper's U- or Omega-turn, is shorter.
 
 import math
 
-from hypothesis import assume, given, settings, strategies as st
+from hypothesis import assume, example, given, settings, strategies as st
 import numpy as np
 import pytest
+from scipy.optimize import minimize_scalar
 
 from headland_turns.core import families as fam
 from headland_turns.core.auto import design_limits, plan_auto
@@ -65,6 +66,8 @@ def _plannable(r):
 @settings(max_examples=200, deadline=None)
 @given(vehicle=VEHICLES, k=st.tuples(st.floats(-0.97, 0.97), st.floats(-0.97, 0.97)),
        length=st.floats(0.1, 20.0), speed=SPEEDS)
+@example(vehicle=Vehicle('I', 2.828125, 1.0, 1.0, 1.0), k=(0.875, -0.875), length=1.0,
+         speed=1.0)  # a sharp peak between samples 1/20000 apart
 def test_peak_wheel_rate_is_the_maximum_of_a_dense_sampling(vehicle, k, length, speed):
     km = vehicle.max_curvature()
     seg = Segment(length, k[0] * km, k[1] * km)
@@ -77,8 +80,20 @@ def test_peak_wheel_rate_is_the_maximum_of_a_dense_sampling(vehicle, k, length, 
                 for p in turn.segments if p.is_transition)
     peak = peak_wheel_rate(turn, vehicle)[0]
     assert sampled * (1 - 1e-14) <= whole * (1 + 1e-14)
-    # Never below a sample, and the samples 1/20000 apart come within ~1e-8.
-    assert whole * (1 - 1e-14) <= peak <= whole * (1 + 1e-7)
+    # Never below a sample; samples 1/20000 apart miss a sharp peak by ~1e-7.
+    assert whole * (1 - 1e-14) <= peak <= whole * (1 + 1e-6)
+    # An independent refinement of every wheel's largest sample agrees.
+    best = 0.0
+    for p in turn.segments:
+        rates = np.abs(wheel_rates(vehicle, p.kappa(s), p.dkappa_dl(s) * speed))
+        i, w = np.unravel_index(int(np.argmax(rates)), rates.shape)
+        res = minimize_scalar(
+            lambda x, p=p, w=w: -abs(wheel_rates(vehicle, p.kappa(x), p.dkappa_dl(x) * speed)
+                                     [0, w]),
+            bounds=(s[max(i - 1, 0)], s[min(i + 1, len(s) - 1)]), method='bounded',
+            options={'xatol': 1e-13 * length})
+        best = max(best, -res.fun, rates.max())
+    assert peak == pytest.approx(best, rel=1e-9)
 
 
 # --- the binding limit -----------------------------------------------------------
