@@ -14,6 +14,7 @@
 
 """The auto planner: every constraint of issue 3 on random machines, widths, sides, skips."""
 
+from dataclasses import replace
 import math
 
 from hypothesis import assume, given, settings, strategies as st
@@ -161,7 +162,13 @@ def test_auto_is_never_longer_than_a_papers_turn_within_its_bounds(
     bounds = curvature_bounds(rmin, speed, None, limits)
     for kind in kinds:
         paper = plan_turn(TurnRequest(kind, w, rmin, speed, side))
-        if within_bounds(paper.segments, bounds):
+        # Under a rate limit the exact wheel rates decide; without one the
+        # paper's own sharpness bounds every family's curvature rate.
+        if limits is not None and limits.max_rate is not None:
+            fits = limit_violations(paper, rmin, None, limits) == ()
+        else:
+            fits = within_bounds(paper.segments, bounds)
+        if fits:
             assert auto.length <= paper.length * (1 + 1e-12)
             assert kind in _candidate_families(auto)
         else:
@@ -182,7 +189,13 @@ def test_auto_info_names_the_family_its_bounds_and_every_candidate(
     turn = plan_turn(TurnRequest('auto', w, rmin, speed, side, limits=limits))
     info = turn.info
     assert turn.family == info.family and turn.kind == f'auto:{info.family}'
-    assert info.bounds == curvature_bounds(rmin, speed, None, limits)
+    # The bounds the chosen turn was built within: the machine's curvature,
+    # and a curvature rate at least the conservative one (its exact peak).
+    conservative = curvature_bounds(rmin, speed, None, limits)
+    assert info.bounds == replace(conservative, sigma=info.bounds.sigma)
+    assert info.bounds.sigma >= conservative.sigma * (1 - 1e-12)
+    if limits is None or limits.max_rate is None:
+        assert info.bounds.sigma == conservative.sigma
     # The candidates in the order tried, the chosen one among them and the shortest.
     families = [c.family for c in info.candidates]
     assert families == [f for f in fam.FAMILIES if f in families]
@@ -381,10 +394,10 @@ def test_min_speed_slows_down_just_enough_to_fit_the_depth():
 
 
 def test_min_speed_picks_the_fastest_even_when_a_slower_turn_is_quicker():
-    # At 2 m/s a 3.8 m width needs an Omega lobe (W_semi has grown past it);
+    # At 2 m/s a 3.65 m width needs an Omega lobe (W_semi has grown past it);
     # a little slower a semicircle does it in less time, which the
     # fastest-turn search finds.
-    args = dict(width=3.8, rmin=1.7, limits=SteeringLimits(max_rate=0.66))
+    args = dict(width=3.65, rmin=1.7, limits=SteeringLimits(max_rate=0.66))
     fixed = _auto(speed=2.0, **args)
     varied = _auto(speed=2.0, min_speed=0.5, **args)
     assert fixed.info.family == 'omega-lobe'
@@ -500,7 +513,8 @@ def test_cli_plan_auto_with_limits(capsys):
     assert data['bounds']['sigma_source'] == 'max steering rate'
     assert data['advice']['max_speed'] > SPEED
     assert max(w['rate_deg_s'] for w in data['peaks']['wheels'].values()) < 57.3
-    assert set(data['candidates']) >= {'u-arc', 'semicircle'}
+    # The semicircle, at least pi W / 2 long, is not searched once a shorter u-arc is known.
+    assert data['length'] < math.pi * 9.0 / 2.0 and set(data['candidates']) == {'u-arc'}
 
 
 def test_cli_reads_the_limits_of_the_parameter_file_and_can_ignore_them(capsys):
@@ -524,11 +538,12 @@ def test_cli_depth_refusal_names_the_depth_and_a_minimum_speed_fits_it(capsys):
             '--max-depth', '8']
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert 'max headland depth' in err and 'needs a headland depth of 8.38' in err
+    # At the node's design fraction of the rate (0.8), peaking there exactly.
+    assert 'max headland depth' in err and 'needs a headland depth of 8.41' in err
     assert 'Traceback' not in err
     assert main(args + ['--min-speed', '0.5']) == 0
     out = capsys.readouterr().out
-    assert 'slowed down to 1.04' in out and 'auto fits the headland depth up to 1.04' in out
+    assert 'slowed down to 1.01' in out and 'auto fits the headland depth up to 1.01' in out
 
 
 @pytest.mark.parametrize('width, speed, min_speed', [
