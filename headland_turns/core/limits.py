@@ -226,7 +226,8 @@ def _wheel_levers(vehicle: Vehicle) -> tuple:
     a = [vehicle.ltf, vehicle.ltf]
     b = [0.5 * vehicle.btf, -0.5 * vehicle.btf]
     if vehicle.model == 'II':
-        a += [vehicle.ltr, vehicle.ltr]
+        ltr = float(vehicle.ltr or 0.0)  # a number once built: None is the model's own
+        a += [ltr, ltr]
         b += [0.5 * vehicle.btr, -0.5 * vehicle.btr]
     return np.array(a)[None, None, :], np.array(b)[None, None, :]
 
