@@ -1,0 +1,115 @@
+# Copyright 2026 headland_turns developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The follower against a machine the planner is told nothing about (issue 12).
+
+Run: ``.venv/bin/python bench/bench_follow_matrix.py``.  Pure closed loop in
+lockstep sim time (``test/tractor_driver.drive_turn``: the core's kinematic
+tractor at 200 Hz, the follower at 50 Hz), the paper's machine (Rmin 3.25 m,
+v = 2 pi / 3 m/s, limits 0.6 rad and 1 rad/s, the actuators rate-limited to
+1 rad/s too).  The planner and the follower are told nothing: no
+vehicle.steering_lag, no curvature margin.  Each case is driven time-indexed
+(the plan's stream, open loop) and odometry-indexed (the robust follower).
+Printed per case: the closing error at the next pass (lateral mm, heading
+deg), the peak streamed wheel-command rate against the 1 rad/s limit, and
+the follower's own predicted miss.  Goal: within 25 mm and 0.3 deg, and
+odometry-indexed never worse than time-indexed.
+"""
+
+import itertools
+import math
+import pathlib
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / 'test')]
+
+from headland_turns.core.limits import SteeringLimits  # noqa: E402
+from headland_turns.core.plan import plan_turn, TurnRequest  # noqa: E402
+from headland_turns.core.sensors import SensorModel  # noqa: E402
+from headland_turns.core.steering import Vehicle  # noqa: E402
+from tractor_driver import drive_turn, follow_options, Machine  # noqa: E402
+
+RMIN, SPEED, RATE = 3.25, 2.0 * math.pi / 3.0, 50.0
+LIMITS = SteeringLimits(max_angle=0.6, max_rate=1.0)
+GOAL_LATERAL, GOAL_HEADING = 0.025, math.radians(0.3)
+LAGS, SCALES, WIDTHS, MODELS = (0.0, 0.1, 0.2, 0.3), (0.7, 1.0, 1.3), (16.0, 8.0, 2.0), ('I', 'II')
+
+
+def cases():
+    """Yield (label, width, model, Machine, SensorModel): the matrix, then the extra cases."""
+    for lag, scale, width, model in itertools.product(LAGS, SCALES, WIDTHS, MODELS):
+        yield '', width, model, Machine(lag, LIMITS.max_rate, scale), SensorModel()
+    rtk = SensorModel.rtk
+    for width, model in itertools.product(WIDTHS, MODELS):
+        yield 'slip 10%', width, model, Machine(0.1, LIMITS.max_rate, slip=0.1), SensorModel()
+        yield 'rtk', width, model, Machine(0.2, LIMITS.max_rate), rtk(seed=1)
+        yield 'offset 0.3', width, model, Machine(0.2, LIMITS.max_rate, start_offset=0.3), \
+            SensorModel()
+        yield 'all', width, model, Machine(0.3, LIMITS.max_rate, 1.3, 0.1, 0.3), rtk(seed=2)
+
+
+def follow(model, odometry):
+    """Return the follower's options: told nothing of the machine."""
+    extra = {'odometry': True, 'max_offset': 3.0} if odometry else {}
+    return follow_options(model, SPEED, RATE, RMIN, LIMITS, **extra)
+
+
+def row(label, width, model, machine, sensor):
+    """Drive one case both ways; return its printed line and (ok, lateral, heading)."""
+    turn = plan_turn(TurnRequest('auto', width, RMIN, SPEED, 'left', vehicle=Vehicle(model),
+                                 limits=LIMITS))
+    line = (f'{label:<10} lag {machine.lag:.1f} x{machine.speed_scale:.1f} W {width:4.0f} '
+            f'{model:<2}')
+    out = []
+    for odometry in (False, True):
+        d = drive_turn(turn, follow(model, odometry), machine, sensor)
+        lat, head = abs(d.error.lateral), abs(d.error.heading)
+        out.append((lat, head, d))
+        line += (f' | {lat * 1e3:8.1f} mm {math.degrees(head):6.3f} deg '
+                 f'{d.peak_rate:5.2f} rad/s{"" if d.crossed else " (never crossed)"}')
+    (lt, ht, _), (lo, ho, d) = out
+    ok = lo <= GOAL_LATERAL and ho <= GOAL_HEADING
+    line += f' | {"ok" if ok else "MISS"}{"" if (lo <= lt + 1e-4 and ho <= ht + 1e-6) else " worse"}'
+    said = [sp.predicted_miss for sp in d.setpoints if getattr(sp, 'predicted_miss', None)]
+    if said:
+        first = said[-1]
+        line += f' | predicted {first.lateral * 1e3:.1f} mm {math.degrees(first.heading):.3f} deg'
+    return line, (ok, lo, ho, lt, ht)
+
+
+def main():
+    """Print the matrix and the worst case."""
+    t0 = time.perf_counter()
+    print(__doc__.strip().splitlines()[0])
+    print('case       lag   speed W   model | time-indexed: lateral, heading, peak rate '
+          '| odometry-indexed: the same | goal')
+    results = []
+    for case in cases():
+        line, r = row(*case)
+        print(line, flush=True)
+        results.append((r, line))
+    oks = sum(r[0] for r, _ in results)
+    worst_lat = max(results, key=lambda x: x[0][1])
+    worst_head = max(results, key=lambda x: x[0][2])
+    print(f'\n{oks} of {len(results)} cases within {GOAL_LATERAL * 1e3:.0f} mm and '
+          f'{math.degrees(GOAL_HEADING):.1f} deg')
+    print(f'worst lateral: {worst_lat[1]}\nworst heading: {worst_head[1]}')
+    print(f'total {time.perf_counter() - t0:.1f} s for {2 * len(results)} closed-loop turns')
+
+
+if __name__ == '__main__':
+    main()
