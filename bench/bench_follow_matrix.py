@@ -37,7 +37,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / 'test')]
 
-from headland_turns.core.limits import SteeringLimits  # noqa: E402
+from headland_turns.core.limits import angle_curvature_limit, SteeringLimits  # noqa: E402
 from headland_turns.core.plan import plan_turn, TurnRequest  # noqa: E402
 from headland_turns.core.sensors import SensorModel  # noqa: E402
 from headland_turns.core.steering import Vehicle  # noqa: E402
@@ -62,10 +62,18 @@ def cases():
         yield 'all', width, model, Machine(0.3, LIMITS.max_rate, 1.3, 0.1, 0.3), rtk(seed=2)
 
 
-def follow(model, odometry):
-    """Return the follower's options: told nothing of the machine."""
-    extra = {'odometry': True, 'max_offset': 3.0} if odometry else {}
-    return follow_options(model, SPEED, RATE, RMIN, LIMITS, **extra)
+def follow(model, odometry, wheel_limit=True):
+    """
+    Return the follower's options: told nothing of the machine.
+
+    With ``wheel_limit`` the follower may steer the wheels to their angle
+    limit (0.6 rad: a 1.78 m radius), beyond the plan's Rmin; otherwise to
+    1/Rmin, as the node's follow options do now.
+    """
+    extra = {'odometry': True, 'max_offset': 3.0, 'identify': True} if odometry else {}
+    if odometry and wheel_limit:
+        extra['kappa_max'] = angle_curvature_limit(Vehicle(model), LIMITS.max_angle)
+    return follow_options(model, SPEED, RATE, RMIN, LIMITS, max_rate=LIMITS.max_rate, **extra)
 
 
 def row(label, width, model, machine, sensor):
@@ -91,14 +99,16 @@ def row(label, width, model, machine, sensor):
     return line, (ok, lo, ho, lt, ht)
 
 
-def main():
-    """Print the matrix and the worst case."""
+def main(select=None):
+    """Print the matrix (or the cases ``select`` accepts) and the worst case."""
     t0 = time.perf_counter()
     print(__doc__.strip().splitlines()[0])
     print('case       lag   speed W   model | time-indexed: lateral, heading, peak rate '
           '| odometry-indexed: the same | goal')
     results = []
     for case in cases():
+        if select is not None and not select(*case):
+            continue
         line, r = row(*case)
         print(line, flush=True)
         results.append((r, line))

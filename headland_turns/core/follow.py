@@ -42,11 +42,14 @@ wheel angle, and the bicycle angle at the front axle the same way.
 from dataclasses import dataclass, field, replace
 import math
 
+import numpy as np
+
 from headland_turns.core.frames import LEVEL_TOLERANCE, Pose2D, yaw_from_quaternion
 from headland_turns.core.steering import steered_wheel_columns, Vehicle
+from headland_turns.core.kinematic_model import arc
 from headland_turns.core.tracking import (
-    commanded_curvature, FeedbackGains, feedforward, GripEstimate, lag_compensated, project,
-    Progress, update_grip)
+    commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
+    lag_compensated, predict_miss, PredictedMiss, project, Progress, rate_limited, update_grip)
 from headland_turns.core.turn import Turn
 from headland_turns.core.validation import require_non_negative, require_positive
 
@@ -58,6 +61,8 @@ SEARCH_WINDOW = 2.0
 END_TOLERANCE = 1e-3
 #: Below this measured speed, m/s, yaw rate / speed says nothing about the grip.
 MIN_GRIP_SPEED = 0.1
+#: How far ahead the rate limit looks at the commands the plan will want, s.
+ANTICIPATION = 1.0
 
 #: What a setpoint says of its turn.
 STREAMING, COMPLETED, ABORTED = 'streaming', 'completed', 'aborted'
@@ -109,7 +114,15 @@ class FollowOptions:
     ``odom_timeout`` (s), level within ``level_tolerance`` (rad) and within
     ``max_offset`` (m) of the path; ``gains`` shape the feedback, and
     ``estimate_grip`` steers by a grip estimate forgetting over
-    ``grip_distance`` (m).
+    ``grip_distance`` (m).  ``identify`` (odometry only) is the follower for a
+    machine it is not told about: it identifies the steering lag (prior:
+    ``steering_lag``) and the grip online (``tracking.Identification``),
+    predicts the pose from a fix's instant to now through them (a GNSS fix is
+    old when it arrives), and inverts the identified lag.  ``max_rate``
+    (rad/s, None: none) limits the rate of the streamed wheel commands, with
+    anticipation over the plan ahead when identifying.  ``miss_lateral`` (m)
+    and ``miss_heading`` (rad) are the tolerance the predicted closing error
+    is judged against.
     """
 
     vehicle: Vehicle
@@ -125,6 +138,10 @@ class FollowOptions:
     gains: FeedbackGains = field(default_factory=FeedbackGains)
     estimate_grip: bool = False
     grip_distance: float = 5.0
+    identify: bool = False
+    max_rate: float | None = None
+    miss_lateral: float = 0.025
+    miss_heading: float = math.radians(0.3)
 
     def __post_init__(self):
         if not isinstance(self.vehicle, Vehicle):
@@ -132,12 +149,13 @@ class FollowOptions:
         if not isinstance(self.gains, FeedbackGains):
             raise ValueError(f'follow gains must be FeedbackGains, got {self.gains!r}')
         for name in ('speed', 'control_rate', 'kappa_max', 'odom_timeout', 'max_offset',
-                     'grip_distance'):
+                     'grip_distance', 'miss_lateral', 'miss_heading'):
             object.__setattr__(self, name, require_positive(f'follow {name}',
                                                             getattr(self, name)))
-        if self.max_angle is not None:
-            object.__setattr__(self, 'max_angle', require_positive('follow max_angle',
-                                                                   self.max_angle))
+        for name in ('max_angle', 'max_rate'):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, require_positive(f'follow {name}',
+                                                                getattr(self, name)))
         for name in ('steering_lag', 'level_tolerance'):
             object.__setattr__(self, name, require_non_negative(f'follow {name}',
                                                                 getattr(self, name)))
@@ -156,6 +174,8 @@ class Setpoint:
     and clipped to the largest wheel angle; ``steer_rate`` (rad/s) is the
     bicycle angle's own rate.  ``status`` is STREAMING, COMPLETED (this is the
     straight-ahead setpoint after the turn) or ABORTED, with its ``reason``.
+    ``predicted_miss`` is the closing error the follower expects at the next
+    pass and whether it is within tolerance (identifying followers only).
     """
 
     kappa: float
@@ -168,17 +188,24 @@ class Setpoint:
     steer_rate: float
     status: str = STREAMING
     reason: str = ''
+    predicted_miss: PredictedMiss | None = None
 
 
 def setpoint(options: FollowOptions, kappa: float, dkappa_dt: float, speed: float,
-             grip: float = 1.0, status: str = STREAMING, reason: str = '') -> Setpoint:
-    """Return the setpoint for path curvature ``kappa``; the wheels steer to kappa / grip."""
+             grip: float = 1.0, status: str = STREAMING, reason: str = '',
+             lag: float | None = None) -> Setpoint:
+    """
+    Return the setpoint for path curvature ``kappa``; the wheels steer to kappa / grip.
+
+    ``lag`` (s) is the actuator lag to invert (None: ``options.steering_lag``).
+    """
     vehicle = options.vehicle
     kappa_wheels, dkappa_wheels = kappa / grip, dkappa_dt / grip
     angles, rates = steered_wheel_columns(vehicle, [kappa_wheels], [dkappa_wheels])
     # The wheels get what their lagging actuators need to be at the plan;
     # the path curvature stays the motion wanted of the body.
-    lag, limit = options.steering_lag, options.max_angle
+    lag = options.steering_lag if lag is None else lag
+    limit = options.max_angle
     commands = lag_compensated(angles[0], rates[0], lag, limit)
     # The bicycle-model angle at the front axle's centre.
     a = vehicle.ltf
@@ -199,6 +226,9 @@ class Follower:
     odometry last commanded (an abort holds it), ``kappa_wheels`` (1/m) the
     wheels' curvature then, ``grip`` the estimate.  ``status`` is STREAMING
     until the turn completes or aborts (``reason``); then it takes no sample.
+    ``identified`` is what an identifying follower has learnt of the machine,
+    ``commands`` the wheel commands and bicycle angle last streamed (rad) at
+    ``tick_ns``, and ``predicted_miss`` the closing error it last expected.
     """
 
     turn: Turn
@@ -212,6 +242,10 @@ class Follower:
     grip: GripEstimate = field(default_factory=GripEstimate)
     status: str = STREAMING
     reason: str = ''
+    identified: Identification | None = None
+    commands: tuple = ()
+    tick_ns: int | None = None
+    predicted_miss: PredictedMiss | None = None
 
     def at_time(self, now_ns: int) -> tuple:
         """Return (the next follower, the setpoint) at clock time ``now_ns``, ns."""
@@ -222,8 +256,9 @@ class Follower:
         if t >= self.turn.duration:
             return self._complete()
         smp = self.turn.at_t([t])
-        return self, setpoint(self.options, float(smp.kappa[0]),
-                              float(smp.dkappa_ds[0]) * self.turn.speed, self.options.speed)
+        sp = setpoint(self.options, float(smp.kappa[0]),
+                      float(smp.dkappa_ds[0]) * self.turn.speed, self.options.speed)
+        return self._rate_limited(now_ns, sp)
 
     def at_odometry(self, now_ns: int, sample: OdometrySample | None) -> tuple:
         """
@@ -259,8 +294,24 @@ class Follower:
             raise ValueError(f'this turn is indexed by {index} (follow.odometry is '
                              f'{str(self.options.odometry).lower()}): call {step}')
 
+    def _rate_limited(self, now_ns: int, sp: Setpoint, future=None) -> tuple:
+        """Return (the follower, ``sp``) with its commands within follow.max_rate."""
+        o = self.options
+        wanted = sp.commands + (sp.steer,)
+        if o.max_rate is None:
+            return replace(self, commands=wanted, tick_ns=now_ns), sp
+        previous = self.commands or (0.0,) * len(wanted)
+        period = 1.0 / o.control_rate if self.tick_ns is None else max(
+            (now_ns - self.tick_ns) * 1e-9, 0.0)
+        limited = tuple(float(c) for c in rate_limited(wanted, previous, period, o.max_rate,
+                                                       future))
+        return (replace(self, commands=limited, tick_ns=now_ns),
+                replace(sp, commands=limited[:-1], steer=limited[-1]))
+
     def _follow(self, now_ns, sample):
         o = self.options
+        if o.identify:
+            return self._follow_identifying(now_ns, sample)
         x, y, yaw, v, yaw_rate = read_odometry(sample, now_ns, self.frame_id, o)
         prog = self.progress(x, y, yaw)
         if prog.distance > o.max_offset:
@@ -290,10 +341,89 @@ class Follower:
         return (replace(self, kappa=kappa, kappa_wheels=kappa / grip),
                 setpoint(o, kappa, dkappa_ff * v, o.speed, grip))
 
+    def _follow_identifying(self, now_ns, sample):
+        o = self.options
+        x, y, yaw, v, yaw_rate = read_odometry(sample, now_ns, self.frame_id, o)
+        stamp = sample.stamp_ns or sample.received_ns
+        ident = self.identified or Identification(o.steering_lag)
+        if v > MIN_GRIP_SPEED:
+            ident = ident.observed(o.vehicle, stamp, yaw_rate / v, self.s)
+        # The fix is as old as its latency: drive it on to now through the
+        # wheels the identified lag says the machine has had since.
+        lx, ly, lh = (float(c) for c in self.pass_end.to_local(x, y, yaw))
+        lx, ly, lh = predicted_pose(ident, o.vehicle, lx, ly, lh, max(v, 0.0), stamp, now_ns)
+        prog = project(self.turn, lx, ly, lh, self.s, SEARCH_WINDOW)
+        if prog.distance > o.max_offset:
+            return self.abort(f'the machine is {prog.distance:.3f} m from the path, '
+                              f'over follow.max_offset {o.max_offset:g} m')
+        moved = replace(self, s=prog.s, identified=ident)
+        if prog.s >= self.turn.length - END_TOLERANCE:
+            return moved._complete()
+        return moved._steer_identified(prog, max(v, 0.0), now_ns)
+
+    def _steer_identified(self, prog: Progress, v: float, now_ns: int):
+        o = self.options
+        ident = self.identified
+        assert ident is not None, 'an identifying follower has its identification'
+        grip, lag = ident.grip, ident.lag
+        # Preview by the hold; invert the identified lag at the wheels
+        # (u = delta + tau d delta/dt).  Previewing by the lag instead asks no
+        # extra rate but, on transitions as short as the lag, missed by up to
+        # 5 deg where this misses by 2.4 (measured over the bench's matrix).
+        lead = 0.5 / o.control_rate
+        kappa_ff, dkappa_ff = feedforward(self.turn, prog.s, v * lead)
+        kappa = commanded_curvature(prog, o.gains, o.kappa_max * grip, kappa_ff)
+        sp = setpoint(o, kappa, dkappa_ff * v, o.speed, grip, lag=lag)
+        future = None
+        if o.max_rate is not None:
+            future = self._wanted_ahead(prog.s + v * lead, v, kappa - kappa_ff, grip, lag)
+        follower, sp = replace(self, kappa=kappa, kappa_wheels=kappa / grip)._rate_limited(
+            now_ns, sp, future)
+        miss = predict_miss(self.turn, prog, o.gains, o.kappa_max * grip,
+                            (o.miss_lateral, o.miss_heading))
+        follower = replace(follower, identified=ident.commanded(now_ns, follower.commands[:-1]),
+                           predicted_miss=miss)
+        return follower, replace(sp, predicted_miss=miss)
+
+    def _wanted_ahead(self, s: float, v: float, correction: float, grip: float, lag: float):
+        """Return the commands (and bicycle angle) wanted over ANTICIPATION s ahead."""
+        o = self.options
+        n = max(1, round(ANTICIPATION * o.control_rate))
+        period = 1.0 / o.control_rate
+        ahead = self.turn.at_s(np.minimum(s + v * period * np.arange(1, n + 1),
+                                          self.turn.length))
+        kappa = np.clip(ahead.kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
+        kw, dkw = kappa / grip, ahead.dkappa_ds * v / grip
+        angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
+        a = o.vehicle.ltf
+        steer = np.arctan(a * kw)
+        steer_rate = a * dkw / (1.0 + (a * kw) ** 2)
+        wanted = np.column_stack([angles + lag * rates, steer + lag * steer_rate])
+        if o.max_angle is not None:
+            wanted = np.clip(wanted, -o.max_angle, o.max_angle)
+        return wanted
+
     def progress(self, x: float, y: float, yaw: float) -> Progress:
         """Return where a machine at (x, y, yaw) in the fixed frame is on the turn."""
         lx, ly, lh = self.pass_end.to_local(x, y, yaw)
         return project(self.turn, float(lx), float(ly), float(lh), self.s, SEARCH_WINDOW)
+
+
+def predicted_pose(ident: Identification, vehicle: Vehicle, x: float, y: float, yaw: float,
+                   speed: float, from_ns: int, to_ns: int) -> tuple:
+    """
+    Return the pose (x, y, yaw) driven on from ``from_ns`` to ``to_ns`` at ``speed``.
+
+    The curvature over each control period in between is the one ``ident``
+    expects of the wheels then (its lag and grip): exact arcs, one a period.
+    """
+    if to_ns <= from_ns:
+        return x, y, yaw
+    cuts = [from_ns] + [t for t, _, _ in ident.history if from_ns < t < to_ns] + [to_ns]
+    for t0, t1 in zip(cuts[:-1], cuts[1:]):
+        kappa = ident.curvature_between(vehicle, t0, t1)
+        x, y, yaw = arc(x, y, yaw, kappa, speed * (t1 - t0) * 1e-9)
+    return x, y, yaw
 
 
 def read_odometry(sample: OdometrySample | None, now_ns: int, frame_id: str,

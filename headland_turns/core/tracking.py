@@ -49,13 +49,14 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from headland_turns.core.frames import wrap_angle
 from headland_turns.core.validation import require_finite, require_non_negative, require_positive
 
 #: Spacing of the coarse search along the window, m.
 SEARCH_RESOLUTION = 0.05
+#: Newton steps refining the nearest grid point (quadratic: 3 reach 1e-10 m).
+NEWTON_STEPS = 4
 
 
 @dataclass(frozen=True)
@@ -89,7 +90,8 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
     Only [s_prev, s_prev + max_advance] is searched: progress never goes back
     and never skips more than ``max_advance`` metres ahead, so that a loop
     passing close to an earlier part of the turn cannot capture it.  The
-    nearest point is found on a grid and refined by a bounded scalar search.
+    nearest point is found on a grid and refined by Newton steps within the
+    grid cell around it.
     """
     for name, value in (('x', x), ('y', y), ('heading', heading), ('s_prev', s_prev)):
         require_finite(f'machine {name}', value)
@@ -102,21 +104,25 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
     i = int(np.argmin((smp.x - x) ** 2 + (smp.y - y) ** 2))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, n - 1)]
     s = float(grid[i])
-    if b > a:
-        res = minimize_scalar(lambda u: _distance2(turn, u, x, y), bounds=(a, b),
-                              method='bounded', options={'xatol': 1e-10})
-        if res.fun <= _distance2(turn, s, x, y):
-            s = float(res.x)
+    # Newton on the along-track offset: the nearest point is where the
+    # machine is abeam, d/ds |p(s) - m|^2 = 0, whose slope is 1 - kappa e.
+    for _ in range(NEWTON_STEPS):
+        p = turn.at_s(np.array([s]))
+        h, k = float(p.heading[0]), float(p.kappa[0])
+        dx, dy = x - float(p.x[0]), y - float(p.y[0])
+        along = dx * math.cos(h) + dy * math.sin(h)
+        lateral = -dx * math.sin(h) + dy * math.cos(h)
+        slope = 1.0 - k * lateral
+        step = along / slope if slope > 0.1 else along
+        s_new = min(max(s + step, a), b)
+        if abs(s_new - s) < 1e-10:
+            break
+        s = s_new
     p = turn.at_s(np.array([s]))
     px, py, ph = float(p.x[0]), float(p.y[0]), float(p.heading[0])
     lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
     heading_error = wrap_angle(float(heading) - ph)
     return Progress(s, lateral, heading_error, float(p.kappa[0]), float(p.dkappa_ds[0]))
-
-
-def _distance2(turn, s, x, y):
-    p = turn.at_s(np.array([s]))
-    return float((p.x[0] - x) ** 2 + (p.y[0] - y) ** 2)
 
 
 @dataclass(frozen=True)
@@ -238,3 +244,251 @@ def update_grip(estimate: GripEstimate, kappa_measured: float, kappa_wheels: flo
     if square > GRIP_EVIDENCE_CURVATURE ** 2 * estimate.distance:
         value = min(MAX_GRIP, max(MIN_GRIP, product / square))
     return GripEstimate(estimate.distance, product, square, value)
+
+
+# -- identifying the machine online: steering lag and grip -------------------------
+
+#: The lags the identification tells apart, s (0.01 s apart; refined between).
+LAG_CANDIDATES = np.linspace(0.0, 0.5, 51)
+#: Squared spread (1/m)^2 s between the curvatures that the shortest and the
+#: longest candidate lag predict, integrated over time, before the lag is
+#: trusted: a quarter of a second on a transition; never on a straight or arc.
+LAG_EVIDENCE = 1e-3
+#: Squared curvature (1/m)^2 s the wheels must have held before the grip is
+#: trusted: 0.01 1/m for two seconds.
+GRIP_EVIDENCE_SECONDS = 2e-4
+#: A fix weighs at most this long, s (a gap in the fixes is no evidence).
+MAX_FIX_WEIGHT = 0.2
+
+
+def wheel_curvature_of_angles(vehicle, angles) -> np.ndarray:
+    """
+    Return the curvature of OT that steered-wheel ``angles`` give together, 1/m.
+
+    ``angles`` has the steered wheels last (``vehicle.steered_wheels`` order);
+    the result is the mean of every wheel's curvature (the inverse of eqs.
+    15-18, as ``kinematic_model.curvature_from_wheels``), vectorised.
+    """
+    from headland_turns.core.steering import _wheel_terms
+    angles = np.asarray(angles, dtype=float)
+    terms = [t for t in _wheel_terms(vehicle) if t is not None]
+    total = np.zeros(angles.shape[:-1])
+    for i, (sign, a, b) in enumerate(terms):
+        t = np.tan(sign * angles[..., i])
+        total = total + t / (a + b * t)
+    return total / len(terms)
+
+
+@dataclass(frozen=True)
+class Identification:
+    """
+    What the follower has learnt of the machine: its steering lag and its grip.
+
+    A bank of first-order lags, one per ``LAG_CANDIDATES`` entry, filters the
+    wheel commands the follower streamed; the measured curvature (odometry's
+    yaw rate over its speed) is then fitted, candidate by candidate, as
+    ``grip`` times the curvature of the filtered angles (least squares,
+    forgetting over ``memory`` metres).  The candidate of least residual,
+    refined by a parabola through its neighbours, is ``lag`` (s); until the
+    wheels have moved enough to tell (``LAG_EVIDENCE``) it stays the prior.
+
+    ``history`` holds (t_ns, filtered angles at t_ns, command held from t_ns)
+    over the last ``HISTORY`` ticks, so that a fix measured a latency ago
+    meets the wheels of its own instant.
+    """
+
+    prior_lag: float = 0.0
+    memory: float = 30.0
+    lag: float = -1.0
+    grip: float = 1.0
+    sxy: np.ndarray | None = None
+    sxx: np.ndarray | None = None
+    spread: float = 0.0
+    square: float = 0.0
+    history: tuple = ()
+    stamp_ns: int = -1
+    s: float = 0.0
+
+    HISTORY = 64
+
+    def __post_init__(self):
+        require_non_negative('prior steering lag', self.prior_lag)
+        require_positive('identification memory', self.memory)
+        if self.lag < 0.0:
+            object.__setattr__(self, 'lag', self.prior_lag)
+
+    def filtered_at(self, t_ns: int) -> np.ndarray | None:
+        """Return each candidate's wheel angles at ``t_ns``, shape (lags, wheels)."""
+        if not self.history:
+            return None
+        for t0, y0, u0 in reversed(self.history):
+            if t0 <= t_ns:
+                return _lagged(y0, u0, (t_ns - t0) * 1e-9)
+        t0, y0, _ = self.history[0]
+        return y0
+
+    def commanded(self, t_ns: int, commands) -> 'Identification':
+        """Return the estimate once ``commands`` (rad) are held from ``t_ns`` on."""
+        u = np.asarray(commands, dtype=float)
+        y = self.filtered_at(t_ns)
+        if y is None:
+            # The wheels start where the first command puts them (a straight pass).
+            y = np.broadcast_to(u, (len(LAG_CANDIDATES), u.size)).copy()
+        history = (self.history + ((t_ns, y, u),))[-self.HISTORY:]
+        return _replace(self, history=history)
+
+    def observed(self, vehicle, stamp_ns: int, kappa_measured: float, s: float):
+        """Return the estimate after a fix measured at ``stamp_ns`` at progress ``s``."""
+        require_finite('measured curvature', kappa_measured)
+        y = self.filtered_at(stamp_ns)
+        if y is None or stamp_ns <= self.stamp_ns:
+            return self
+        # Each fix weighs the time since the last one: evidence per second
+        # whatever the sensor's rate.
+        weight = min(MAX_FIX_WEIGHT, (stamp_ns - self.stamp_ns) * 1e-9) \
+            if self.stamp_ns >= 0 else 0.0
+        k = wheel_curvature_of_angles(vehicle, y)
+        keep = math.exp(-max(0.0, s - self.s) / self.memory)
+        sxy = (0.0 if self.sxy is None else self.sxy) * keep + weight * kappa_measured * k
+        sxx = (0.0 if self.sxx is None else self.sxx) * keep + weight * k * k
+        spread = self.spread * keep + weight * float(k[-1] - k[0]) ** 2
+        square = self.square * keep + weight * float(np.min(k * k))
+        lag, grip = self.lag, self.grip
+        if square > GRIP_EVIDENCE_SECONDS:
+            index = np.arange(len(LAG_CANDIDATES))
+            if spread > LAG_EVIDENCE:
+                lag, i = _refined_minimum(-sxy * sxy / np.maximum(sxx, 1e-300))
+            else:
+                i = float(np.interp(lag, LAG_CANDIDATES, index))
+            grip = float(np.interp(i, index, sxy / np.maximum(sxx, 1e-300)))
+            grip = min(MAX_GRIP, max(MIN_GRIP, grip))
+        return _replace(self, lag=lag, grip=grip, sxy=sxy, sxx=sxx, spread=spread,
+                        square=square, stamp_ns=stamp_ns, s=max(s, self.s))
+
+    def curvature_between(self, vehicle, t0_ns: int, t1_ns: int) -> float:
+        """Return the mean curvature the machine drives from t0 to t1 by this estimate, 1/m."""
+        y0, y1 = self.filtered_at(t0_ns), self.filtered_at(t1_ns)
+        if y0 is None:
+            return 0.0
+        i = float(np.interp(self.lag, LAG_CANDIDATES, np.arange(len(LAG_CANDIDATES))))
+        ks = [float(np.interp(i, np.arange(len(LAG_CANDIDATES)),
+                              wheel_curvature_of_angles(vehicle, y))) for y in (y0, y1)]
+        return self.grip * 0.5 * (ks[0] + ks[1])
+
+    def wheel_angles_now(self, t_ns: int) -> np.ndarray | None:
+        """Return the wheel angles this estimate expects at ``t_ns``, rad (steered wheels)."""
+        y = self.filtered_at(t_ns)
+        if y is None:
+            return None
+        i = float(np.interp(self.lag, LAG_CANDIDATES, np.arange(len(LAG_CANDIDATES))))
+        j = min(int(i), len(LAG_CANDIDATES) - 2)
+        f = i - j
+        return (1.0 - f) * y[j] + f * y[j + 1]
+
+
+def _replace(record, **changes):
+    from dataclasses import replace
+    return replace(record, **changes)
+
+
+def _lagged(y0, u0, t):
+    """First-order lags of every candidate, ``t`` s after y0 with command u0 held."""
+    tau = LAG_CANDIDATES[:, None]
+    with np.errstate(divide='ignore'):
+        keep = np.where(tau > 0.0, np.exp(-t / np.where(tau > 0.0, tau, 1.0)), 0.0)
+    return u0 + (y0 - u0) * keep
+
+
+def _refined_minimum(residual) -> tuple:
+    """Return (lag, fractional index) at the least residual, by a parabola through three."""
+    i = int(np.argmin(residual))
+    # At an end the parabola through the three last still finds a minimum
+    # inside the first cell (a rate-limited actuator lags a few ms).
+    j = min(max(i, 1), len(residual) - 2)
+    a, b, c = residual[j - 1], residual[j], residual[j + 1]
+    den = a - 2.0 * b + c
+    if den > 0.0:
+        i = min(max(j + 0.5 * (a - c) / den, i - 1.0), i + 1.0)
+    i = float(min(max(i, 0.0), len(residual) - 1))
+    return float(np.interp(i, np.arange(len(LAG_CANDIDATES)), LAG_CANDIDATES)), i
+
+
+def rate_limited(commands, previous, period: float, max_rate: float, future=None) -> np.ndarray:
+    """
+    Return ``commands`` (rad) moved from ``previous`` by at most ``max_rate`` * ``period``.
+
+    ``future`` (shape (n, wheels): the commands wanted one, two, ... periods
+    on) makes the limit anticipate: the command now stays where every future
+    one is still within reach, |u_k - u_now| <= max_rate k period, so that a
+    transition steeper than the rate limit is spread over both its sides
+    rather than lagged behind; where not every one can be reached, midway.
+    """
+    require_positive('max steering rate', max_rate)
+    u = np.asarray(commands, dtype=float)
+    prev = np.asarray(previous, dtype=float)
+    if future is not None and len(future):
+        future = np.asarray(future, dtype=float)
+        reach = max_rate * period * np.arange(1, len(future) + 1)[:, None]
+        lo, hi = np.max(future - reach, axis=0), np.min(future + reach, axis=0)
+        u = np.where(lo <= hi, np.clip(u, lo, hi), 0.5 * (lo + hi))
+    step = max_rate * period
+    return np.clip(u, prev - step, prev + step)
+
+
+@dataclass(frozen=True)
+class PredictedMiss:
+    """
+    The closing error the follower expects at the next pass: lateral (m), heading (rad).
+
+    ``within`` says whether that is within the follower's tolerance.
+    """
+
+    lateral: float
+    heading: float
+    within: bool
+
+
+def predict_miss(turn, progress: Progress, gains: FeedbackGains, kappa_limit: float,
+                 tolerance: tuple) -> PredictedMiss:
+    """
+    Return the closing error expected from ``progress`` on, the feedback acting.
+
+    Linearised about the path, in arc length: the lateral error obeys
+    e'' + (2 zeta / L) e' + e / L^2 = -d(s), where d is the curvature the
+    plan asks beyond ``kappa_limit`` (what the machine can drive: its limit
+    times its grip).  The present errors decay as that equation says over
+    the distance left, and d enters through its impulse response.  The
+    feedback's own clip and the steering rate are not modelled: an estimate.
+    """
+    L, zeta = gains.lookahead, gains.damping
+    remaining = max(turn.length - progress.s, 0.0)
+    wn = 1.0 / L
+    wd = wn * math.sqrt(max(1.0 - zeta * zeta, 1e-6))
+
+    def response(x):
+        # Impulse response h (e'' + 2 zeta wn e' + wn^2 e = delta) and its slope.
+        x = np.asarray(x, dtype=float)
+        env = np.exp(-zeta * wn * x)
+        h = env * np.sin(wd * x) / wd
+        dh = env * (np.cos(wd * x) - zeta * wn / wd * np.sin(wd * x))
+        return h, dh
+
+    e0, de0 = progress.lateral_error, math.tan(progress.heading_error)
+    h, dh = response(remaining)
+    # Free response: e(x) = e0 (dh + 2 zeta wn h) + de0 h.
+    lateral = float(e0 * (dh + 2 * zeta * wn * h) + de0 * h)
+    slope = float(e0 * (-wn * wn * h) + de0 * dh)   # e' of the free response
+    if remaining > 0.0:
+        n = max(2, math.ceil(remaining / 0.1) + 1)
+        s = np.linspace(progress.s, turn.length, n)
+        k = turn.at_s(s).kappa
+        deficit = np.abs(k) - kappa_limit
+        d = np.where(deficit > 0.0, np.sign(k) * deficit, 0.0)
+        if np.any(d):
+            hs, dhs = response(turn.length - s)
+            ds = s[1] - s[0]
+            lateral -= float(np.trapezoid(hs * d, dx=ds))
+            slope -= float(np.trapezoid(dhs * d, dx=ds))
+    heading = math.atan(slope)
+    lat_tol, head_tol = tolerance
+    return PredictedMiss(lateral, heading, abs(lateral) <= lat_tol and abs(heading) <= head_tol)
