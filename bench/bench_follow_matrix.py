@@ -24,7 +24,7 @@ vehicle.steering_lag, no curvature margin.  Each case is driven time-indexed
 (the plan's stream, open loop) and odometry-indexed (the robust follower).
 Printed per case: the closing error at the next pass (lateral mm, heading
 deg), the peak streamed wheel-command rate against the 1 rad/s limit, and
-the follower's own predicted miss.  Goal: within 25 mm and 0.3 deg, and
+the closing error the follower predicted a second before the end.  Goal: within 25 mm and 0.3 deg, and
 odometry-indexed never worse than time-indexed.
 """
 
@@ -92,10 +92,12 @@ def row(label, width, model, machine, sensor):
     (lt, ht, _), (lo, ho, d) = out
     ok = lo <= GOAL_LATERAL and ho <= GOAL_HEADING
     line += f' | {"ok" if ok else "MISS"}{"" if (lo <= lt + 1e-4 and ho <= ht + 1e-6) else " worse"}'
-    said = [sp.predicted_miss for sp in d.setpoints if getattr(sp, 'predicted_miss', None)]
-    if said:
-        first = said[-1]
-        line += f' | predicted {first.lateral * 1e3:.1f} mm {math.degrees(first.heading):.3f} deg'
+    said = [sp.predicted_miss for sp in d.setpoints if sp.predicted_miss is not None]
+    if len(said) > round(RATE):
+        # What the follower expected a second before its stream ended.
+        early = said[-round(RATE)]
+        line += (f' | said 1 s before: {early.lateral * 1e3:.1f} mm '
+                 f'{math.degrees(early.heading):.3f} deg{"" if early.within else " (miss)"}')
     return line, (ok, lo, ho, lt, ht)
 
 

@@ -45,11 +45,13 @@ import math
 import numpy as np
 
 from headland_turns.core.frames import LEVEL_TOLERANCE, Pose2D, yaw_from_quaternion
-from headland_turns.core.steering import steered_wheel_columns, Vehicle
+from headland_turns.core.steering import (
+    max_rate_per_curvature_rate, steered_wheel_columns, Vehicle)
 from headland_turns.core.kinematic_model import arc
 from headland_turns.core.tracking import (
     commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
-    lag_compensated, predict_miss, PredictedMiss, project, Progress, rate_limited, update_grip)
+    lag_compensated, predict_miss, PredictedMiss, predictive_curvature, project, Progress,
+    rate_limited, update_grip, wheel_curvature_of_angles)
 from headland_turns.core.turn import Turn
 from headland_turns.core.validation import require_non_negative, require_positive
 
@@ -228,7 +230,9 @@ class Follower:
     until the turn completes or aborts (``reason``); then it takes no sample.
     ``identified`` is what an identifying follower has learnt of the machine,
     ``commands`` the wheel commands and bicycle angle last streamed (rad) at
-    ``tick_ns``, and ``predicted_miss`` the closing error it last expected.
+    ``tick_ns``, ``predicted_miss`` the closing error it last expected and
+    ``ended_ns`` when its progress reached the end (it streams on until the
+    wheels are straight within the rate limit, for at most ANTICIPATION s).
     """
 
     turn: Turn
@@ -246,6 +250,7 @@ class Follower:
     commands: tuple = ()
     tick_ns: int | None = None
     predicted_miss: PredictedMiss | None = None
+    ended_ns: int | None = None
 
     def at_time(self, now_ns: int) -> tuple:
         """Return (the next follower, the setpoint) at clock time ``now_ns``, ns."""
@@ -358,7 +363,14 @@ class Follower:
                               f'over follow.max_offset {o.max_offset:g} m')
         moved = replace(self, s=prog.s, identified=ident)
         if prog.s >= self.turn.length - END_TOLERANCE:
-            return moved._complete()
+            # The straight-ahead setpoint must be within the rate limit of the
+            # last: on along the next pass until the wheels are straight.
+            ended = now_ns if self.ended_ns is None else self.ended_ns
+            step = math.inf if o.max_rate is None else o.max_rate / o.control_rate
+            if (max(map(abs, self.commands), default=0.0) <= step
+                    or (now_ns - ended) * 1e-9 >= ANTICIPATION):
+                return moved._complete()
+            moved = replace(moved, ended_ns=ended)
         return moved._steer_identified(prog, max(v, 0.0), now_ns)
 
     def _steer_identified(self, prog: Progress, v: float, now_ns: int):
@@ -374,24 +386,73 @@ class Follower:
         kappa_ff, dkappa_ff = feedforward(self.turn, prog.s, v * lead)
         kappa = commanded_curvature(prog, o.gains, o.kappa_max * grip, kappa_ff)
         sp = setpoint(o, kappa, dkappa_ff * v, o.speed, grip, lag=lag)
-        future = None
-        if o.max_rate is not None:
-            future = self._wanted_ahead(prog.s + v * lead, v, kappa - kappa_ff, grip, lag)
-        follower, sp = replace(self, kappa=kappa, kappa_wheels=kappa / grip)._rate_limited(
-            now_ns, sp, future)
+        follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip)
+        if o.max_rate is None:
+            follower, sp = follower._rate_limited(now_ns, sp)
+        else:
+            follower, sp = follower._within_rate(now_ns, sp, prog.s + v * lead, v,
+                                                 kappa - kappa_ff, grip, lag)
         miss = predict_miss(self.turn, prog, o.gains, o.kappa_max * grip,
                             (o.miss_lateral, o.miss_heading))
-        follower = replace(follower, identified=ident.commanded(now_ns, follower.commands[:-1]),
+        follower = replace(follower, identified=ident.commanded(now_ns, follower.commands),
                            predicted_miss=miss)
         return follower, replace(sp, predicted_miss=miss)
 
-    def _wanted_ahead(self, s: float, v: float, correction: float, grip: float, lag: float):
-        """Return the commands (and bicycle angle) wanted over ANTICIPATION s ahead."""
+    def _within_rate(self, now_ns, sp, s, v, correction, grip, lag):
+        """
+        Return (the follower, ``sp``) with commands the rate limit lets the wheels follow.
+
+        Where the lag inversion over the next ANTICIPATION seconds asks no
+        more than follow.max_rate, it is streamed as it is; otherwise a small
+        model-predictive step (``tracking.predictive_commands``) steers the
+        lagging wheels as close to the plan as the rate limit lets them.
+        """
         o = self.options
-        n = max(1, round(ANTICIPATION * o.control_rate))
         period = 1.0 / o.control_rate
-        ahead = self.turn.at_s(np.minimum(s + v * period * np.arange(1, n + 1),
+        previous = np.asarray(self.commands or (0.0,) * (len(sp.commands) + 1))
+        inverted = self._wanted_ahead(s, v, correction, grip, lag)
+        steps = np.abs(np.diff(np.vstack([previous, inverted]), axis=0))
+        if np.all(steps <= o.max_rate * period * (1.0 + 1e-9)) or self.identified is None:
+            return self._rate_limited(now_ns, sp, inverted[1:])
+        # In curvature, the one input both models share: the wheels' now and
+        # last commanded, and the rate limit through the steepest wheel.
+        plain = self._wanted_curvature(s, v, correction, grip)
+        vehicle = o.vehicle
+        angles = self.identified.wheel_angles_now(now_ns)
+        angles = previous if angles is None else angles
+        k_now = float(wheel_curvature_of_angles(vehicle, angles[:-1]))
+        k_last = float(wheel_curvature_of_angles(vehicle, previous[:-1]))
+        reach = max(np.max(np.abs(plain)), abs(k_now), abs(k_last))
+        slope = max_rate_per_curvature_rate(vehicle, min(reach, 0.99 * vehicle.max_curvature()))
+        k = predictive_curvature(k_now, k_last, plain, lag, period,
+                                 o.max_rate * period / slope)
+        commands, _ = steered_wheel_columns(vehicle, [k], [0.0])
+        wanted = np.append(commands[0], math.atan(vehicle.ltf * k))
+        if o.max_angle is not None:
+            wanted = np.clip(wanted, -o.max_angle, o.max_angle)
+        limited = tuple(float(c) for c in rate_limited(wanted, previous, period, o.max_rate))
+        return (replace(self, commands=limited, tick_ns=now_ns),
+                replace(sp, commands=limited[:-1], steer=limited[-1]))
+
+    def _wanted_curvature(self, s: float, v: float, correction: float, grip: float):
+        """Return the wheels' curvature wanted over ANTICIPATION s from ``s`` on, 1/m."""
+        o = self.options
+        n = max(2, round(ANTICIPATION * o.control_rate))
+        ahead = self.turn.at_s(np.minimum(s + v / o.control_rate * np.arange(n),
                                           self.turn.length))
+        return np.clip(ahead.kappa + correction, -o.kappa_max * grip, o.kappa_max * grip) / grip
+
+    def _wanted_ahead(self, s: float, v: float, correction: float, grip: float, lag: float):
+        """
+        Return the commands and bicycle angle wanted over ANTICIPATION s from ``s`` on.
+
+        One row a control period, the first at ``s`` itself; ``lag`` (s) is
+        inverted in them (0: the angles the wheels should have).
+        """
+        o = self.options
+        n = max(2, round(ANTICIPATION * o.control_rate))
+        period = 1.0 / o.control_rate
+        ahead = self.turn.at_s(np.minimum(s + v * period * np.arange(n), self.turn.length))
         kappa = np.clip(ahead.kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
         kw, dkw = kappa / grip, ahead.dkappa_ds * v / grip
         angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)

@@ -46,6 +46,7 @@ the measured speed: d delta/dt = d delta/d kappa * v_measured * dkappa/ds.
 """
 
 from dataclasses import dataclass
+import functools
 import math
 
 import numpy as np
@@ -492,3 +493,113 @@ def predict_miss(turn, progress: Progress, gains: FeedbackGains, kappa_limit: fl
     heading = math.atan(slope)
     lat_tol, head_tol = tolerance
     return PredictedMiss(lateral, heading, abs(lateral) <= lat_tol and abs(heading) <= head_tol)
+
+
+#: Weight of the integrated angle error (the heading it costs) in the
+#: predictive step, against the angle error itself: errors over this long, s.
+HEADING_HORIZON = 0.25
+#: The predictive step's moves: the rate is held over blocks of these many
+#: periods (the first ones single: only the first move is streamed).
+MOVE_BLOCKS = (1, 1, 1, 1, 2, 2, 3, 3, 4, 4, 6, 6, 8, 9)
+
+
+@functools.lru_cache(maxsize=64)
+def _predictive_matrix(lag: float, period: float, n: int) -> np.ndarray:
+    """
+    Return the matrix from the blocked rate moves to [angle errors; integrals].
+
+    y_{k+1} = a y_k + (1 - a) u_k with a = exp(-period / lag); the mean angle
+    over period k is alpha y_k + (1 - alpha) u_k, alpha = lag (1 - a) / period.
+    """
+    a = math.exp(-period / lag) if lag > 0.0 else 0.0
+    alpha = lag * (1.0 - a) / period if lag > 0.0 else 0.0
+    k = np.arange(n)
+    diff = k[:, None] - k[None, :]
+    G = np.where(diff >= 1, (1.0 - a) * a ** np.maximum(diff - 1, 0), 0.0)
+    mean = alpha * G + (1.0 - alpha) * np.eye(n)
+    cumulative = np.tril(np.ones((n, n)))
+    # Rate moves held over MOVE_BLOCKS: u = u_last + cumsum(block rates).
+    edges = np.cumsum((0,) + MOVE_BLOCKS)
+    blocks = np.zeros((n, len(MOVE_BLOCKS)))
+    for j, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
+        blocks[lo:min(hi, n), j] = 1.0
+    angle = mean @ cumulative @ blocks
+    A = np.vstack([angle, cumulative @ angle * (period / HEADING_HORIZON)])
+    # The normal equations, a little regularised: the moves far ahead are
+    # hardly seen within the horizon.
+    return A, A.T @ A + 1e-9 * np.eye(A.shape[1])
+
+
+def _box_least_squares(H, g, bound: float, iterations: int = 100) -> np.ndarray:
+    """
+    Minimise x'Hx/2 - g'x over |x_i| <= bound: a primal active-set method.
+
+    From a feasible point, each step solves for the free variables with the
+    fixed ones at their faces and moves towards that solution as far as the
+    box allows, fixing the variable that stops it; at a solution, the fixed
+    variable whose gradient points most into the box is released, until the
+    Karush-Kuhn-Tucker conditions hold.
+    """
+    n = len(g)
+    x = np.zeros(n)
+    fixed = np.zeros(n, bool)
+    for _ in range(iterations):
+        free = ~fixed
+        target = x.copy()
+        if free.any():
+            rhs = g[free] - H[np.ix_(free, fixed)] @ x[fixed]
+            target[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+        move = target - x
+        with np.errstate(divide='ignore', invalid='ignore'):
+            room = np.where(move > 0.0, (bound - x) / move,
+                            np.where(move < 0.0, (-bound - x) / move, np.inf))
+        room[fixed] = np.inf
+        i = int(np.argmin(room))
+        if room[i] < 1.0:
+            x = np.clip(x + room[i] * move, -bound, bound)
+            x[i] = math.copysign(bound, move[i])
+            fixed[i] = True
+            continue
+        x = target
+        grad = H @ x - g
+        # At the upper face the gradient must point out (negative), at the lower in.
+        pull = np.where(fixed, np.where(x > 0.0, grad, -grad), 0.0)
+        j = int(np.argmax(pull))
+        if pull[j] <= 1e-15:
+            break
+        fixed[j] = False
+    return np.clip(x, -bound, bound)
+
+
+def predictive_curvature(kappa_now: float, kappa_last: float, wanted, lag: float,
+                         period: float, max_dkappa: float) -> float:
+    """
+    Return the wheels' curvature to command now, from a small model-predictive step, 1/m.
+
+    ``kappa_now`` is the curvature the wheels have now (as the identified lag
+    has them), ``kappa_last`` the one commanded last, ``wanted`` that the plan
+    wants of the wheels over the next n periods (at their middles).  The
+    commands over those periods change by at most ``max_dkappa`` a period
+    (the steering-rate limit) and are chosen so that the wheels, lagging by
+    ``lag`` (first order, held commands), follow the wanted curvature in
+    least squares of its error and of the error's integral over
+    HEADING_HORIZON (what it costs in heading): a transition that the lag
+    inversion would need more rate for is steered early and late instead.
+    Box-bounded linear least squares (``_box_least_squares``) over the rate
+    held in MOVE_BLOCKS; only the first period's command is returned.
+    """
+    wanted = np.asarray(wanted, dtype=float)
+    n = len(wanted)
+    if sum(MOVE_BLOCKS) < n:
+        raise ValueError(f'the predictive step covers {sum(MOVE_BLOCKS)} periods, '
+                         f'not the {n} wanted')
+    lag = round(lag, 3)
+    A, H = _predictive_matrix(lag, period, n)
+    a = math.exp(-period / lag) if lag > 0.0 else 0.0
+    alpha = lag * (1.0 - a) / period if lag > 0.0 else 0.0
+    decay = a ** np.arange(n)
+    # The wheels with the last command held: the free response.
+    free = alpha * (decay * kappa_now + (1.0 - decay) * kappa_last) + (1.0 - alpha) * kappa_last
+    error = wanted - free
+    b = np.concatenate([error, np.cumsum(error) * (period / HEADING_HORIZON)])
+    return kappa_last + float(_box_least_squares(H, A.T @ b, max_dkappa)[0])
