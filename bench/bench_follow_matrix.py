@@ -46,6 +46,8 @@ from tractor_driver import drive_turn, follow_options, Machine  # noqa: E402
 RMIN, SPEED, RATE = 3.25, 2.0 * math.pi / 3.0, 50.0
 LIMITS = SteeringLimits(max_angle=0.6, max_rate=1.0)
 GOAL_LATERAL, GOAL_HEADING = 0.025, math.radians(0.3)
+#: The follower smooths its fixes over this long, s (the same in every case).
+FIX_SMOOTHING = 0.3
 LAGS, SCALES, WIDTHS, MODELS = (0.0, 0.1, 0.2, 0.3), (0.7, 1.0, 1.3), (16.0, 8.0, 2.0), ('I', 'II')
 
 
@@ -56,10 +58,12 @@ def cases():
     rtk = SensorModel.rtk
     for width, model in itertools.product(WIDTHS, MODELS):
         yield 'slip 10%', width, model, Machine(0.1, LIMITS.max_rate, slip=0.1), SensorModel()
-        yield 'rtk', width, model, Machine(0.2, LIMITS.max_rate), rtk(seed=1)
+        for seed in (1, 2, 3):
+            yield f'rtk s{seed}', width, model, Machine(0.2, LIMITS.max_rate), rtk(seed=seed)
+        yield 'slip rtk', width, model, Machine(0.1, LIMITS.max_rate, slip=0.1), rtk(seed=4)
         yield 'offset 0.3', width, model, Machine(0.2, LIMITS.max_rate, start_offset=0.3), \
             SensorModel()
-        yield 'all', width, model, Machine(0.3, LIMITS.max_rate, 1.3, 0.1, 0.3), rtk(seed=2)
+        yield 'all', width, model, Machine(0.3, LIMITS.max_rate, 1.3, 0.1, 0.3), rtk(seed=5)
 
 
 def follow(model, odometry, wheel_limit=True):
@@ -70,7 +74,8 @@ def follow(model, odometry, wheel_limit=True):
     limit (0.6 rad: a 1.78 m radius), beyond the plan's Rmin; otherwise to
     1/Rmin, as the node's follow options do now.
     """
-    extra = {'odometry': True, 'max_offset': 3.0, 'identify': True} if odometry else {}
+    extra = {'odometry': True, 'max_offset': 3.0, 'identify': True,
+             'fix_smoothing': FIX_SMOOTHING} if odometry else {}
     if odometry and wheel_limit:
         extra['kappa_max'] = angle_curvature_limit(Vehicle(model), LIMITS.max_angle)
     return follow_options(model, SPEED, RATE, RMIN, LIMITS, max_rate=LIMITS.max_rate, **extra)

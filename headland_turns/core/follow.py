@@ -44,7 +44,7 @@ import math
 
 import numpy as np
 
-from headland_turns.core.frames import LEVEL_TOLERANCE, Pose2D, yaw_from_quaternion
+from headland_turns.core.frames import LEVEL_TOLERANCE, Pose2D, wrap_angle, yaw_from_quaternion
 from headland_turns.core.steering import (
     max_rate_per_curvature_rate, steered_wheel_columns, Vehicle)
 from headland_turns.core.kinematic_model import arc
@@ -124,7 +124,8 @@ class FollowOptions:
     (rad/s, None: none) limits the rate of the streamed wheel commands, with
     anticipation over the plan ahead when identifying.  ``miss_lateral`` (m)
     and ``miss_heading`` (rad) are the tolerance the predicted closing error
-    is judged against.
+    is judged against.  ``fix_smoothing`` (s, 0: none) smooths noisy fixes
+    against the identified model's prediction, with that time constant.
     """
 
     vehicle: Vehicle
@@ -144,6 +145,7 @@ class FollowOptions:
     max_rate: float | None = None
     miss_lateral: float = 0.025
     miss_heading: float = math.radians(0.3)
+    fix_smoothing: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.vehicle, Vehicle):
@@ -158,7 +160,7 @@ class FollowOptions:
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, require_positive(f'follow {name}',
                                                                 getattr(self, name)))
-        for name in ('steering_lag', 'level_tolerance'):
+        for name in ('steering_lag', 'level_tolerance', 'fix_smoothing'):
             object.__setattr__(self, name, require_non_negative(f'follow {name}',
                                                                 getattr(self, name)))
 
@@ -232,7 +234,8 @@ class Follower:
     ``commands`` the wheel commands and bicycle angle last streamed (rad) at
     ``tick_ns``, ``predicted_miss`` the closing error it last expected and
     ``ended_ns`` when its progress reached the end (it streams on until the
-    wheels are straight within the rate limit, for at most ANTICIPATION s).
+    wheels are straight within the rate limit, for at most ANTICIPATION s);
+    ``estimate`` is its smoothed pose (turn frame) at the last fix's instant.
     """
 
     turn: Turn
@@ -251,6 +254,7 @@ class Follower:
     tick_ns: int | None = None
     predicted_miss: PredictedMiss | None = None
     ended_ns: int | None = None
+    estimate: tuple | None = None
 
     def at_time(self, now_ns: int) -> tuple:
         """Return (the next follower, the setpoint) at clock time ``now_ns``, ns."""
@@ -353,15 +357,16 @@ class Follower:
         ident = self.identified or Identification(o.steering_lag)
         if v > MIN_GRIP_SPEED:
             ident = ident.observed(o.vehicle, stamp, yaw_rate / v, self.s)
+        v = max(v, 0.0)
+        estimate = self._estimate(ident, x, y, yaw, v, stamp)
         # The fix is as old as its latency: drive it on to now through the
         # wheels the identified lag says the machine has had since.
-        lx, ly, lh = (float(c) for c in self.pass_end.to_local(x, y, yaw))
-        lx, ly, lh = predicted_pose(ident, o.vehicle, lx, ly, lh, max(v, 0.0), stamp, now_ns)
+        lx, ly, lh = predicted_pose(ident, o.vehicle, *estimate[:3], v, stamp, now_ns)
         prog = project(self.turn, lx, ly, lh, self.s, SEARCH_WINDOW)
         if prog.distance > o.max_offset:
             return self.abort(f'the machine is {prog.distance:.3f} m from the path, '
                               f'over follow.max_offset {o.max_offset:g} m')
-        moved = replace(self, s=prog.s, identified=ident)
+        moved = replace(self, s=prog.s, identified=ident, estimate=estimate)
         if prog.s >= self.turn.length - END_TOLERANCE:
             # The straight-ahead setpoint must be within the rate limit of the
             # last: on along the next pass until the wheels are straight.
@@ -371,7 +376,27 @@ class Follower:
                     or (now_ns - ended) * 1e-9 >= ANTICIPATION):
                 return moved._complete()
             moved = replace(moved, ended_ns=ended)
-        return moved._steer_identified(prog, max(v, 0.0), now_ns)
+        return moved._steer_identified(prog, v, now_ns)
+
+    def _estimate(self, ident, x, y, yaw, v, stamp) -> tuple:
+        """
+        Return the pose (turn frame) at the fix's instant: the fix, smoothed.
+
+        A new fix moves the last estimate, driven on to its instant by the
+        identified model, by 1 - exp(-dt / follow.fix_smoothing) of the way
+        towards it: a noisy fix weighs little, and a fix repeated (none new
+        has come) changes nothing.
+        """
+        lx, ly, lh = (float(c) for c in self.pass_end.to_local(x, y, yaw))
+        last = self.estimate
+        T = self.options.fix_smoothing
+        if last is None or T == 0.0:
+            return lx, ly, lh, stamp
+        if stamp <= last[3]:
+            return last
+        px, py, ph = predicted_pose(ident, self.options.vehicle, *last[:3], v, last[3], stamp)
+        k = 1.0 - math.exp(-(stamp - last[3]) * 1e-9 / T)
+        return (px + k * (lx - px), py + k * (ly - py), ph + k * wrap_angle(lh - ph), stamp)
 
     def _steer_identified(self, prog: Progress, v: float, now_ns: int):
         o = self.options
