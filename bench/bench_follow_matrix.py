@@ -24,7 +24,8 @@ vehicle.steering_lag, no curvature margin.  Each case is driven time-indexed
 (the plan's stream, open loop) and odometry-indexed (the robust follower).
 Printed per case: the closing error at the next pass (lateral mm, heading
 deg), the peak streamed wheel-command rate against the 1 rad/s limit, and
-the closing error the follower predicted a second before the end.  Goal: within 25 mm and 0.3 deg, and
+the closing error the follower predicted a second before the end.  Goal:
+within 25 mm and 0.3 deg, and
 odometry-indexed never worse than time-indexed.
 """
 
@@ -96,7 +97,8 @@ def row(label, width, model, machine, sensor):
                  f'{d.peak_rate:5.2f} rad/s{"" if d.crossed else " (never crossed)"}')
     (lt, ht, _), (lo, ho, d) = out
     ok = lo <= GOAL_LATERAL and ho <= GOAL_HEADING
-    line += f' | {"ok" if ok else "MISS"}{"" if (lo <= lt + 1e-4 and ho <= ht + 1e-6) else " worse"}'
+    worse = not (lo <= lt + 1e-4 and ho <= ht + 1e-6)
+    line += f' | {"ok" if ok else "MISS"}{" worse" if worse else ""}'
     said = [sp.predicted_miss for sp in d.setpoints if sp.predicted_miss is not None]
     if len(said) > round(RATE):
         # What the follower expected a second before its stream ended.

@@ -45,9 +45,9 @@ import math
 import numpy as np
 
 from headland_turns.core.frames import LEVEL_TOLERANCE, Pose2D, wrap_angle, yaw_from_quaternion
+from headland_turns.core.kinematic_model import arc
 from headland_turns.core.steering import (
     max_rate_per_curvature_rate, steered_wheel_columns, Vehicle)
-from headland_turns.core.kinematic_model import arc
 from headland_turns.core.tracking import (
     commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
     lag_compensated, predict_miss, PredictedMiss, predictive_curvature, project, Progress,
@@ -361,7 +361,8 @@ class Follower:
         estimate = self._estimate(ident, x, y, yaw, v, stamp)
         # The fix is as old as its latency: drive it on to now through the
         # wheels the identified lag says the machine has had since.
-        lx, ly, lh = predicted_pose(ident, o.vehicle, *estimate[:3], v, stamp, now_ns)
+        lx, ly, lh = predicted_pose(ident, o.vehicle, estimate[0], estimate[1], estimate[2], v,
+                                    stamp, now_ns)
         prog = project(self.turn, lx, ly, lh, self.s, SEARCH_WINDOW)
         if prog.distance > o.max_offset:
             return self.abort(f'the machine is {prog.distance:.3f} m from the path, '
@@ -394,7 +395,8 @@ class Follower:
             return lx, ly, lh, stamp
         if stamp <= last[3]:
             return last
-        px, py, ph = predicted_pose(ident, self.options.vehicle, *last[:3], v, last[3], stamp)
+        px, py, ph = predicted_pose(ident, self.options.vehicle, last[0], last[1], last[2], v,
+                                    last[3], stamp)
         k = 1.0 - math.exp(-(stamp - last[3]) * 1e-9 / T)
         return (px + k * (lx - px), py + k * (ly - py), ph + k * wrap_angle(lh - ph), stamp)
 

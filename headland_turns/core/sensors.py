@@ -108,9 +108,9 @@ class Receiver:
         self._rng = np.random.default_rng(model.seed)
         self._period_ns = None if model.rate is None else round(1e9 / model.rate)
         self._latency_ns = round(model.latency * 1e9)
-        self._next_ns = None
-        self._flight = deque()
-        self._latest = None
+        self._next_ns: int | None = None
+        self._flight: deque[Fix] = deque()
+        self._latest: Fix | None = None
 
     def observe(self, t_ns: int, x: float, y: float, yaw: float, speed: float,
                 yaw_rate: float):

@@ -45,13 +45,14 @@ the measured speed: d delta/dt = d delta/d kappa * v_measured * dkappa/ds.
   centimetres, whether the stream is indexed by time or by odometry.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import functools
 import math
 
 import numpy as np
 
 from headland_turns.core.frames import wrap_angle
+from headland_turns.core.steering import _wheel_terms
 from headland_turns.core.validation import require_finite, require_non_negative, require_positive
 
 #: Spacing of the coarse search along the window, m.
@@ -270,7 +271,6 @@ def wheel_curvature_of_angles(vehicle, angles) -> np.ndarray:
     the result is the mean of every wheel's curvature (the inverse of eqs.
     15-18, as ``kinematic_model.curvature_from_wheels``), vectorised.
     """
-    from headland_turns.core.steering import _wheel_terms
     angles = np.asarray(angles, dtype=float)
     terms = [t for t in _wheel_terms(vehicle) if t is not None]
     total = np.zeros(angles.shape[:-1])
@@ -336,7 +336,7 @@ class Identification:
             # The wheels start where the first command puts them (a straight pass).
             y = np.broadcast_to(u, (len(LAG_CANDIDATES), u.size)).copy()
         history = (self.history + ((t_ns, y, u),))[-self.HISTORY:]
-        return _replace(self, history=history)
+        return replace(self, history=history)
 
     def observed(self, vehicle, stamp_ns: int, kappa_measured: float, s: float):
         """Return the estimate after a fix measured at ``stamp_ns`` at progress ``s``."""
@@ -363,8 +363,8 @@ class Identification:
                 i = float(np.interp(lag, LAG_CANDIDATES, index))
             grip = float(np.interp(i, index, sxy / np.maximum(sxx, 1e-300)))
             grip = min(MAX_GRIP, max(MIN_GRIP, grip))
-        return _replace(self, lag=lag, grip=grip, sxy=sxy, sxx=sxx, spread=spread,
-                        square=square, stamp_ns=stamp_ns, s=max(s, self.s))
+        return replace(self, lag=lag, grip=grip, sxy=sxy, sxx=sxx, spread=spread,
+                       square=square, stamp_ns=stamp_ns, s=max(s, self.s))
 
     def curvature_between(self, vehicle, t0_ns: int, t1_ns: int) -> float:
         """Return the mean curvature the machine drives from t0 to t1 by this estimate, 1/m."""
@@ -387,11 +387,6 @@ class Identification:
         return (1.0 - f) * y[j] + f * y[j + 1]
 
 
-def _replace(record, **changes):
-    from dataclasses import replace
-    return replace(record, **changes)
-
-
 def _lagged(y0, u0, t):
     """First-order lags of every candidate, ``t`` s after y0 with command u0 held."""
     tau = LAG_CANDIDATES[:, None]
@@ -402,15 +397,16 @@ def _lagged(y0, u0, t):
 
 def _refined_minimum(residual) -> tuple:
     """Return (lag, fractional index) at the least residual, by a parabola through three."""
-    i = int(np.argmin(residual))
+    best = int(np.argmin(residual))
+    i = float(best)
     # At an end the parabola through the three last still finds a minimum
     # inside the first cell (a rate-limited actuator lags a few ms).
-    j = min(max(i, 1), len(residual) - 2)
+    j = min(max(best, 1), len(residual) - 2)
     a, b, c = residual[j - 1], residual[j], residual[j + 1]
     den = a - 2.0 * b + c
     if den > 0.0:
-        i = min(max(j + 0.5 * (a - c) / den, i - 1.0), i + 1.0)
-    i = float(min(max(i, 0.0), len(residual) - 1))
+        i = min(max(j + 0.5 * (a - c) / den, best - 1.0), best + 1.0)
+    i = min(max(i, 0.0), len(residual) - 1.0)
     return float(np.interp(i, np.arange(len(LAG_CANDIDATES)), LAG_CANDIDATES)), i
 
 
@@ -504,9 +500,9 @@ MOVE_BLOCKS = (1, 1, 1, 1, 2, 2, 3, 3, 4, 4, 6, 6, 8, 9)
 
 
 @functools.lru_cache(maxsize=64)
-def _predictive_matrix(lag: float, period: float, n: int) -> np.ndarray:
+def _predictive_matrix(lag: float, period: float, n: int) -> tuple:
     """
-    Return the matrix from the blocked rate moves to [angle errors; integrals].
+    Return (A, A'A): the blocked rate moves to [angle errors; their integrals].
 
     y_{k+1} = a y_k + (1 - a) u_k with a = exp(-period / lag); the mean angle
     over period k is alpha y_k + (1 - alpha) u_k, alpha = lag (1 - a) / period.
