@@ -41,8 +41,10 @@ from paper import RMIN, SPEED, VEHICLE_I, VEHICLE_II
 
 RMINS = st.floats(1.5, 15.0)
 SPEEDS = st.floats(0.2, 8.0)
-VEHICLES = st.builds(Vehicle, st.sampled_from(['I', 'II']), st.floats(0.3, 3.0),
-                     st.floats(0.3, 3.0), st.floats(0.8, 2.5), st.floats(0.8, 2.5))
+# Model I's reference point is on its rear axle (LTR 0); model II's between the axles.
+VEHICLES = st.tuples(st.sampled_from(['I', 'II']), st.floats(0.3, 3.0), st.floats(0.3, 3.0),
+                     st.floats(0.8, 2.5), st.floats(0.8, 2.5)).map(
+    lambda g: Vehicle(g[0], g[1], g[2] if g[0] == 'II' else None, g[3], g[4]))
 RATE_LIMITS = st.builds(SteeringLimits, st.one_of(st.none(), st.floats(0.15, 1.3)),
                         st.floats(0.03, 6.0))
 FRACTIONS = st.one_of(st.just(1.0), st.floats(0.3, 1.0))
@@ -66,7 +68,7 @@ def _plannable(r):
 @settings(max_examples=200, deadline=None)
 @given(vehicle=VEHICLES, k=st.tuples(st.floats(-0.97, 0.97), st.floats(-0.97, 0.97)),
        length=st.floats(0.1, 20.0), speed=SPEEDS)
-@example(vehicle=Vehicle('I', 2.828125, 1.0, 1.0, 1.0), k=(0.875, -0.875), length=1.0,
+@example(vehicle=Vehicle('I', 2.828125, 0.0, 1.0, 1.0), k=(0.875, -0.875), length=1.0,
          speed=1.0)  # a sharp peak between samples 1/20000 apart
 def test_peak_wheel_rate_is_the_maximum_of_a_dense_sampling(vehicle, k, length, speed):
     km = vehicle.max_curvature()

@@ -380,8 +380,8 @@ def test_an_absurd_turn_for_its_width_is_warned_of(capsys):
     status, out, err = _run(capsys, 'plan', '--turn', 'auto', '--max-angle-deg', '1',
                             '--json')
     data = _strict_json(out)
-    assert status == 0 and data['length'] == pytest.approx(319.879, abs=1e-3)
-    assert 'absurd for a span of 16 m: 319.879 m long, 16.2 times the shortest forward ' \
+    assert status == 0 and data['length'] == pytest.approx(319.893, abs=1e-3)
+    assert 'absurd for a span of 16 m: 319.893 m long, 16.2 times the shortest forward ' \
            'path within Rmin (19.7102 m, Dubins)' in err
-    assert '121.151 m deep, 37.3 Rmin' in err
+    assert '121.158 m deep, 37.3 Rmin' in err
     assert _run(capsys, 'plan', '--turn', 'auto')[2] == ''

@@ -27,6 +27,7 @@ import math
 from hypothesis import given, settings, strategies as st
 import pytest
 
+from headland_turns.core.config import DEFAULTS
 from headland_turns.core.field import (
     Aborted, Completed, Failed, Field, FieldDone, FieldSettings, Moved, OffSchedule,
     PassEndReached, Phase, Planned, Rejected, Replaced, Setpoint, Started, TRANSITIONS,
@@ -47,6 +48,7 @@ LIMITS = SteeringLimits(0.6, 1.0)   # config/planner.yaml
 STRAIGHT = Setpoint((0.0, 0.0, 0.0, 0.0), V, 0.0, 0)
 #: (turn type, working width) as test_closed_loop drives them through the nodes.
 TURNS = (('u', 16.0), ('omega', 2.0), ('auto', 8.0))
+DESIGN_RATE_FRACTION = DEFAULTS['turn.design_rate_fraction']
 MODELS = ('I', 'II')
 
 
@@ -77,8 +79,10 @@ class PlannerStandIn:
 
     def pass_end(self, now_ns):
         """Answer a pass end at ``now_ns``: plan, start, and the first setpoint."""
+        # As the node plans: to its design fraction of the steering-rate limit.
         turn = plan_turn(TurnRequest(self.kind, self.width, RMIN, V, self.side,
-                                     vehicle=self.vehicle, limits=LIMITS))
+                                     vehicle=self.vehicle, limits=LIMITS,
+                                     design_rate_fraction=DESIGN_RATE_FRACTION))
         self.side = 'right' if self.side == 'left' else 'left'
         self.turns += 1
         self.active = (start(turn, Pose2D(), 'odom', now_ns, self.options), self.turns)
@@ -628,12 +632,13 @@ def test_the_demo_field_closes_as_the_readme_shows():
     assert [t.side for t in turns] == ['left', 'right'] * 2 + ['left']
     assert {t.kind for t in turns} == {'auto:u-arc'}
     for t in turns:
-        assert f'{t.width:.2f} {t.duration:.2f}' == '16.00 9.93'
-        assert f'{t.lateral_error * 1e3:+.3f}' == ('-0.042' if t.side == 'left' else '+0.042')
-        assert abs(math.degrees(t.heading_error)) < 5e-6
+        assert f'{t.width:.2f} {t.duration:.2f}' == '16.00 9.94'
+        assert f'{t.lateral_error * 1e3:+.3f}' == ('-0.035' if t.side == 'left' else '+0.035')
+        assert f'{math.degrees(t.heading_error):+.5f}' == (
+            '+0.00007' if t.side == 'left' else '-0.00007')
         assert t.missed_setpoints == 0 and t.max_setpoint_gap == pytest.approx(0.02)
     (done,) = of(FieldDone, records)
-    assert f'{done.worst_lateral_error:.6f}' == '0.000042' and done.turns == 5
+    assert f'{done.worst_lateral_error:.6f}' == '0.000035' and done.turns == 5
     assert done.passes == 6 and round(done.sim_time) == 136
     assert of(PassEndReached, records)[-1].last
 
@@ -653,8 +658,10 @@ def test_a_steering_lag_of_a_tenth_of_a_second_costs_10_to_13_mm(kind, width, mo
         outside = -1.0 if t.side == 'left' else 1.0
         assert 9.5e-3 <= t.lateral_error * outside <= 13.5e-3
     assert min(t.time_error for t in lagged) > max(t.time_error for t in ideal)
-    # Told the lag, the planner streams its inverse: 0.02-0.13 mm.
-    assert all(0.02e-3 <= abs(t.lateral_error) <= 0.13e-3 for t in compensated)
+    # Told the lag, the planner streams its inverse: 0.02-0.17 mm (the auto turns'
+    # transitions are as short as 0.8 of the rate limit allows, the 50 Hz hold of the
+    # lead costs most there).
+    assert all(0.02e-3 <= abs(t.lateral_error) <= 0.18e-3 for t in compensated)
 
 
 @pytest.mark.parametrize('scale, kind', [(0.7, 'u'), (1.3, 'auto')])
@@ -671,4 +678,4 @@ def test_a_tractor_off_the_planned_speed_misses_as_it_does_behind_the_nodes(scal
             (-6.343468849074133, 3.52572750971757, -0.9424812356892329), abs=1e-9)
     else:
         (turn,) = of(TurnResult, records)
-        assert turn.lateral_error == pytest.approx(-0.22864220770749633, abs=1e-9)
+        assert turn.lateral_error == pytest.approx(-0.22906258666846924, abs=1e-9)

@@ -41,7 +41,7 @@ from typing import NamedTuple
 
 from headland_turns.core.follow import FollowOptions
 from headland_turns.core.frames import LEVEL_TOLERANCE
-from headland_turns.core.limits import curvature_bounds, SteeringLimits
+from headland_turns.core.limits import angle_curvature_limit, curvature_bounds, SteeringLimits
 from headland_turns.core.plan import plan_turn, SIDES, TURN_KINDS, TurnRequest
 from headland_turns.core.request import OBJECTIVES
 from headland_turns.core.steering import Vehicle
@@ -114,6 +114,18 @@ PARAMETERS = tuple(Parameter(*p) for p in (
      'speed) and steer the wheels by it: for tyres that slip', None),
     ('follow.grip_distance', 5.0, 'distance over which the grip estimate forgets, m',
      (0.5, 1000.0)),
+    ('follow.identify', True,
+     'with follow.odometry: identify the steering lag and the grip online from odom\'s yaw '
+     'rate over speed, carry late fixes on to now and invert the identified lag (a machine '
+     'the planner is not told about; vehicle.steering_lag is then the first guess)', None),
+    ('follow.fix_smoothing', 0.3,
+     'with follow.identify: time constant blending each new odom fix with the predicted '
+     'pose, s (0: none; GNSS noise)', (0.0, 5.0)),
+    ('follow.miss_lateral', 0.025,
+     'closing error at the next pass the follower tolerates before it says, in '
+     'turn_status, that it will miss: lateral, m', (0.001, 10.0)),
+    ('follow.miss_heading', math.radians(0.3), 'the same for the heading, rad',
+     (0.0001, 1.0)),
     ('turn.curvature_margin', 0.0,
      'plan turns no tighter than Rmin / (1 - margin), so that the feedback and the grip '
      'estimate have curvature to spare', (0.0, 0.5)),
@@ -308,6 +320,10 @@ class Settings:
     design_rate_fraction: float = 1.0
     objective: str = 'shortest'
     max_length: float | None = None
+    identify: bool = False
+    fix_smoothing: float = 0.0
+    miss_lateral: float = 0.025
+    miss_heading: float = math.radians(0.3)
 
 
 def settings_from(values: dict, limited: bool = True, trial: bool = True) -> Settings:
@@ -360,6 +376,10 @@ def settings_from(values: dict, limited: bool = True, trial: bool = True) -> Set
                             v['follow.max_correction']),
         estimate_grip=bool(v['follow.estimate_grip']),
         grip_distance=require_positive('follow.grip_distance', v['follow.grip_distance']),
+        identify=bool(v['follow.identify']),
+        fix_smoothing=float(v['follow.fix_smoothing']),
+        miss_lateral=float(v['follow.miss_lateral']),
+        miss_heading=float(v['follow.miss_heading']),
         curvature_margin=_margin(v['turn.curvature_margin']),
         kappa_max=curvature_bounds(rmin, v['turn.speed'], vehicle, limits).kappa_max,
         design_rate_fraction=_design_fraction(v['turn.design_rate_fraction']),
@@ -435,9 +455,21 @@ def follow_options(settings: Settings) -> FollowOptions:
     # The node follows within the steering limits: its settings always have them.
     assert s.limits is not None, 'the follower needs the steering limits (limited=True)'
     # Odometry's orientation must be as level as a pass end's.
+    limits = s.limits
+    # The identifying follower may correct up to what the wheels can reach
+    # (their angle limit), not only to Rmin, the plan's radius: a machine that
+    # slips 10 % cannot drive a 1/Rmin arc with its wheels held at 1/Rmin.
+    kappa_max = s.kappa_max
+    if s.follow and s.identify and limits.max_angle is not None:
+        reach = angle_curvature_limit(s.vehicle, limits.max_angle)
+        kappa_max = max(kappa_max, min(reach, 0.99 * s.vehicle.max_curvature()))
+    # Every streamed command stays within the machine's steering rate: the plan
+    # keeps (1 - turn.design_rate_fraction) of it for the corrections.
     return FollowOptions(
         vehicle=s.vehicle, speed=s.speed, control_rate=s.control_rate,
-        max_angle=s.limits.max_angle, kappa_max=s.kappa_max, steering_lag=s.steering_lag,
+        max_angle=limits.max_angle, kappa_max=kappa_max, steering_lag=s.steering_lag,
         odom_timeout=s.odom_timeout, odometry=s.follow, max_offset=s.max_offset,
         level_tolerance=s.level_tolerance, gains=s.gains, estimate_grip=s.estimate_grip,
-        grip_distance=s.grip_distance)
+        grip_distance=s.grip_distance, identify=s.follow and s.identify,
+        max_rate=limits.max_rate, miss_lateral=s.miss_lateral, miss_heading=s.miss_heading,
+        fix_smoothing=s.fix_smoothing if s.identify else 0.0)

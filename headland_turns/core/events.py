@@ -108,6 +108,22 @@ class TurnAborted:
 
 
 @dataclass(frozen=True)
+class TurnMissPredicted:
+    """
+    The follower expects to miss the next pass beyond its tolerance, ``progress`` m in.
+
+    ``lateral`` (m, to the left of the next pass) and ``heading`` (rad) are the
+    closing error it expects, said once a turn, before its end.
+    """
+
+    EVENT: ClassVar[str] = 'miss_predicted'
+    turn_number: int
+    lateral: float
+    heading: float
+    progress: float
+
+
+@dataclass(frozen=True)
 class TurnCompleted:
     """A turn's stream ended; ``grip`` is the final estimate when the planner estimates one."""
 
@@ -231,7 +247,7 @@ class SimFailed:
 
 #: The planner's events, on turn_status.
 TURN_STATUS = (TurnPlanned, TurnReplaced, TurnRejected, TurnStarted, TurnAborted,
-               TurnCompleted)
+               TurnMissPredicted, TurnCompleted)
 #: The simulator's events, on sim_status.
 SIM_STATUS = (SimReady, SimPassEnd, SimTurn, SimFieldDone, SimFailed)
 #: Every event record by its kind (the kinds of the two topics are distinct).

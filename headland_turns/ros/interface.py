@@ -28,8 +28,8 @@ from std_msgs.msg import String
 from headland_turns.core.events import (  # noqa: F401 - the schema is part of the interface
     as_dict, decode, encode, Event, KINDS, Miss, MissedPass, Pose, SIM_STATUS, SimActuator,
     SimDisturbance, SimFailed, SimFieldDone, SimPassEnd, SimReady, SimTurn, Stamp,
-    TURN_STATUS, TurnAborted, TurnCompleted, TurnPlanned, TurnRejected, TurnReplaced,
-    TurnStarted)
+    TURN_STATUS, TurnAborted, TurnCompleted, TurnMissPredicted, TurnPlanned, TurnRejected,
+    TurnReplaced, TurnStarted)
 
 # -- topics ---------------------------------------------------------------------
 

@@ -65,6 +65,7 @@ class _ActiveTurn:
     settings: Settings
     number: int
     follower: Follower
+    miss_said: bool = False  # turn_status has said the follower expects to miss
 
 
 class PlannerNode(Node):
@@ -290,10 +291,25 @@ class PlannerNode(Node):
         was = active.follower.status
         active.follower, setpoint = active.follower.step(now_ns, self._odom)
         self._publish_setpoint(header, setpoint)
+        miss = setpoint.predicted_miss
+        if miss is not None and not miss.within and not active.miss_said:
+            self._miss_predicted(active, miss)
         if setpoint.status == COMPLETED:
             self._complete(active)
         elif setpoint.status == ABORTED and was == STREAMING:
             self._aborted(active, setpoint)
+
+    def _miss_predicted(self, active, miss):
+        """Say, once a turn and before its end, that the next pass will be missed."""
+        active.miss_said = True
+        self.get_logger().warning(
+            f'turn {active.number}: the follower expects to miss the next pass by '
+            f'{miss.lateral * 1e3:+.0f} mm, {math.degrees(miss.heading):+.2f} deg (tolerance '
+            f'{active.follower.options.miss_lateral * 1e3:g} mm, '
+            f'{math.degrees(active.follower.options.miss_heading):g} deg)')
+        self._event(interface.TurnMissPredicted(
+            turn_number=active.number, lateral=miss.lateral, heading=miss.heading,
+            progress=active.follower.s))
 
     def _complete(self, active):
         """Stop streaming a completed turn, and say so."""
