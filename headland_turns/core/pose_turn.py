@@ -1,0 +1,499 @@
+# Copyright 2026 headland_turns developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A smooth forward turn from the pass end to any next-pass start pose (issue 13).
+
+The goal is the next pass's start pose (x, y, yaw) in the turn frame (pass
+end at the origin, heading +x, y left): any lateral offset, an along-track
+stagger either way and a relative heading within pi +- 45 deg.  The aligned
+goal (0, +-W, pi) is what ``plan_turn`` plans for a working width W, and it is
+delegated to it unchanged.
+
+The path is a chain of *elementary turns* (Fraichard and Scheuer's
+continuous-curvature Dubins paths, with the paper's trigonometric transitions,
+eqs. 3-8, in place of clothoids) and straights.  An elementary turn of
+deflection d starts and ends at zero curvature: a transition 0 -> k, an arc
+of k, a transition k -> 0, both transitions as short as the sharpness allows,
+|k| pi / (2 sigma).  Up to d_lim = kappa_max^2 pi / (2 sigma) the peak must
+drop below kappa_max (k L = d, no arc); beyond, the peak is kappa_max and the
+start and end poses of every such turn lie on one circle about a fixed centre
+Omega, so the turn's end is its start rotated by d about Omega.  Curvature and
+its rate are continuous everywhere (zero at every joint between turns and
+straights), |kappa| <= kappa_max and |dkappa/dl| <= sigma by construction.
+
+Six words are solved, as Dubins's: LSL, RSR, LSR, RSL with the straight's
+heading phi as the one unknown (its normal component of the remaining gap is a
+scalar root, found on a grid and refined by Brent's method; the straight's
+length is then the gap's other component), and LRL, RLR, where the middle
+turn's centre must be reached from both ends (two planar curves intersected
+as polylines, refined by Newton's method).  Each solution hits the goal to
+~1e-13 m.  The candidates are tried shortest first; the first that never
+crosses the crop edge (a field boundary's, or the line through the pass end
+and the next pass's start) and fits the headland depth is the turn.
+"""
+
+from dataclasses import dataclass, replace
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
+from headland_turns.core.limits import curvature_bounds, CurvatureBounds, peak_curvature
+from headland_turns.core.plan import plan_turn
+from headland_turns.core.request import TurnRequest
+from headland_turns.core.turn import Candidate, Turn, TurnInfo
+from headland_turns.core.validation import require_finite
+
+#: Largest departure of the relative heading from pi, rad (45 deg).
+MAX_HEADING_OFFSET = math.pi / 4
+#: The goal must be at least this far from the pass end, m, and at most 50 Rmin.
+MIN_GOAL_DISTANCE = 1e-3
+#: Tolerance of the crop-edge side test, m: the path starts and ends on the edge.
+EDGE_TOL = 1e-9
+#: Grid of the straight's heading (CSC) and of the outer deflections (CCC).
+_GRID = 97
+#: The words, as the signs of their turns (+1 left) and None for a straight.
+WORDS = {'LSL': (1, None, 1), 'RSR': (-1, None, -1), 'LSR': (1, None, -1),
+         'RSL': (-1, None, 1), 'LRL': (1, -1, 1), 'RLR': (-1, 1, -1)}
+_TWO_PI = 2.0 * math.pi
+#: Brackets whose straight is shorter than minus this at both ends are skipped, m.
+_NEGATIVE_STRAIGHT = 0.5
+#: Shape of a rising transition in u = s/L: heading = (k L / 2) * _G(u).
+_U = 0.5 * (GAUSS_NODES + 1.0)
+_G = _U - np.sin(np.pi * _U) / np.pi
+#: The rising transition of a turn of deflection a, unit length: sum w exp(i a/2 G),
+#: tabulated for the brackets of the solves (a constant of the quadrature).
+_SHAPE_A = np.linspace(0.0, 4.0 * math.pi, 2049)
+_UNIT_SHAPE = np.exp(1j * 0.5 * _SHAPE_A[:, None] * _G) @ GAUSS_WEIGHTS
+#: Grid of the outer deflections of the CCC words.
+_CCC_GRID = 49
+
+
+@dataclass(frozen=True)
+class Elementary:
+    """
+    The elementary turns a pair of curvature bounds allows.
+
+    ``lt`` is the transition 0 -> kappa_max (m), ``d_lim`` the deflection
+    (rad) from which the turn has an arc of kappa_max, ``omega`` the centre of
+    a left turn of at least d_lim as a complex number from its start (heading
+    0): its end is omega + exp(i d) conj(omega), the start rotated about
+    omega by d + 2 mu, mu = atan2(Re omega, Im omega) the angle between the
+    heading and the circle's tangent, inwards at the start and outwards at
+    the end.
+    """
+
+    kmax: float
+    sigma: float
+    lt: float
+    d_lim: float
+    omega: complex
+
+    @classmethod
+    def of(cls, bounds: CurvatureBounds) -> 'Elementary':
+        """Build the elementary turns of ``bounds``."""
+        k, sigma = bounds.kappa_max, bounds.sigma
+        lt = bounds.transition_length(k)
+        dx, dy = Segment(lt, 0.0, k).end_displacement()
+        theta = 0.5 * k * lt
+        omega = complex(dx - math.sin(theta) / k, dy + math.cos(theta) / k)
+        return cls(k, sigma, lt, 2.0 * theta, omega)
+
+    def peak(self, d: float) -> float:
+        """Return the peak |curvature| of the turn of deflection |d|, 1/m."""
+        return min(self.kmax, math.sqrt(2.0 * self.sigma * abs(d) / math.pi))
+
+    def length(self, d):
+        """Return the arc length of the turn of deflection d (rad, any sign), m."""
+        a = np.abs(d)
+        small = 2.0 * np.sqrt(math.pi * a / (2.0 * self.sigma))
+        big = 2.0 * self.lt + (a - self.d_lim) / self.kmax
+        return np.where(a < self.d_lim, small, big)
+
+    def end(self, d: float) -> complex:
+        """Return the end of the turn of deflection d from the origin at heading 0."""
+        return self.end_and_slope(d)[0]
+
+    def end_and_slope(self, d: float) -> tuple:
+        """Return ``end`` of the turn of deflection d and its derivative by d (complex)."""
+        a = abs(d)
+        if a == 0.0:
+            return 0j, 0j
+        rot = complex(math.cos(a), math.sin(a))
+        if a >= self.d_lim:
+            z, dz = self.omega + rot * self.omega.conjugate(), 1j * rot * self.omega.conjugate()
+        else:
+            lt = math.sqrt(math.pi * a / (2.0 * self.sigma))
+            terms = np.exp(1j * (0.5 * a) * _G) * GAUSS_WEIGHTS
+            f, df = complex(terms.sum()), complex((terms * _G).sum()) * 0.5j
+            z1 = f * (0.5 * lt)
+            dz1 = f * (0.25 * lt / a) + df * (0.5 * lt)
+            z = z1 + rot * z1.conjugate()
+            dz = dz1 + 1j * rot * z1.conjugate() + rot * dz1.conjugate()
+        # A right turn is the left one mirrored: E_R(d) = conj(E_L(-d)).
+        return (z, dz) if d > 0.0 else (z.conjugate(), -dz.conjugate())
+
+    def ends(self, d: np.ndarray) -> np.ndarray:
+        """
+        Return ``end`` of many deflections at once, for bracketing (complex array).
+
+        Below d_lim the unit shape comes from a table (``_UNIT_SHAPE``),
+        accurate to ~1e-6 of the turn's size: brackets only, never a solution.
+        """
+        a = np.abs(d)
+        rot = np.exp(1j * a)
+        small = np.minimum(a, self.d_lim)
+        lt = np.sqrt(math.pi * small / (2.0 * self.sigma))
+        f = (np.interp(small, _SHAPE_A, _UNIT_SHAPE.real)
+             + 1j * np.interp(small, _SHAPE_A, _UNIT_SHAPE.imag))
+        z1 = f * (0.5 * lt)
+        z = np.where(a >= self.d_lim, self.omega + rot * np.conj(self.omega), z1 + rot * np.conj(z1))
+        return np.where(d >= 0.0, z, np.conj(z))
+
+    def segments(self, d: float) -> tuple:
+        """Return the segments of the turn of deflection d (rad, any sign)."""
+        if d == 0.0:
+            return ()
+        sign, a = math.copysign(1.0, d), abs(d)
+        k = self.peak(a)
+        lt = k * math.pi / (2.0 * self.sigma)
+        rise, fall = Segment(lt, 0.0, sign * k), Segment(lt, sign * k, 0.0)
+        if a < self.d_lim:
+            return rise, fall
+        return rise, arc((a - self.d_lim) / self.kmax, sign * k), fall
+
+
+@dataclass(frozen=True)
+class PosePath:
+    """One solved word: its deflections (rad) and straight (m) in driving order."""
+
+    word: str
+    pieces: tuple
+    length: float
+
+
+def _wrap(angle, sign):
+    """Map ``angle`` to [0, 2 pi) for a left turn (sign +1), (-2 pi, 0] for a right one."""
+    return sign * np.mod(sign * angle, _TWO_PI)
+
+
+def solve_csc(word: str, goal: complex, psi: float, el: Elementary) -> list:
+    """
+    Return every PosePath of a turn-straight-turn word to ``goal`` at heading ``psi``.
+
+    With phi the straight's heading, the first turn deflects wrap(phi), the
+    last wrap(psi - phi), and the straight must cover the rest of the gap,
+    V(phi) = goal - end1 - exp(i phi) end2: its component normal to phi
+    vanishes at a solution and its component along phi is the straight's
+    length, which must be >= 0.
+    """
+    s1, _, s2 = WORDS[word]
+    phi = np.linspace(0.0, _TWO_PI, _GRID)
+    d1, d2 = _wrap(phi, s1), _wrap(psi - phi, s2)
+    rot = np.exp(1j * phi)
+    v = (goal - el.ends(d1) - rot * el.ends(d2)) * np.conj(rot)
+    r = v.imag
+    # A sign change counts only where neither deflection wraps round.
+    ok = (np.abs(np.diff(d1)) < math.pi) & (np.abs(np.diff(d2)) < math.pi)
+    # A straight well below zero length at both ends of a bracket is no path.
+    ok &= np.maximum(v.real[:-1], v.real[1:]) > -_NEGATIVE_STRAIGHT
+    idx = np.flatnonzero(ok & (np.sign(r[:-1]) != np.sign(r[1:])))
+    out = []
+    for i in idx:
+        lo, hi = phi[i], phi[i + 1]
+
+        def normal(p):
+            e = complex(math.cos(p), math.sin(p))
+            gap = goal - el.end(float(_wrap(p, s1))) - e * el.end(float(_wrap(psi - p, s2)))
+            return (gap * e.conjugate()).imag
+        f_lo, f_hi = normal(lo), normal(hi)
+        if f_lo == 0.0 or f_hi == 0.0:
+            p = lo if f_lo == 0.0 else hi
+        elif (f_lo < 0.0) == (f_hi < 0.0):
+            continue  # the table's bracket was not one of the exact residual
+        else:
+            p = brentq(normal, lo, hi, xtol=1e-15, rtol=4.0 * np.finfo(float).eps)
+        a, b = float(_wrap(p, s1)), float(_wrap(psi - p, s2))
+        e = complex(math.cos(p), math.sin(p))
+        length = ((goal - el.end(a) - e * el.end(b)) * e.conjugate()).real
+        if length < -1e-12:
+            continue
+        length = max(0.0, length)
+        out.append(PosePath(word, (a, length, b),
+                            float(el.length(a) + length + el.length(b))))
+    return out
+
+
+def solve_ccc(word: str, goal: complex, psi: float, el: Elementary) -> list:
+    """
+    Return every PosePath of a turn-turn-turn word to ``goal`` at heading ``psi``.
+
+    The middle turn (a deflection of at least d_lim, so its start and end lie
+    on the circle about its centre) must have one centre seen from both ends:
+    A(d1) = end1 + exp(i d1) omega2 from the start, B(d3) = goal -
+    exp(i (psi - d3)) (end3 + conj(omega2)) from the goal.  The two curves are
+    intersected as polylines and each crossing refined by Newton's method.
+    """
+    s1, s2, s3 = WORDS[word]
+    om2 = el.omega if s2 > 0 else el.omega.conjugate()
+    t = np.linspace(1e-9, _TWO_PI - 1e-9, _CCC_GRID)
+    d1, d3 = s1 * t, s3 * t
+    a = el.ends(d1) + np.exp(1j * d1) * om2
+    b = goal - np.exp(1j * (psi - d3)) * (el.ends(d3) + np.conj(om2))
+    hits = _polyline_crossings(a, b)
+    out = []
+    for i, j, u, w in hits:
+        x = _newton_ccc((d1[i] + u * (d1[i + 1] - d1[i]), d3[j] + w * (d3[j + 1] - d3[j])),
+                        goal, psi, om2, el)
+        if x is None:
+            continue
+        p, q = x
+        if not (0.0 < s1 * p < _TWO_PI and 0.0 < s3 * q < _TWO_PI):
+            continue
+        mid = float(_wrap(psi - q - p, s2))
+        if abs(mid) < el.d_lim:
+            continue
+        out.append(PosePath(word, (p, mid, q),
+                            float(el.length(p) + el.length(mid) + el.length(q))))
+    return out
+
+
+def _newton_ccc(x, goal, psi, om2, el):
+    """
+    Refine a crossing of the CCC curves, A(d1) = B(d3), by Newton's method.
+
+    Returns (d1, d3), or None if it does not converge to 1e-13 m.
+    """
+    p, q = float(x[0]), float(x[1])
+    for _ in range(20):
+        e1, de1 = el.end_and_slope(p)
+        e3, de3 = el.end_and_slope(q)
+        r1 = complex(math.cos(p), math.sin(p))
+        r3 = complex(math.cos(psi - q), math.sin(psi - q))
+        tail = e3 + om2.conjugate()
+        gap = e1 + r1 * om2 - goal + r3 * tail
+        if abs(gap) < 1e-13:
+            return p, q
+        jp = de1 + 1j * r1 * om2
+        jq = -1j * r3 * tail + r3 * de3
+        det = jp.real * jq.imag - jp.imag * jq.real
+        if det == 0.0:
+            return None
+        p -= (gap.real * jq.imag - gap.imag * jq.real) / det
+        q -= (jp.real * gap.imag - jp.imag * gap.real) / det
+    return None
+
+
+def _polyline_crossings(a: np.ndarray, b: np.ndarray) -> list:
+    """Return (i, j, u, w): piece i of polyline a crosses piece j of b at fractions u, w."""
+    da, db = np.diff(a), np.diff(b)
+    r = b[None, :-1] - a[:-1, None]
+
+    def cross(p, q):
+        return p.real * q.imag - p.imag * q.real
+    den = cross(da[:, None], db[None, :])
+    with np.errstate(divide='ignore', invalid='ignore'):
+        u = cross(r, db[None, :]) / den
+        w = cross(r, da[:, None]) / den
+    ii, jj = np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
+    return [(int(i), int(j), float(u[i, j]), float(w[i, j])) for i, j in zip(ii, jj)]
+
+
+def solve_words(goal: complex, psi: float, el: Elementary) -> list:
+    """Return every solution of the six words, shortest first."""
+    paths = []
+    for word, signs in WORDS.items():
+        solve = solve_csc if signs[1] is None else solve_ccc
+        paths.extend(solve(word, goal, psi, el))
+    return sorted(paths, key=lambda p: p.length)
+
+
+def path_segments(path: PosePath, el: Elementary) -> tuple:
+    """Return the segments of a solved word in driving order."""
+    a, mid, b = path.pieces
+    middle = (straight(mid),) if WORDS[path.word][1] is None else el.segments(mid)
+    return el.segments(a) + middle + el.segments(b)
+
+
+@dataclass(frozen=True)
+class CropEdge:
+    """
+    The crop edge as a line through ``a`` and ``b`` (turn frame, m).
+
+    The headland is the side the pass end drives into (its heading +x).
+    """
+
+    ax: float
+    ay: float
+    bx: float
+    by: float
+
+    def side(self, x, y):
+        """Return the signed distance of points from the edge, m, >= 0 on the headland side."""
+        dx, dy = self.bx - self.ax, self.by - self.ay
+        norm = math.hypot(dx, dy)
+        # The pass end heads into the headland: (1, 0) decides the sign.
+        sign = 1.0 if dy >= 0.0 else -1.0
+        if dy == 0.0:
+            raise ValueError('the crop edge must not run along the passes')
+        return sign * ((np.asarray(x) - self.ax) * dy - (np.asarray(y) - self.ay) * dx) / norm
+
+
+def edge_through(goal_x: float, goal_y: float) -> CropEdge:
+    """Return the default crop edge: the line through the pass end and the next pass's start."""
+    return CropEdge(0.0, 0.0, goal_x, goal_y)
+
+
+def extreme_points(turn: Turn, direction: float) -> np.ndarray:
+    """
+    Return the arc lengths where the distance along a normal to ``direction`` can peak.
+
+    The distance of the path from a line of heading ``direction`` (rad) is
+    stationary where the path runs parallel to it, heading = direction + n pi;
+    heading is monotonic inside every segment, so those points, the joints
+    and the ends are all its extremes.  Arcs have them in closed form,
+    transitions by Brent's method on eq. (4).
+    """
+    found = list(turn.segment_starts)
+    theta = 0.0
+    for s0, seg in zip(found[:-1], turn.segments):
+        t1 = theta + seg.heading_change
+        lo, hi = min(theta, t1), max(theta, t1)
+        for n in range(math.ceil((lo - direction) / math.pi),
+                       math.floor((hi - direction) / math.pi) + 1):
+            target = direction + n * math.pi - theta
+            if seg.k1 == seg.k2:
+                if seg.k1 != 0.0:
+                    found.append(s0 + target / seg.k1)
+                continue
+            mean, half, length = 0.5 * (seg.k1 + seg.k2), 0.5 * (seg.k2 - seg.k1), seg.length
+
+            def f(u, mean=mean, half=half, length=length, target=target):
+                return mean * u - half * length / math.pi * math.sin(math.pi * u / length) - target
+            if f(0.0) * f(length) < 0.0:
+                found.append(s0 + brentq(f, 0.0, length, xtol=1e-14))
+        theta = t1
+    return np.array(found)
+
+
+def crosses_edge(turn: Turn, edge: CropEdge) -> float:
+    """
+    Return how far the turn's reference point goes into the crop, m (0 if never).
+
+    Exact: the signed distance from the edge is evaluated at all its
+    extremes (``extreme_points``).
+    """
+    direction = math.atan2(edge.by - edge.ay, edge.bx - edge.ax)
+    smp = turn.at_s(extreme_points(turn, direction))
+    return max(0.0, -float(np.min(edge.side(smp.x, smp.y))))
+
+
+def headland_depth(turn: Turn) -> float:
+    """Return the turn's largest x, as Turn.headland_depth, from ``extreme_points``."""
+    return max(0.0, float(np.max(turn.at_s(extreme_points(turn, 0.5 * math.pi)).x)))
+
+
+def _check_goal(request: TurnRequest, x: float, y: float, yaw: float) -> float:
+    """Validate the goal; return its heading wrapped to [0, 2 pi)."""
+    for name, value in (('x', x), ('y', y), ('yaw', yaw)):
+        require_finite(f'next-pass start {name}', value)
+    psi = math.fmod(yaw, _TWO_PI) % _TWO_PI
+    off = psi - math.pi
+    if abs(off) > MAX_HEADING_OFFSET * (1.0 + 1e-12):
+        raise ValueError(f'the next pass must head back within pi +- 45 deg of the pass, got '
+                         f'yaw {yaw!r} rad ({math.degrees(off):+.4g} deg from pi)')
+    dist = math.hypot(x, y)
+    if dist < MIN_GOAL_DISTANCE:
+        raise ValueError(f'the next pass starts {dist:.3g} m from the pass end; it must be at '
+                         f'least {MIN_GOAL_DISTANCE} m away')
+    if dist > 50.0 * request.rmin * (1.0 + 1e-9):
+        raise ValueError(f'the next pass must start within 50 Rmin = '
+                         f'{50.0 * request.rmin:.6g} m of the pass end, got {dist:.6g} m')
+    if y == 0.0:
+        raise ValueError('the next pass must start to one side of the pass (y != 0); '
+                         f'got ({x!r}, {y!r})')
+    return psi
+
+
+def _is_aligned(x: float, y: float, psi: float) -> bool:
+    """Tell whether the goal is the aligned next pass (0, +-W, pi) that plan_turn plans."""
+    return x == 0.0 and psi == math.pi
+
+
+def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
+                   edge: CropEdge | None = None) -> Turn:
+    """
+    Plan the shortest smooth forward turn from the pass end to the pose (x, y, yaw).
+
+    The pose is the next pass's start in the turn frame (m, m, rad); yaw is
+    taken modulo 2 pi and must be within pi +- 45 deg.  ``request`` (type
+    'auto') gives Rmin, the speed, the machine, its limits and the headland
+    depth; its width, skip and side are replaced by the pose.  The aligned
+    pose (0, +-W, pi) is the auto turn of width W, planned by ``plan_turn``;
+    its min speed is used only there.  ``edge`` is the crop edge (default the
+    line through the pass end and the pose), never crossed.
+
+    Raises ValueError with the reason when no candidate fits: the heading or
+    the distance out of range, every candidate crossing the crop edge or
+    deeper than the headland allows.
+    """
+    if request.kind != 'auto':
+        raise ValueError(f"a pose-to-pose turn is of type 'auto', got {request.kind!r}")
+    x, y, yaw = float(x), float(y), float(yaw)
+    psi = _check_goal(request, x, y, yaw)
+    if edge is None and _is_aligned(x, y, psi):
+        side = 'left' if y > 0.0 else 'right'
+        return plan_turn(replace(request, width=abs(y), skip=1, side=side))
+    edge = edge_through(x, y) if edge is None else edge
+    heading = complex(math.cos(psi), math.sin(psi))
+    if edge.side(x + 1e-3 * heading.real, y + 1e-3 * heading.imag) > 0.0:
+        raise ValueError(f'the next pass at ({x:.6g}, {y:.6g}) heading {yaw:.6g} rad would '
+                         'start out of the crop, into the headland')
+    bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
+    el = Elementary.of(bounds)
+    paths = solve_words(complex(x, y), psi, el)
+    if not paths:
+        raise ValueError(f'internal: no word reaches ({x!r}, {y!r}, {yaw!r})')
+    reasons: list = []
+    tried: list = []
+    for path in paths:
+        turn = _turn(path, el, request.speed, bounds)
+        depth = headland_depth(turn)
+        tried.append(Candidate(path.word, path.length, depth))
+        into = crosses_edge(turn, edge)
+        if into > EDGE_TOL:
+            reasons.append(f'{path.word} {path.length:.4g} m crosses the crop edge by '
+                           f'{into:.3g} m')
+            continue
+        if request.max_depth is not None and depth > request.max_depth * (1.0 + 1e-12):
+            reasons.append(f'{path.word} {path.length:.4g} m needs a headland depth of '
+                           f'{depth:.4g} m, over the limit of '
+                           f'{request.max_depth:.4g} m')
+            continue
+        return replace(turn, info=replace(turn.info, candidates=tuple(tried)))
+    raise ValueError(f'no forward turn within the limits reaches ({x:.6g}, {y:.6g}, '
+                     f'{yaw:.6g} rad) without crossing the crop edge or the headland depth: '
+                     + '; '.join(reasons))
+
+
+def _turn(path: PosePath, el: Elementary, speed: float, bounds) -> Turn:
+    """Build the Turn of a solved word, its joints named P1, P2, ... and E."""
+    segs = tuple(seg for seg in path_segments(path, el) if seg.length > 0.0)
+    starts = np.cumsum([0.0] + [seg.length for seg in segs])
+    points = {'P0': 0.0, **{f'P{i}': float(s) for i, s in enumerate(starts[1:-1], 1)},
+              'E': float(starts[-1])}
+    info = TurnInfo(kappa_peak=peak_curvature(segs), bounds=bounds, family=f'pose-{path.word}')
+    return Turn(f'auto:pose-{path.word}', segs, points, speed, info)
