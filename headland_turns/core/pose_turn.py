@@ -54,7 +54,7 @@ from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment,
 from headland_turns.core.limits import curvature_bounds, CurvatureBounds, peak_curvature
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.request import TurnRequest
-from headland_turns.core.turn import Candidate, Turn, TurnInfo
+from headland_turns.core.turn import Candidate, chain, Turn, TurnInfo
 from headland_turns.core.validation import require_finite
 
 #: Largest departure of the relative heading from pi, rad (45 deg).
@@ -312,18 +312,138 @@ def _polyline_crossings(a: np.ndarray, b: np.ndarray) -> list:
     return [(int(i), int(j), float(u[i, j]), float(w[i, j])) for i, j in zip(ii, jj)]
 
 
+def dip_half(d: float, kd: float, el: Elementary) -> tuple | None:
+    """
+    Return a left turn of deflection d > 0 from curvature 0 to kd >= 0, or None.
+
+    Rise 0 -> p, arc of p, fall p -> kd, both transitions as short as sigma
+    allows; they turn (2 p^2 - kd^2) pi / (4 sigma), so the peak is
+    p = min(kappa_max, sqrt((4 sigma d / pi + kd^2) / 2)) and the arc takes
+    the rest.  None where p would fall below kd (d too small for the dip).
+    """
+    sigma = el.sigma
+    p = min(el.kmax, math.sqrt((4.0 * sigma * d / math.pi + kd * kd) / 2.0))
+    if p <= kd or d <= 0.0:
+        return None
+    rise = Segment(p * math.pi / (2.0 * sigma), 0.0, p)
+    fall = Segment((p - kd) * math.pi / (2.0 * sigma), p, kd)
+    rest = d - rise.heading_change - fall.heading_change
+    return (rise, arc(max(0.0, rest / p), p), fall)
+
+
+def dip_segments(word: str, d1: float, kd: float, d2: float, el: Elementary) -> tuple | None:
+    """
+    Return the segments of a dip word (LDL, RDR), or None where it does not exist.
+
+    ``d1`` and ``d2`` are the halves' deflections as magnitudes, ``kd`` the
+    dip's curvature magnitude.
+    Two turns the same way whose curvature dips to kd between them instead
+    of falling to 0 on a straight: the second half is a dip half driven
+    backwards (``Segment.reversed``).  kd = 0 is LSL (RSR) with no straight.
+    """
+    sign = 1.0 if word == 'LDL' else -1.0
+    first, second = dip_half(d1, kd, el), dip_half(d2, kd, el)
+    if first is None or second is None:
+        return None
+    segs = first + tuple(seg.reversed() for seg in reversed(second))
+    segs = tuple(seg for seg in segs if seg.length > 0.0)
+    return segs if sign > 0 else tuple(seg.mirrored() for seg in segs)
+
+
+def _dip_gap(word, x, total, goal, el):
+    """Return the dip word's end minus the goal (complex), or None where it does not exist."""
+    segs = dip_segments(word, x[0], x[1], total - x[0], el)
+    if segs is None:
+        return None
+    end = chain(segs)
+    return complex(end.x[-1], end.y[-1]) - goal
+
+
+def solve_dip(word: str, goal: complex, psi: float, el: Elementary) -> list:
+    """
+    Return the dip word's PosePath to ``goal`` at heading ``psi`` (at most one).
+
+    Unknowns: the first half's deflection d1 (the second's is the rest of the
+    total, pi +- 45 deg) and the dip curvature kd.  Seeded on a coarse grid
+    and refined by Newton's method with a central-difference Jacobian to
+    1e-12 m.  This fills the gap of the elementary words between the tightest
+    single turn and the turn with a straight of zero length (the families'
+    dip, generalised to a stagger and an angle).
+    """
+    sign = 1.0 if word == 'LDL' else -1.0
+    total = abs(float(_wrap(psi, sign)))
+    seeds = []
+    for f in (0.2, 0.35, 0.5, 0.65, 0.8):
+        for r in (0.1, 0.4, 0.7, 0.9):
+            x = (f * total, r * el.kmax)
+            gap = _dip_gap(word, x, total, goal, el)
+            if gap is not None:
+                seeds.append((abs(gap), x))
+    seeds.sort(key=lambda t: t[0])
+    for _, x in seeds[:3]:
+        x = _newton_dip(word, np.array(x), total, goal, el)
+        if x is not None:
+            d1, kd = float(x[0]), float(x[1])
+            segs = dip_segments(word, d1, kd, total - d1, el)
+            assert segs is not None
+            return [PosePath(word, (sign * d1, kd, sign * (total - d1)),
+                             float(sum(seg.length for seg in segs)))]
+    return []
+
+
+def _newton_dip(word, x, total, goal, el):
+    """Refine (d1, kd) of a dip word; None unless it converges with kd >= 0."""
+    h = np.array([1e-7, 1e-7 * el.kmax])
+    for _ in range(25):
+        gap = _dip_gap(word, x, total, goal, el)
+        if gap is None:
+            return None
+        if abs(gap) < 1e-12:
+            return x if x[1] >= 0.0 else None
+        cols = []
+        for i in range(2):
+            step = np.zeros(2)
+            step[i] = h[i]
+            hi, lo = _dip_gap(word, x + step, total, goal, el), _dip_gap(word, x - step, total,
+                                                                       goal, el)
+            if hi is None or lo is None:
+                return None
+            cols.append((hi - lo) / (2.0 * h[i]))
+        jac = np.array([[cols[0].real, cols[1].real], [cols[0].imag, cols[1].imag]])
+        try:
+            x = x - np.linalg.solve(jac, np.array([gap.real, gap.imag]))
+        except np.linalg.LinAlgError:
+            return None
+        if not (0.0 < x[0] < total and -0.5 * el.kmax < x[1] < el.kmax):
+            return None
+    return None
+
+
 def solve_words(goal: complex, psi: float, el: Elementary) -> list:
-    """Return every solution of the six words, shortest first."""
+    """
+    Return every solution of the six words, and of the dip words, shortest first.
+
+    The dip word of the goal's side (LDL to the left) is solved only when the
+    same-side word with a straight (LSL) has none: it is where the straight
+    would have to be negative.
+    """
     paths = []
     for word, signs in WORDS.items():
         solve = solve_csc if signs[1] is None else solve_ccc
         paths.extend(solve(word, goal, psi, el))
+    same = 'LSL' if goal.imag > 0.0 else 'RSR'
+    if not any(p.word == same for p in paths):
+        paths.extend(solve_dip('LDL' if goal.imag > 0.0 else 'RDR', goal, psi, el))
     return sorted(paths, key=lambda p: p.length)
 
 
 def path_segments(path: PosePath, el: Elementary) -> tuple:
     """Return the segments of a solved word in driving order."""
     a, mid, b = path.pieces
+    if path.word in ('LDL', 'RDR'):
+        segs = dip_segments(path.word, abs(a), mid, abs(b), el)
+        assert segs is not None
+        return segs
     middle = (straight(mid),) if WORDS[path.word][1] is None else el.segments(mid)
     return el.segments(a) + middle + el.segments(b)
 
@@ -458,8 +578,11 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
         side = 'left' if y > 0.0 else 'right'
         return plan_turn(replace(request, width=abs(y), skip=1, side=side))
     edge = edge_through(x, y) if edge is None else edge
-    heading = complex(math.cos(psi), math.sin(psi))
-    if edge.side(x + 1e-3 * heading.real, y + 1e-3 * heading.imag) > 0.0:
+    if edge.side(x, y) < -EDGE_TOL:
+        raise ValueError(f'the next pass at ({x:.6g}, {y:.6g}) starts {-edge.side(x, y):.3g} m '
+                         'inside the crop; it must start on the crop edge or the headland')
+    # Its heading must point into the crop: the side of a point one metre on.
+    if edge.side(x + math.cos(psi), y + math.sin(psi)) >= edge.side(x, y):
         raise ValueError(f'the next pass at ({x:.6g}, {y:.6g}) heading {yaw:.6g} rad would '
                          'start out of the crop, into the headland')
     bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)

@@ -1,0 +1,225 @@
+# Copyright 2026 headland_turns developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The pose-to-pose planner (issue 13): random next-pass poses, every property checked."""
+
+from dataclasses import replace
+import math
+import re
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+from dubins_support import dubins_length
+from headland_turns.core.limits import (
+    curvature_bounds, limit_violations, SteeringLimits, within_bounds)
+from headland_turns.core.plan import plan_turn, TurnRequest
+from headland_turns.core.pose_turn import (
+    CropEdge, edge_through, Elementary, extreme_points, plan_pose_turn)
+from headland_turns.core.steering import Vehicle
+from headland_turns.core.turn import chain
+from paper import RMIN, SPEED
+
+LIMITS = SteeringLimits(0.6, 1.0)
+LIMITED = TurnRequest('auto', 16.0, RMIN, SPEED, vehicle=Vehicle(), limits=LIMITS)
+FREE = TurnRequest('auto', 16.0, RMIN, SPEED)
+STAGGERS = st.floats(-2.0 * RMIN, 2.0 * RMIN)
+WIDTHS = st.floats(0.5, 40.0)
+ANGLES = st.floats(-math.pi / 4, math.pi / 4)
+SIDES = st.sampled_from([1.0, -1.0])
+#: What a refusal of a goal in the stated range may say.
+REFUSALS = ('start out of the crop', 'crosses the crop edge')
+
+
+def check_turn(turn, goal, request):
+    """Assert every property issue 13 asks of a pose-to-pose turn."""
+    x, y, yaw = goal
+    ex, ey, eh = turn.end_pose
+    assert abs(ex - x) <= 1e-9 and abs(ey - y) <= 1e-9
+    assert abs(math.remainder(eh - yaw, 2.0 * math.pi)) <= 1e-9
+    # Forward: positive speed, every piece of positive length, s never decreasing
+    # (an aligned Omega lobe's arc can be 4e-16 m, its mirror's joint the same s).
+    assert turn.speed > 0.0 and all(seg.length > 0.0 for seg in turn.segments)
+    assert np.all(np.diff(turn.segment_starts) >= 0.0)
+    segs = turn.segments
+    # Curvature continuous: zero on both passes, equal at every joint.
+    assert segs[0].k1 == 0.0 and segs[-1].k2 == 0.0
+    assert all(a.k2 == b.k1 for a, b in zip(segs[:-1], segs[1:]))
+    # Curvature rate continuous: every piece's rate vanishes at its ends.
+    sigma = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits).sigma
+    for seg in segs:
+        ends = seg.dkappa_dl(np.array([0.0, seg.length]))
+        assert np.all(np.abs(ends) <= 1e-12 * sigma)
+    bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
+    assert within_bounds(segs, bounds)
+    assert limit_violations(turn, request.rmin, request.vehicle, request.limits) == ()
+    if request.limits is None:
+        assert limit_violations(turn, request.rmin, Vehicle(), None) == ()
+    # Never across the crop edge: a dense sampling, every point on the headland side.
+    n = max(2, math.ceil(turn.length / 0.01) + 1)
+    smp = turn.at_s(np.linspace(0.0, turn.length, n))
+    assert np.all(np.diff(smp.s) > 0.0)
+    side = edge_through(x, y).side(smp.x, smp.y)
+    assert float(np.min(side)) >= -1e-9
+
+
+def plan_or_refusal(request, goal):
+    """Plan the goal; return the turn, or None after checking the refusal's reason."""
+    try:
+        return plan_pose_turn(request, *goal)
+    except ValueError as exc:
+        assert any(r in str(exc) for r in REFUSALS), str(exc)
+        return None
+
+
+@settings(max_examples=60, deadline=None)
+@given(STAGGERS, WIDTHS, ANGLES, SIDES)
+def test_random_goals_with_the_paper_limits(stagger, width, angle, side):
+    goal = (stagger, side * width, math.pi + angle)
+    turn = plan_or_refusal(LIMITED, goal)
+    if turn is not None:
+        check_turn(turn, goal, LIMITED)
+
+
+@settings(max_examples=60, deadline=None)
+@given(STAGGERS, WIDTHS, ANGLES, SIDES)
+def test_random_goals_without_limits(stagger, width, angle, side):
+    goal = (stagger, side * width, math.pi + angle)
+    turn = plan_or_refusal(FREE, goal)
+    if turn is not None:
+        check_turn(turn, goal, FREE)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-1.0 * RMIN, 1.0 * RMIN), st.floats(7.0, 40.0), st.floats(-0.5, 0.5),
+       SIDES)
+def test_ordinary_headlands_are_always_planned(stagger, width, angle, side):
+    # A headland edge at most ~24 deg off the pass normal, next pass heading
+    # into the crop, W >= 7 m (above the tightest semicircle): a turn always exists and must be found.
+    goal = (stagger, side * width, math.pi + angle)
+    if edge_through(goal[0], goal[1]).side(
+            goal[0] + math.cos(goal[2]), goal[1] + math.sin(goal[2])) > 0.0:
+        return  # the pass heads out of the crop: refused, and rightly
+    for request in (LIMITED, FREE):
+        check_turn(plan_pose_turn(request, *goal), goal, request)
+
+
+@pytest.mark.parametrize('width', [0.5, 2.0, 6.5, 7.0, 10.0, 12.0, 16.0, 40.0])
+@pytest.mark.parametrize('request_', [LIMITED, FREE])
+@pytest.mark.parametrize('side', [1.0, -1.0])
+def test_the_aligned_goal_is_plan_turns_turn_bit_for_bit(width, request_, side):
+    turn = plan_pose_turn(request_, 0.0, side * width, math.pi)
+    same = plan_turn(replace(request_, width=width, side='left' if side > 0 else 'right'))
+    assert turn.kind == same.kind and turn.segments == same.segments
+    assert turn.points == same.points and turn.end_pose == same.end_pose
+    assert turn.info == same.info and turn.symmetric == same.symmetric
+
+
+@pytest.mark.parametrize('width', [7.0, 9.5, 12.0])
+def test_working_widths_of_7_to_12_m_never_loop_into_the_field(width):
+    # Fields2Cover's DubinsCC loops into the field here; the turn must not.
+    for stagger in (-RMIN, 1e-6, RMIN):
+        goal = (stagger, width, math.pi)
+        for request in (LIMITED, FREE):
+            turn = plan_pose_turn(request, *goal)
+            check_turn(turn, goal, request)
+        assert turn.family in ('pose-LSL', 'pose-LDL', 'u-arc', 'dip')
+
+
+def test_the_length_is_close_to_dubins_and_never_below():
+    # The paper's own sharpness (no limits) has transitions of pi Rmin / 2:
+    # its turns are longer (1.24 times Dubins at W = 16 m aligned, 1.88 for
+    # the goal behind the pass end heading up-left, where Dubins is LSR).
+    for goal in [(3.0, 10.0, math.pi + 0.3), (-4.0, 7.0, math.pi - 0.6), (1e-9, 16.0, math.pi),
+                 (2.0, -5.0, math.pi + 0.2)]:
+        shortest, _ = dubins_length(*goal, RMIN)
+        for request, worst in ((LIMITED, 1.2), (FREE, 1.9)):
+            turn = plan_pose_turn(request, *goal)
+            assert shortest * (1 - 1e-9) <= turn.length <= worst * shortest
+
+
+def test_a_goal_near_the_aligned_one_is_continuous_with_it():
+    aligned = plan_pose_turn(LIMITED, 0.0, 16.0, math.pi)
+    near = plan_pose_turn(LIMITED, 1e-7, 16.0, math.pi)
+    assert near.length == pytest.approx(aligned.length, abs=1e-5)
+
+
+@pytest.mark.parametrize('goal, reason', [
+    ((0.0, 16.0, math.pi / 2), 'pi +- 45 deg'),
+    ((0.0, 16.0, 0.0), 'pi +- 45 deg'),
+    ((0.0, 1e-4, math.pi), 'at least'),
+    ((5.0, 0.0, math.pi), 'one side'),
+    ((0.0, 200.0, math.pi), '50 Rmin'),
+    ((-5.0, 2.0, math.pi - 0.5), 'out of the crop'),
+    ((math.nan, 2.0, math.pi), 'finite'),
+])
+def test_unreachable_goals_are_refused_with_the_reason(goal, reason):
+    with pytest.raises(ValueError, match=re.escape(reason)):
+        plan_pose_turn(LIMITED, *goal)
+
+
+def test_a_depth_limit_refuses_every_candidate_with_their_depths():
+    with pytest.raises(ValueError, match='headland depth'):
+        plan_pose_turn(replace(LIMITED, max_depth=1.0), 3.0, 10.0, math.pi + 0.3)
+
+
+def test_a_field_boundary_edge_is_kept():
+    # A crop edge further out than the default one: the turn keeps behind it.
+    edge = CropEdge(-2.0, 0.0, -2.0, 1.0)
+    turn = plan_pose_turn(LIMITED, 2.0, 10.0, math.pi, edge=edge)
+    assert turn.x_range()[0] >= -2.0 - 1e-9
+    smp = turn.at_s(np.linspace(0.0, turn.length, 4001))
+    assert float(np.min(edge.side(smp.x, smp.y))) >= -1e-9
+
+
+def test_a_named_turn_type_is_refused():
+    with pytest.raises(ValueError, match="type 'auto'"):
+        plan_pose_turn(replace(LIMITED, kind='u'), 3.0, 10.0, math.pi)
+
+
+@pytest.mark.parametrize('limits', [None, LIMITS])
+def test_elementary_turns_end_where_their_segments_do(limits):
+    el = Elementary.of(curvature_bounds(RMIN, SPEED, Vehicle(), limits))
+    for d in (1e-3, 0.2, el.d_lim * 0.999, el.d_lim, 2.0, 4.0, 6.2):
+        for sign in (1.0, -1.0):
+            joints = chain(el.segments(sign * d))
+            assert abs(el.end(sign * d) - complex(joints.x[-1], joints.y[-1])) < 1e-12
+            assert joints.heading[-1] == pytest.approx(sign * d, abs=1e-14)
+            assert float(el.length(sign * d)) == pytest.approx(joints.s[-1], rel=1e-14)
+            z, dz = el.end_and_slope(sign * d)
+            h = 1e-6
+            fd = (el.end(sign * d + h) - el.end(sign * d - h)) / (2 * h)
+            if abs(d - el.d_lim) > 1e-5:
+                assert abs(dz - fd) < 1e-6 * (1.0 + abs(dz))
+
+
+def test_extreme_points_find_the_headland_depth():
+    turn = plan_pose_turn(LIMITED, 3.0, 10.0, math.pi + 0.3)
+    x = turn.at_s(extreme_points(turn, 0.5 * math.pi)).x
+    assert float(np.max(x)) == pytest.approx(turn.headland_depth, abs=1e-9)
+
+
+
+@pytest.mark.parametrize('goal', [(1.0, 6.75, math.pi), (1.75, 8.0, math.pi),
+                                  (-2.0, 9.0, math.pi + 0.4), (2.0, -9.0, math.pi + 0.4)])
+def test_where_lsl_needs_a_negative_straight_the_dip_word_turns(goal):
+    # Just above the tightest semicircle a stagger leaves LSL a negative
+    # straight; Dubins-style words alone would loop (LRL) into the field here.
+    for request in (LIMITED, FREE):
+        if request is FREE and goal[1] < 7.0:
+            continue  # below the paper sharpness's tightest semicircle (6.87 m)
+        turn = plan_pose_turn(request, *goal)
+        check_turn(turn, goal, request)
+        assert turn.family in ('pose-LDL', 'pose-RDR', 'pose-LSL', 'pose-RSR')
