@@ -71,6 +71,9 @@ WORDS = {'LSL': (1, None, 1), 'RSR': (-1, None, -1), 'LSR': (1, None, -1),
 _TWO_PI = 2.0 * math.pi
 #: Brackets whose straight is shorter than minus this at both ends are skipped, m.
 _NEGATIVE_STRAIGHT = 0.5
+#: Brackets up to this fraction longer than the best solution are refined before it
+#: is tried: the grid's lengths are that close to the solutions'.
+_APPROX_SLACK = 0.05
 #: Shape of a rising transition in u = s/L: heading = (k L / 2) * _G(u).
 _U = 0.5 * (GAUSS_NODES + 1.0)
 _G = _U - np.sin(np.pi * _U) / np.pi
@@ -118,6 +121,12 @@ class Elementary:
 
     def length(self, d):
         """Return the arc length of the turn of deflection d (rad, any sign), m."""
+        if isinstance(d, float):
+            # Plain math for one turn: the refinements call this per solution.
+            a = abs(d)
+            if a < self.d_lim:
+                return 2.0 * math.sqrt(math.pi * a / (2.0 * self.sigma))
+            return 2.0 * self.lt + (a - self.d_lim) / self.kmax
         a = np.abs(d)
         small = 2.0 * np.sqrt(math.pi * a / (2.0 * self.sigma))
         big = 2.0 * self.lt + (a - self.d_lim) / self.kmax
@@ -190,85 +199,127 @@ def _wrap(angle, sign):
     return sign * np.mod(sign * angle, _TWO_PI)
 
 
-def solve_csc(word: str, goal: complex, psi: float, el: Elementary) -> list:
+def _wrap1(angle: float, sign: int) -> float:
+    """Return ``_wrap`` of one float, in plain math (the root finders' inner loops)."""
+    return sign * ((sign * angle) % _TWO_PI)
+
+
+@dataclass(frozen=True)
+class Bracket:
     """
-    Return every PosePath of a turn-straight-turn word to ``goal`` at heading ``psi``.
+    Where a word has a solution, before it is refined: its approximate length, m.
+
+    ``word`` names it, ``lo`` and ``hi`` bracket the straight's heading (CSC)
+    or are the Newton start (d1, d3) (CCC).
+    """
+
+    approx: float
+    word: str
+    lo: float
+    hi: float
+
+
+def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
+    """
+    Return the Brackets of the four turn-straight-turn words, from one grid.
 
     With phi the straight's heading, the first turn deflects wrap(phi), the
     last wrap(psi - phi), and the straight must cover the rest of the gap,
     V(phi) = goal - end1 - exp(i phi) end2: its component normal to phi
     vanishes at a solution and its component along phi is the straight's
-    length, which must be >= 0.
+    length, which must be >= 0.  All four words' ends come from one
+    vectorised call.
     """
-    s1, _, s2 = WORDS[word]
     phi = np.linspace(0.0, _TWO_PI, _GRID)
-    d1, d2 = _wrap(phi, s1), _wrap(psi - phi, s2)
+    d = np.concatenate((_wrap(phi, 1), _wrap(phi, -1), _wrap(psi - phi, 1),
+                        _wrap(psi - phi, -1)))
+    ends = el.ends(d).reshape(4, _GRID)
+    lengths = el.length(d).reshape(4, _GRID)
+    d = d.reshape(4, _GRID)
     rot = np.exp(1j * phi)
-    v = (goal - el.ends(d1) - rot * el.ends(d2)) * np.conj(rot)
-    r = v.imag
-    # A sign change counts only where neither deflection wraps round.
-    ok = (np.abs(np.diff(d1)) < math.pi) & (np.abs(np.diff(d2)) < math.pi)
-    # A straight well below zero length at both ends of a bracket is no path.
-    ok &= np.maximum(v.real[:-1], v.real[1:]) > -_NEGATIVE_STRAIGHT
-    idx = np.flatnonzero(ok & (np.sign(r[:-1]) != np.sign(r[1:])))
     out = []
-    for i in idx:
-        lo, hi = phi[i], phi[i + 1]
-
-        def normal(p):
-            e = complex(math.cos(p), math.sin(p))
-            gap = goal - el.end(float(_wrap(p, s1))) - e * el.end(float(_wrap(psi - p, s2)))
-            return (gap * e.conjugate()).imag
-        f_lo, f_hi = normal(lo), normal(hi)
-        if f_lo == 0.0 or f_hi == 0.0:
-            p = lo if f_lo == 0.0 else hi
-        elif (f_lo < 0.0) == (f_hi < 0.0):
-            continue  # the table's bracket was not one of the exact residual
-        else:
-            p = brentq(normal, lo, hi, xtol=1e-15, rtol=4.0 * np.finfo(float).eps)
-        a, b = float(_wrap(p, s1)), float(_wrap(psi - p, s2))
-        e = complex(math.cos(p), math.sin(p))
-        length = ((goal - el.end(a) - e * el.end(b)) * e.conjugate()).real
-        if length < -1e-12:
-            continue
-        length = max(0.0, length)
-        out.append(PosePath(word, (a, length, b),
-                            float(el.length(a) + length + el.length(b))))
+    for word in ('LSL', 'RSR', 'LSR', 'RSL'):
+        s1, _, s2 = WORDS[word]
+        i1, i2 = (0 if s1 > 0 else 1), (2 if s2 > 0 else 3)
+        v = (goal - ends[i1] - rot * ends[i2]) * np.conj(rot)
+        r = v.imag
+        # A sign change counts only where neither deflection wraps round, and
+        # a straight well below zero at both ends of a bracket is no path.
+        ok = (np.abs(np.diff(d[i1])) < math.pi) & (np.abs(np.diff(d[i2])) < math.pi)
+        ok &= np.maximum(v.real[:-1], v.real[1:]) > -_NEGATIVE_STRAIGHT
+        total = lengths[i1] + np.maximum(v.real, 0.0) + lengths[i2]
+        for i in np.flatnonzero(ok & (np.sign(r[:-1]) != np.sign(r[1:]))):
+            out.append(Bracket(float(min(total[i], total[i + 1])), word, float(phi[i]),
+                               float(phi[i + 1])))
     return out
 
 
-def solve_ccc(word: str, goal: complex, psi: float, el: Elementary) -> list:
+def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary) -> PosePath | None:
+    """Solve a CSC bracket by Brent's method on the straight's heading; None if not one."""
+    s1, _, s2 = WORDS[br.word]
+
+    def gap(p):
+        e = complex(math.cos(p), math.sin(p))
+        return (goal - el.end(_wrap1(p, s1)) - e * el.end(_wrap1(psi - p, s2))) * e.conjugate()
+    f_lo, f_hi = gap(br.lo).imag, gap(br.hi).imag
+    if f_lo == 0.0 or f_hi == 0.0:
+        p = br.lo if f_lo == 0.0 else br.hi
+    elif (f_lo < 0.0) == (f_hi < 0.0):
+        return None  # the table's bracket was not one of the exact residual
+    else:
+        p = brentq(lambda q: gap(q).imag, br.lo, br.hi, xtol=1e-15,
+                   rtol=4.0 * np.finfo(float).eps)
+    a, b = _wrap1(p, s1), _wrap1(psi - p, s2)
+    length = gap(p).real
+    if length < -1e-12:
+        return None
+    length = max(0.0, length)
+    return PosePath(br.word, (a, length, b), float(el.length(a) + length + el.length(b)))
+
+
+def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     """
-    Return every PosePath of a turn-turn-turn word to ``goal`` at heading ``psi``.
+    Return the Brackets of LRL and RLR: crossings of two curves of the middle centre.
 
     The middle turn (a deflection of at least d_lim, so its start and end lie
     on the circle about its centre) must have one centre seen from both ends:
     A(d1) = end1 + exp(i d1) omega2 from the start, B(d3) = goal -
     exp(i (psi - d3)) (end3 + conj(omega2)) from the goal.  The two curves are
-    intersected as polylines and each crossing refined by Newton's method.
+    intersected as polylines; a right turn's ends are a left one's mirrored.
     """
-    s1, s2, s3 = WORDS[word]
-    om2 = el.omega if s2 > 0 else el.omega.conjugate()
     t = np.linspace(1e-9, _TWO_PI - 1e-9, _CCC_GRID)
-    d1, d3 = s1 * t, s3 * t
-    a = el.ends(d1) + np.exp(1j * d1) * om2
-    b = goal - np.exp(1j * (psi - d3)) * (el.ends(d3) + np.conj(om2))
-    hits = _polyline_crossings(a, b)
+    left = el.ends(t)
+    length = el.length(t)
     out = []
-    for i, j, u, w in hits:
-        x = _newton_ccc((d1[i] + u * (d1[i + 1] - d1[i]), d3[j] + w * (d3[j + 1] - d3[j])),
-                        goal, psi, om2, el)
-        if x is None:
-            continue
-        p, q = x
-        if not (0.0 < s1 * p < _TWO_PI and 0.0 < s3 * q < _TWO_PI):
-            continue
-        mid = float(_wrap(psi - q - p, s2))
-        if abs(mid) < el.d_lim:
-            continue
-        out.append(PosePath(word, (p, mid, q),
-                            float(el.length(p) + el.length(mid) + el.length(q))))
+    for word in ('LRL', 'RLR'):
+        s1, s2, s3 = WORDS[word]
+        om2 = el.omega if s2 > 0 else el.omega.conjugate()
+        e = left if s1 > 0 else np.conj(left)
+        d1 = d3 = s1 * t
+        a = e + np.exp(1j * d1) * om2
+        b = goal - np.exp(1j * (psi - d3)) * (e + np.conj(om2))
+        for i, j, u, w in _polyline_crossings(a, b):
+            p, q = d1[i] + u * (d1[i + 1] - d1[i]), d3[j] + w * (d3[j + 1] - d3[j])
+            mid = _wrap1(psi - q - p, s2)
+            approx = float(length[i] + length[j] + el.length(mid))
+            out.append(Bracket(approx, word, float(p), float(q)))
     return out
+
+
+def refine_ccc(br: Bracket, goal: complex, psi: float, el: Elementary) -> PosePath | None:
+    """Solve a CCC bracket by Newton's method; None if it is no such path."""
+    s1, s2, s3 = WORDS[br.word]
+    om2 = el.omega if s2 > 0 else el.omega.conjugate()
+    x = _newton_ccc((br.lo, br.hi), goal, psi, om2, el)
+    if x is None:
+        return None
+    p, q = x
+    if not (0.0 < s1 * p < _TWO_PI and 0.0 < s3 * q < _TWO_PI):
+        return None
+    mid = _wrap1(psi - q - p, s2)
+    if abs(mid) < el.d_lim:
+        return None
+    return PosePath(br.word, (p, mid, q), float(el.length(p) + el.length(mid) + el.length(q)))
 
 
 def _newton_ccc(x, goal, psi, om2, el):
@@ -419,22 +470,48 @@ def _newton_dip(word, x, total, goal, el):
     return None
 
 
-def solve_words(goal: complex, psi: float, el: Elementary) -> list:
+def candidates(goal: complex, psi: float, el: Elementary):
     """
-    Return every solution of the six words, and of the dip words, shortest first.
+    Yield solved words, shortest first, refining only as many as are asked for.
 
-    The dip word of the goal's side (LDL to the left) is solved only when the
-    same-side word with a straight (LSL) has none: it is where the straight
-    would have to be negative.
+    The brackets of all six words are ordered by their approximate length;
+    every bracket within _APPROX_SLACK of the shortest unrefined one is
+    refined before the shortest solution so far is handed out, so the order
+    is exact up to the grid.  The dip word of the goal's side (LDL to the
+    left) is solved when the same-side word with a straight (LSL) has no
+    solution (refined first): it is where that straight would be negative.
     """
-    paths = []
-    for word, signs in WORDS.items():
-        solve = solve_csc if signs[1] is None else solve_ccc
-        paths.extend(solve(word, goal, psi, el))
+    brackets = sorted(csc_brackets(goal, psi, el) + ccc_brackets(goal, psi, el),
+                      key=lambda b: b.approx)
     same = 'LSL' if goal.imag > 0.0 else 'RSR'
-    if not any(p.word == same for p in paths):
-        paths.extend(solve_dip('LDL' if goal.imag > 0.0 else 'RDR', goal, psi, el))
-    return sorted(paths, key=lambda p: p.length)
+    solved = [p for p in (refine_csc(b, goal, psi, el) for b in brackets if b.word == same)
+              if p is not None]
+    brackets = [b for b in brackets if b.word != same]
+    if not solved:
+        solved = solve_dip('LDL' if goal.imag > 0.0 else 'RDR', goal, psi, el)
+    solved.sort(key=lambda q: q.length)
+    seen: list = []
+    while brackets or solved:
+        while brackets and (not solved or brackets[0].approx
+                            <= solved[0].length * (1.0 + _APPROX_SLACK)):
+            br = brackets.pop(0)
+            refine = refine_csc if WORDS[br.word][1] is None else refine_ccc
+            path = refine(br, goal, psi, el)
+            # Two brackets may refine to one solution; keep it once.
+            if path is not None and not any(
+                    q.word == path.word and max(abs(u - v) for u, v in
+                                                zip(q.pieces, path.pieces)) < 1e-9
+                    for q in seen + solved):
+                solved.append(path)
+                solved.sort(key=lambda q: q.length)
+        if solved:
+            seen.append(solved.pop(0))
+            yield seen[-1]
+
+
+def solve_words(goal: complex, psi: float, el: Elementary) -> list:
+    """Return every solution of the six words, and of the dip word, shortest first."""
+    return list(candidates(goal, psi, el))
 
 
 def path_segments(path: PosePath, el: Elementary) -> tuple:
@@ -587,12 +664,9 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
                          'start out of the crop, into the headland')
     bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
     el = Elementary.of(bounds)
-    paths = solve_words(complex(x, y), psi, el)
-    if not paths:
-        raise ValueError(f'internal: no word reaches ({x!r}, {y!r}, {yaw!r})')
     reasons: list = []
     tried: list = []
-    for path in paths:
+    for path in candidates(complex(x, y), psi, el):
         turn = _turn(path, el, request.speed, bounds)
         depth = headland_depth(turn)
         tried.append(Candidate(path.word, path.length, depth))
@@ -607,6 +681,8 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
                            f'{request.max_depth:.4g} m')
             continue
         return replace(turn, info=replace(turn.info, candidates=tuple(tried)))
+    if not tried:
+        raise ValueError(f'internal: no word reaches ({x!r}, {y!r}, {yaw!r})')
     raise ValueError(f'no forward turn within the limits reaches ({x:.6g}, {y:.6g}, '
                      f'{yaw:.6g} rad) without crossing the crop edge or the headland depth: '
                      + '; '.join(reasons))
