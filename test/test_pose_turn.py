@@ -15,6 +15,7 @@
 """The pose-to-pose planner (issue 13): random next-pass poses, every property checked."""
 
 from dataclasses import replace
+import json
 import math
 import re
 
@@ -223,3 +224,36 @@ def test_where_lsl_needs_a_negative_straight_the_dip_word_turns(goal):
         turn = plan_pose_turn(request, *goal)
         check_turn(turn, goal, request)
         assert turn.family in ('pose-LDL', 'pose-RDR', 'pose-LSL', 'pose-RSR')
+
+
+def test_cli_plans_to_a_pose_as_json_and_csv(capsys, tmp_path):
+    from headland_turns.tools.cli import main
+    out = tmp_path / 'turn.csv'
+    assert main(['plan', '--turn', 'auto', '--to', '3', '10', '3.44', '--width', '5',
+                 '--side', 'right', '--json', '--csv', str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data['turn'].startswith('auto:pose-') and data['inputs']['to'] == [3.0, 10.0, 3.44]
+    assert data['end_pose'][:2] == pytest.approx([3.0, 10.0], abs=1e-9)
+    assert data['end_pose'][2] == pytest.approx(3.44, abs=1e-9)
+    rows = np.genfromtxt(out, delimiter=',', names=True)
+    assert np.all(np.diff(rows['s']) >= 0.0) and rows['x'][0] == 0.0
+
+
+def test_cli_to_the_aligned_pose_is_the_width_turn(capsys):
+    from headland_turns.tools.cli import main
+    assert main(['plan', '--turn', 'auto', '--width', '16', '--json']) == 0
+    by_width = json.loads(capsys.readouterr().out)
+    assert main(['plan', '--turn', 'auto', '--to', '0', '16', repr(math.pi), '--json']) == 0
+    by_pose = json.loads(capsys.readouterr().out)
+    by_pose['inputs'].pop('to')
+    assert by_pose == by_width
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['--to', '3', '10', '3.44'], "--turn auto"),
+    (['--turn', 'auto', '--to', '0', '16', '1.0'], 'pi +- 45 deg'),
+])
+def test_cli_refuses_a_bad_pose_with_exit_2(capsys, argv, message):
+    from headland_turns.tools.cli import main
+    assert main(['plan'] + argv) == 2
+    assert message in capsys.readouterr().err

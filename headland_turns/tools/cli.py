@@ -56,6 +56,7 @@ from headland_turns.core.limits import (
     advise_speed, curvature_bounds, limit_violations, peak_curvature, peak_wheel_angle,
     peak_wheel_rate)
 from headland_turns.core.plan import SIDES, TURN_KINDS, plan_turn
+from headland_turns.core.pose_turn import plan_pose_turn
 from headland_turns.core.validation import require_within
 from headland_turns.tools.report import (
     CSV_COLUMNS, finite_or_none, format_summary, profile_table, summary)
@@ -129,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_machine_options(plan)
     plan.add_argument('--min-speed', type=float,
                       help='auto: may slow down to this speed to fit --max-depth, m/s')
+    plan.add_argument('--to', type=float, nargs=3, metavar=('X', 'Y', 'YAW'),
+                      help='auto: the next pass starts at this pose (m, m, rad) in the '
+                           'pass-end frame; it wins over --width and --side')
     plan.add_argument('--pose', type=float, nargs=3, metavar=('X', 'Y', 'YAW'),
                       help='pass-end pose (m, m, rad): CSV in the world frame')
     plan.add_argument('--json', action='store_true', help='print the JSON summary')
@@ -220,14 +224,21 @@ def run_plan(args) -> int:
     side = first_side(s)
     # The node's request; --min-speed is the CLI's own.
     req = replace(request(s, side), min_speed=args.min_speed)
-    turn = plan_turn(req)
+    if args.to is not None:
+        turn, req, side = _plan_to(req, args.to)
+    else:
+        turn = plan_turn(req)
     vehicle = s.vehicle
     vehicle.check_curvature(peak_curvature(turn.segments))
     _refuse_broken_limits(turn, s, req)
     if args.csv or args.plot:
         _check_samples(turn, dt)
     data = summary(turn, vehicle, _inputs(s, side))
-    data.update(_limit_report(turn, req, s.rmin))
+    if args.to is not None:
+        data['inputs']['to'] = list(args.to)
+    # With --to, auto's depth advice (for an aligned width) does not apply.
+    data.update(_limit_report(turn, req if args.to is None else replace(req, max_depth=None),
+                              s.rmin))
     table = None
     if args.csv:
         prof = profiles(turn, vehicle, with_passes(turn, turn.sample(dt), dt))
@@ -243,6 +254,22 @@ def run_plan(args) -> int:
         from headland_turns.tools.plotting import plot_turn
         plot_turn(turn, vehicle, args.plot, dt=dt)
     return 0
+
+
+def _plan_to(req, to):
+    """
+    Plan ``plan --to X Y YAW``: the auto turn to the next pass's start pose.
+
+    Returns (turn, the request as planned, its side): the width is the
+    pose's lateral offset |Y| and the side its sign, whatever --width and
+    --side said, so the summary echoes the pose's own.
+    """
+    if req.kind != 'auto':
+        raise ValueError(f"--to plans turn type 'auto' (give --turn auto), got {req.kind!r}")
+    x, y, yaw = to
+    side = 'left' if y >= 0.0 else 'right'
+    turn = plan_pose_turn(req, x, y, yaw)
+    return turn, replace(req, width=abs(y), skip=1, side=side), side
 
 
 def _refuse_broken_limits(turn, s: Settings, req):
