@@ -28,8 +28,9 @@ from headland_turns.core.limits import (
     curvature_bounds, limit_violations, SteeringLimits, within_bounds)
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.pose_turn import (
-    CropEdge, edge_through, Elementary, extreme_points, plan_pose_turn)
+    CropEdge, edge_through, Elementary, extreme_points, loops, plan_pose_turn)
 from headland_turns.core.steering import Vehicle
+from headland_turns.tools.sweep import self_intersects
 from headland_turns.core.turn import chain
 from paper import RMIN, SPEED
 
@@ -107,8 +108,9 @@ def test_random_goals_without_limits(stagger, width, angle, side):
 @given(st.floats(-1.0 * RMIN, 1.0 * RMIN), st.floats(7.0, 40.0), st.floats(-0.5, 0.5),
        SIDES)
 def test_ordinary_headlands_are_always_planned(stagger, width, angle, side):
-    # A headland edge at most ~24 deg off the pass normal, next pass heading
-    # into the crop, W >= 7 m (above the tightest semicircle): a turn always exists and must be found.
+    # A headland edge at most ~25 deg off the pass normal, next pass heading
+    # into the crop, W >= 7 m (above the tightest semicircle): a turn always
+    # exists and must be found.
     goal = (stagger, side * width, math.pi + angle)
     if edge_through(goal[0], goal[1]).side(
             goal[0] + math.cos(goal[2]), goal[1] + math.sin(goal[2])) > 0.0:
@@ -212,7 +214,6 @@ def test_extreme_points_find_the_headland_depth():
     assert float(np.max(x)) == pytest.approx(turn.headland_depth, abs=1e-9)
 
 
-
 @pytest.mark.parametrize('goal', [(1.0, 6.75, math.pi), (1.75, 8.0, math.pi),
                                   (-2.0, 9.0, math.pi + 0.4), (2.0, -9.0, math.pi + 0.4)])
 def test_where_lsl_needs_a_negative_straight_the_dip_word_turns(goal):
@@ -257,3 +258,20 @@ def test_cli_refuses_a_bad_pose_with_exit_2(capsys, argv, message):
     from headland_turns.tools.cli import main
     assert main(['plan'] + argv) == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('goal', [(0.0, 2.0, 0.75 * math.pi), (0.0, 0.5, 0.875 * math.pi)])
+def test_a_loop_free_candidate_wins_over_a_shorter_loop(goal):
+    # The shortest word here (LRL) crosses itself; a longer RLR does not.
+    turn = plan_pose_turn(LIMITED, *goal)
+    smp = turn.sample_spacing(0.01)
+    assert not self_intersects(smp.x, smp.y) and not loops(turn)
+    assert turn.info.candidates[0].family == 'LRL' and turn.family == 'pose-RLR'
+    assert turn.length > turn.info.candidates[0].length
+
+
+def test_the_loop_test_agrees_with_the_sweeps():
+    for goal in [(0.0, 0.5, 0.75 * math.pi), (3.0, 10.0, math.pi + 0.3), (1e-9, 0.5, math.pi)]:
+        turn = plan_pose_turn(LIMITED, *goal)
+        smp = turn.sample_spacing(0.01)
+        assert loops(turn) == self_intersects(smp.x, smp.y)

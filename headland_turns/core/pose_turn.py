@@ -41,7 +41,8 @@ turn's centre must be reached from both ends (two planar curves intersected
 as polylines, refined by Newton's method).  Each solution hits the goal to
 ~1e-13 m.  The candidates are tried shortest first; the first that never
 crosses the crop edge (a field boundary's, or the line through the pass end
-and the next pass's start) and fits the headland depth is the turn.
+and the next pass's start) and fits the headland depth is the turn, unless
+it loops (crosses itself) and a longer candidate that fits does not.
 """
 
 from dataclasses import dataclass, replace
@@ -49,6 +50,7 @@ import math
 
 import numpy as np
 from scipy.optimize import brentq
+from shapely import LineString
 
 from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
 from headland_turns.core.limits import curvature_bounds, CurvatureBounds, peak_curvature
@@ -61,6 +63,8 @@ from headland_turns.core.validation import require_finite
 MAX_HEADING_OFFSET = math.pi / 4
 #: The goal must be at least this far from the pass end, m, and at most 50 Rmin.
 MIN_GOAL_DISTANCE = 1e-3
+#: Spacing of the samples of the loop test, m.
+LOOP_SPACING = 0.05
 #: Tolerance of the crop-edge side test, m: the path starts and ends on the edge.
 EDGE_TOL = 1e-9
 #: Grid of the straight's heading (CSC) and of the outer deflections (CCC).
@@ -68,6 +72,8 @@ _GRID = 97
 #: The words, as the signs of their turns (+1 left) and None for a straight.
 WORDS = {'LSL': (1, None, 1), 'RSR': (-1, None, -1), 'LSR': (1, None, -1),
          'RSL': (-1, None, 1), 'LRL': (1, -1, 1), 'RLR': (-1, 1, -1)}
+#: The signs of the turns of the words of three turns, as plain ints (typed).
+_CCC_SIGNS = {'LRL': (1, -1, 1), 'RLR': (-1, 1, -1)}
 _TWO_PI = 2.0 * math.pi
 #: Brackets whose straight is shorter than minus this at both ends are skipped, m.
 _NEGATIVE_STRAIGHT = 0.5
@@ -169,7 +175,8 @@ class Elementary:
         f = (np.interp(small, _SHAPE_A, _UNIT_SHAPE.real)
              + 1j * np.interp(small, _SHAPE_A, _UNIT_SHAPE.imag))
         z1 = f * (0.5 * lt)
-        z = np.where(a >= self.d_lim, self.omega + rot * np.conj(self.omega), z1 + rot * np.conj(z1))
+        z = np.where(a >= self.d_lim, self.omega + rot * np.conj(self.omega),
+                     z1 + rot * np.conj(z1))
         return np.where(d >= 0.0, z, np.conj(z))
 
     def segments(self, d: float) -> tuple:
@@ -292,7 +299,7 @@ def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     length = el.length(t)
     out = []
     for word in ('LRL', 'RLR'):
-        s1, s2, s3 = WORDS[word]
+        s1, s2, s3 = _CCC_SIGNS[word]
         om2 = el.omega if s2 > 0 else el.omega.conjugate()
         e = left if s1 > 0 else np.conj(left)
         d1 = d3 = s1 * t
@@ -308,7 +315,7 @@ def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
 
 def refine_ccc(br: Bracket, goal: complex, psi: float, el: Elementary) -> PosePath | None:
     """Solve a CCC bracket by Newton's method; None if it is no such path."""
-    s1, s2, s3 = WORDS[br.word]
+    s1, s2, s3 = _CCC_SIGNS[br.word]
     om2 = el.omega if s2 > 0 else el.omega.conjugate()
     x = _newton_ccc((br.lo, br.hi), goal, psi, om2, el)
     if x is None:
@@ -455,8 +462,8 @@ def _newton_dip(word, x, total, goal, el):
         for i in range(2):
             step = np.zeros(2)
             step[i] = h[i]
-            hi, lo = _dip_gap(word, x + step, total, goal, el), _dip_gap(word, x - step, total,
-                                                                       goal, el)
+            hi = _dip_gap(word, x + step, total, goal, el)
+            lo = _dip_gap(word, x - step, total, goal, el)
             if hi is None or lo is None:
                 return None
             cols.append((hi - lo) / (2.0 * h[i]))
@@ -603,6 +610,21 @@ def headland_depth(turn: Turn) -> float:
     return max(0.0, float(np.max(turn.at_s(extreme_points(turn, 0.5 * math.pi)).x)))
 
 
+def loops(turn: Turn) -> bool:
+    """
+    Tell whether the turn's path crosses itself.
+
+    A path that turns by at most pi in all (the sum of |heading change| of
+    its pieces, each monotonic) cannot: a loop's tangent turns by more than
+    pi.  Otherwise the path sampled every LOOP_SPACING m is tested by
+    shapely (GEOS) for simplicity.
+    """
+    if sum(abs(seg.heading_change) for seg in turn.segments) <= math.pi * (1.0 + 1e-12):
+        return False
+    smp = turn.sample_spacing(LOOP_SPACING)
+    return not LineString(np.column_stack((smp.x, smp.y))).is_simple
+
+
 def _check_goal(request: TurnRequest, x: float, y: float, yaw: float) -> float:
     """Validate the goal; return its heading wrapped to [0, 2 pi)."""
     for name, value in (('x', x), ('y', y), ('yaw', yaw)):
@@ -666,6 +688,7 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     el = Elementary.of(bounds)
     reasons: list = []
     tried: list = []
+    looping = None
     for path in candidates(complex(x, y), psi, el):
         turn = _turn(path, el, request.speed, bounds)
         depth = headland_depth(turn)
@@ -680,7 +703,13 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
                            f'{depth:.4g} m, over the limit of '
                            f'{request.max_depth:.4g} m')
             continue
+        # A loop only where no candidate is loop-free, even a longer one.
+        if loops(turn):
+            looping = looping or turn
+            continue
         return replace(turn, info=replace(turn.info, candidates=tuple(tried)))
+    if looping is not None:
+        return replace(looping, info=replace(looping.info, candidates=tuple(tried)))
     if not tried:
         raise ValueError(f'internal: no word reaches ({x!r}, {y!r}, {yaw!r})')
     raise ValueError(f'no forward turn within the limits reaches ({x:.6g}, {y:.6g}, '
