@@ -63,8 +63,10 @@ from headland_turns.core.validation import require_finite
 MAX_HEADING_OFFSET = math.pi / 4
 #: The goal must be at least this far from the pass end, m, and at most 50 Rmin.
 MIN_GOAL_DISTANCE = 1e-3
-#: Spacing of the samples of the loop test, m.
-LOOP_SPACING = 0.05
+#: Spacing of the samples of the loop test, m: chords of 0.25 m miss an arc of
+#: Rmin 3.25 m by 2.4 mm, so only paths passing within millimetres of
+#: themselves could be judged wrongly.
+LOOP_SPACING = 0.25
 #: Tolerance of the crop-edge side test, m: the path starts and ends on the edge.
 EDGE_TOL = 1e-9
 #: Grid of the straight's heading (CSC) and of the outer deflections (CCC).
@@ -423,22 +425,22 @@ def solve_dip(word: str, goal: complex, psi: float, el: Elementary) -> list:
 
     Unknowns: the first half's deflection d1 (the second's is the rest of the
     total, pi +- 45 deg) and the dip curvature kd.  Seeded on a coarse grid
-    and refined by Newton's method with a central-difference Jacobian to
-    1e-12 m.  This fills the gap of the elementary words between the tightest
-    single turn and the turn with a straight of zero length (the families'
-    dip, generalised to a stagger and an angle).
+    and refined by Newton's method to 1e-12 m.  This fills the gap of the
+    elementary words between the tightest single turn and the turn with a
+    straight of zero length (the families' dip, generalised to a stagger and
+    an angle).
     """
     sign = 1.0 if word == 'LDL' else -1.0
     total = abs(float(_wrap(psi, sign)))
     seeds = []
-    for f in (0.2, 0.35, 0.5, 0.65, 0.8):
-        for r in (0.1, 0.4, 0.7, 0.9):
+    for f in (0.2, 0.5, 0.8):
+        for r in (0.1, 0.5, 0.85):
             x = (f * total, r * el.kmax)
             gap = _dip_gap(word, x, total, goal, el)
             if gap is not None:
                 seeds.append((abs(gap), x))
     seeds.sort(key=lambda t: t[0])
-    for _, x in seeds[:3]:
+    for _, x in seeds[:2]:
         x = _newton_dip(word, np.array(x), total, goal, el)
         if x is not None:
             d1, kd = float(x[0]), float(x[1])
@@ -450,10 +452,15 @@ def solve_dip(word: str, goal: complex, psi: float, el: Elementary) -> list:
 
 
 def _newton_dip(word, x, total, goal, el):
-    """Refine (d1, kd) of a dip word; None unless it converges with kd >= 0."""
+    """
+    Refine (d1, kd) of a dip word by Newton's method; None unless it converges, kd >= 0.
+
+    The Jacobian comes from forward differences; a step that leaves the
+    word's domain is halved until it stays inside.
+    """
     h = np.array([1e-7, 1e-7 * el.kmax])
-    for _ in range(25):
-        gap = _dip_gap(word, x, total, goal, el)
+    gap = _dip_gap(word, x, total, goal, el)
+    for _ in range(30):
         if gap is None:
             return None
         if abs(gap) < 1e-12:
@@ -462,18 +469,25 @@ def _newton_dip(word, x, total, goal, el):
         for i in range(2):
             step = np.zeros(2)
             step[i] = h[i]
-            hi = _dip_gap(word, x + step, total, goal, el)
-            lo = _dip_gap(word, x - step, total, goal, el)
-            if hi is None or lo is None:
+            moved = _dip_gap(word, x + step, total, goal, el)
+            if moved is None:
                 return None
-            cols.append((hi - lo) / (2.0 * h[i]))
+            cols.append((moved - gap) / h[i])
         jac = np.array([[cols[0].real, cols[1].real], [cols[0].imag, cols[1].imag]])
         try:
-            x = x - np.linalg.solve(jac, np.array([gap.real, gap.imag]))
+            dx = -np.linalg.solve(jac, np.array([gap.real, gap.imag]))
         except np.linalg.LinAlgError:
             return None
-        if not (0.0 < x[0] < total and -0.5 * el.kmax < x[1] < el.kmax):
+        for _ in range(8):
+            trial = x + dx
+            if 0.0 < trial[0] < total and -0.5 * el.kmax < trial[1] < el.kmax:
+                new_gap = _dip_gap(word, trial, total, goal, el)
+                if new_gap is not None:
+                    break
+            dx = 0.5 * dx
+        else:
             return None
+        x, gap = trial, new_gap
     return None
 
 
