@@ -614,14 +614,29 @@ def crosses_edge(turn: Turn, edge: CropEdge) -> float:
     Exact: the signed distance from the edge is evaluated at all its
     extremes (``extreme_points``).
     """
-    direction = math.atan2(edge.by - edge.ay, edge.bx - edge.ax)
-    smp = turn.at_s(extreme_points(turn, direction))
-    return max(0.0, -float(np.min(edge.side(smp.x, smp.y))))
+    return depth_and_incursion(turn, edge)[1]
 
 
 def headland_depth(turn: Turn) -> float:
     """Return the turn's largest x, as Turn.headland_depth, from ``extreme_points``."""
     return max(0.0, float(np.max(turn.at_s(extreme_points(turn, 0.5 * math.pi)).x)))
+
+
+def depth_and_incursion(turn: Turn, edge: CropEdge) -> tuple:
+    """
+    Return (headland depth, how far into the crop), m, from one evaluation of the turn.
+
+    The depth is the largest x (extremes where the heading is pi/2 + n pi),
+    the incursion the deepest point on the crop's side of the edge (extremes
+    where the path runs parallel to it), 0 if none.
+    """
+    direction = math.atan2(edge.by - edge.ay, edge.bx - edge.ax)
+    at_x = extreme_points(turn, 0.5 * math.pi)
+    at_edge = extreme_points(turn, direction)
+    smp = turn.at_s(np.concatenate((at_x, at_edge)))
+    depth = max(0.0, float(np.max(smp.x[:len(at_x)])))
+    side = edge.side(smp.x[len(at_x):], smp.y[len(at_x):])
+    return depth, max(0.0, -float(np.min(side)))
 
 
 def loops(turn: Turn) -> bool:
@@ -705,9 +720,8 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     looping = None
     for path in candidates(complex(x, y), psi, el):
         turn = _turn(path, el, request.speed, bounds)
-        depth = headland_depth(turn)
+        depth, into = depth_and_incursion(turn, edge)
         tried.append(Candidate(path.word, path.length, depth))
-        into = crosses_edge(turn, edge)
         if into > EDGE_TOL:
             reasons.append(f'{path.word} {path.length:.4g} m crosses the crop edge by '
                            f'{into:.3g} m')
