@@ -50,7 +50,6 @@ import math
 
 import numpy as np
 from scipy.optimize import brentq
-from shapely import LineString
 
 from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
 from headland_turns.core.limits import curvature_bounds, CurvatureBounds, peak_curvature
@@ -645,13 +644,15 @@ def loops(turn: Turn) -> bool:
 
     A path that turns by at most pi in all (the sum of |heading change| of
     its pieces, each monotonic) cannot: a loop's tangent turns by more than
-    pi.  Otherwise the path sampled every LOOP_SPACING m is tested by
-    shapely (GEOS) for simplicity.
+    pi.  Otherwise the path sampled every LOOP_SPACING m is tested for a
+    crossing of two pieces that are not neighbours.
     """
     if sum(abs(seg.heading_change) for seg in turn.segments) <= math.pi * (1.0 + 1e-12):
         return False
     smp = turn.sample_spacing(LOOP_SPACING)
-    return not LineString(np.column_stack((smp.x, smp.y))).is_simple
+    z = smp.x + 1j * smp.y
+    return any(j > i + 1 and 0.0 < u < 1.0 and 0.0 < w < 1.0
+               for i, j, u, w in _polyline_crossings(z, z))
 
 
 def _check_goal(request: TurnRequest, x: float, y: float, yaw: float) -> float:
