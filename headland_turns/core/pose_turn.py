@@ -1,0 +1,756 @@
+# Copyright 2026 headland_turns developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A smooth forward turn from the pass end to any next-pass start pose (issue 13).
+
+The goal is the next pass's start pose (x, y, yaw) in the turn frame (pass
+end at the origin, heading +x, y left): any lateral offset, an along-track
+stagger either way and a relative heading within pi +- 45 deg.  The aligned
+goal (0, +-W, pi) is what ``plan_turn`` plans for a working width W, and it is
+delegated to it unchanged.
+
+The path is a chain of *elementary turns* (Fraichard and Scheuer's
+continuous-curvature Dubins paths, with the paper's trigonometric transitions,
+eqs. 3-8, in place of clothoids) and straights.  An elementary turn of
+deflection d starts and ends at zero curvature: a transition 0 -> k, an arc
+of k, a transition k -> 0, both transitions as short as the sharpness allows,
+|k| pi / (2 sigma).  Up to d_lim = kappa_max^2 pi / (2 sigma) the peak must
+drop below kappa_max (k L = d, no arc); beyond, the peak is kappa_max and the
+start and end poses of every such turn lie on one circle about a fixed centre
+Omega, so the turn's end is its start rotated by d about Omega.  Curvature and
+its rate are continuous everywhere (zero at every joint between turns and
+straights), |kappa| <= kappa_max and |dkappa/dl| <= sigma by construction.
+
+Six words are solved, as Dubins's: LSL, RSR, LSR, RSL with the straight's
+heading phi as the one unknown (its normal component of the remaining gap is a
+scalar root, found on a grid and refined by Brent's method; the straight's
+length is then the gap's other component), and LRL, RLR, where the middle
+turn's centre must be reached from both ends (two planar curves intersected
+as polylines, refined by Newton's method).  Each solution hits the goal to
+~1e-13 m.  The candidates are tried shortest first; the first that never
+crosses the crop edge (a field boundary's, or the line through the pass end
+and the next pass's start) and fits the headland depth is the turn, unless
+it loops (crosses itself) and a longer candidate that fits does not.
+"""
+
+from dataclasses import dataclass, replace
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
+from headland_turns.core.limits import curvature_bounds, CurvatureBounds, peak_curvature
+from headland_turns.core.plan import plan_turn
+from headland_turns.core.request import TurnRequest
+from headland_turns.core.turn import Candidate, chain, Turn, TurnInfo
+from headland_turns.core.validation import require_finite
+
+#: Largest departure of the relative heading from pi, rad (45 deg).
+MAX_HEADING_OFFSET = math.pi / 4
+#: The goal must be at least this far from the pass end, m, and at most 50 Rmin.
+MIN_GOAL_DISTANCE = 1e-3
+#: Spacing of the samples of the loop test, m: chords of 0.25 m miss an arc of
+#: Rmin 3.25 m by 2.4 mm, so only paths passing within millimetres of
+#: themselves could be judged wrongly.
+LOOP_SPACING = 0.25
+#: Tolerance of the crop-edge side test, m: the path starts and ends on the edge.
+EDGE_TOL = 1e-9
+#: Grid of the straight's heading (CSC) and of the outer deflections (CCC).
+_GRID = 97
+#: The words, as the signs of their turns (+1 left) and None for a straight.
+WORDS = {'LSL': (1, None, 1), 'RSR': (-1, None, -1), 'LSR': (1, None, -1),
+         'RSL': (-1, None, 1), 'LRL': (1, -1, 1), 'RLR': (-1, 1, -1)}
+#: The signs of the turns of the words of three turns, as plain ints (typed).
+_CCC_SIGNS = {'LRL': (1, -1, 1), 'RLR': (-1, 1, -1)}
+_TWO_PI = 2.0 * math.pi
+#: Brackets whose straight is shorter than minus this at both ends are skipped, m.
+_NEGATIVE_STRAIGHT = 0.5
+#: Brackets up to this fraction longer than the best solution are refined before it
+#: is tried: the grid's lengths are that close to the solutions'.
+_APPROX_SLACK = 0.05
+#: Shape of a rising transition in u = s/L: heading = (k L / 2) * _G(u).
+_U = 0.5 * (GAUSS_NODES + 1.0)
+_G = _U - np.sin(np.pi * _U) / np.pi
+#: The rising transition of a turn of deflection a, unit length: sum w exp(i a/2 G),
+#: tabulated for the brackets of the solves (a constant of the quadrature).
+_SHAPE_A = np.linspace(0.0, 4.0 * math.pi, 2049)
+_UNIT_SHAPE = np.exp(1j * 0.5 * _SHAPE_A[:, None] * _G) @ GAUSS_WEIGHTS
+#: Grid of the outer deflections of the CCC words.
+_CCC_GRID = 49
+
+
+@dataclass(frozen=True)
+class Elementary:
+    """
+    The elementary turns a pair of curvature bounds allows.
+
+    ``lt`` is the transition 0 -> kappa_max (m), ``d_lim`` the deflection
+    (rad) from which the turn has an arc of kappa_max, ``omega`` the centre of
+    a left turn of at least d_lim as a complex number from its start (heading
+    0): its end is omega + exp(i d) conj(omega), the start rotated about
+    omega by d + 2 mu, mu = atan2(Re omega, Im omega) the angle between the
+    heading and the circle's tangent, inwards at the start and outwards at
+    the end.
+    """
+
+    kmax: float
+    sigma: float
+    lt: float
+    d_lim: float
+    omega: complex
+
+    @classmethod
+    def of(cls, bounds: CurvatureBounds) -> 'Elementary':
+        """Build the elementary turns of ``bounds``."""
+        k, sigma = bounds.kappa_max, bounds.sigma
+        lt = bounds.transition_length(k)
+        dx, dy = Segment(lt, 0.0, k).end_displacement()
+        theta = 0.5 * k * lt
+        omega = complex(dx - math.sin(theta) / k, dy + math.cos(theta) / k)
+        return cls(k, sigma, lt, 2.0 * theta, omega)
+
+    def peak(self, d: float) -> float:
+        """Return the peak |curvature| of the turn of deflection |d|, 1/m."""
+        return min(self.kmax, math.sqrt(2.0 * self.sigma * abs(d) / math.pi))
+
+    def length(self, d):
+        """Return the arc length of the turn of deflection d (rad, any sign), m."""
+        if isinstance(d, float):
+            # Plain math for one turn: the refinements call this per solution.
+            a = abs(d)
+            if a < self.d_lim:
+                return 2.0 * math.sqrt(math.pi * a / (2.0 * self.sigma))
+            return 2.0 * self.lt + (a - self.d_lim) / self.kmax
+        a = np.abs(d)
+        small = 2.0 * np.sqrt(math.pi * a / (2.0 * self.sigma))
+        big = 2.0 * self.lt + (a - self.d_lim) / self.kmax
+        return np.where(a < self.d_lim, small, big)
+
+    def end(self, d: float) -> complex:
+        """Return the end of the turn of deflection d from the origin at heading 0."""
+        return self.end_and_slope(d)[0]
+
+    def end_and_slope(self, d: float) -> tuple:
+        """Return ``end`` of the turn of deflection d and its derivative by d (complex)."""
+        a = abs(d)
+        if a == 0.0:
+            return 0j, 0j
+        rot = complex(math.cos(a), math.sin(a))
+        if a >= self.d_lim:
+            z, dz = self.omega + rot * self.omega.conjugate(), 1j * rot * self.omega.conjugate()
+        else:
+            lt = math.sqrt(math.pi * a / (2.0 * self.sigma))
+            terms = np.exp(1j * (0.5 * a) * _G) * GAUSS_WEIGHTS
+            f, df = complex(terms.sum()), complex((terms * _G).sum()) * 0.5j
+            z1 = f * (0.5 * lt)
+            dz1 = f * (0.25 * lt / a) + df * (0.5 * lt)
+            z = z1 + rot * z1.conjugate()
+            dz = dz1 + 1j * rot * z1.conjugate() + rot * dz1.conjugate()
+        # A right turn is the left one mirrored: E_R(d) = conj(E_L(-d)).
+        return (z, dz) if d > 0.0 else (z.conjugate(), -dz.conjugate())
+
+    def ends(self, d: np.ndarray) -> np.ndarray:
+        """
+        Return ``end`` of many deflections at once, for bracketing (complex array).
+
+        Below d_lim the unit shape comes from a table (``_UNIT_SHAPE``),
+        accurate to ~1e-6 of the turn's size: brackets only, never a solution.
+        """
+        a = np.abs(d)
+        rot = np.exp(1j * a)
+        small = np.minimum(a, self.d_lim)
+        lt = np.sqrt(math.pi * small / (2.0 * self.sigma))
+        f = (np.interp(small, _SHAPE_A, _UNIT_SHAPE.real)
+             + 1j * np.interp(small, _SHAPE_A, _UNIT_SHAPE.imag))
+        z1 = f * (0.5 * lt)
+        z = np.where(a >= self.d_lim, self.omega + rot * np.conj(self.omega),
+                     z1 + rot * np.conj(z1))
+        return np.where(d >= 0.0, z, np.conj(z))
+
+    def segments(self, d: float) -> tuple:
+        """Return the segments of the turn of deflection d (rad, any sign)."""
+        if d == 0.0:
+            return ()
+        sign, a = math.copysign(1.0, d), abs(d)
+        k = self.peak(a)
+        lt = k * math.pi / (2.0 * self.sigma)
+        rise, fall = Segment(lt, 0.0, sign * k), Segment(lt, sign * k, 0.0)
+        if a < self.d_lim:
+            return rise, fall
+        return rise, arc((a - self.d_lim) / self.kmax, sign * k), fall
+
+
+@dataclass(frozen=True)
+class PosePath:
+    """One solved word: its deflections (rad) and straight (m) in driving order."""
+
+    word: str
+    pieces: tuple
+    length: float
+
+
+def _wrap(angle, sign):
+    """Map ``angle`` to [0, 2 pi) for a left turn (sign +1), (-2 pi, 0] for a right one."""
+    return sign * np.mod(sign * angle, _TWO_PI)
+
+
+def _wrap1(angle: float, sign: int) -> float:
+    """Return ``_wrap`` of one float, in plain math (the root finders' inner loops)."""
+    return sign * ((sign * angle) % _TWO_PI)
+
+
+@dataclass(frozen=True)
+class Bracket:
+    """
+    Where a word has a solution, before it is refined: its approximate length, m.
+
+    ``word`` names it, ``lo`` and ``hi`` bracket the straight's heading (CSC)
+    or are the Newton start (d1, d3) (CCC).
+    """
+
+    approx: float
+    word: str
+    lo: float
+    hi: float
+
+
+def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
+    """
+    Return the Brackets of the four turn-straight-turn words, from one grid.
+
+    With phi the straight's heading, the first turn deflects wrap(phi), the
+    last wrap(psi - phi), and the straight must cover the rest of the gap,
+    V(phi) = goal - end1 - exp(i phi) end2: its component normal to phi
+    vanishes at a solution and its component along phi is the straight's
+    length, which must be >= 0.  All four words' ends come from one
+    vectorised call.
+    """
+    phi = np.linspace(0.0, _TWO_PI, _GRID)
+    d = np.concatenate((_wrap(phi, 1), _wrap(phi, -1), _wrap(psi - phi, 1),
+                        _wrap(psi - phi, -1)))
+    ends = el.ends(d).reshape(4, _GRID)
+    lengths = el.length(d).reshape(4, _GRID)
+    d = d.reshape(4, _GRID)
+    rot = np.exp(1j * phi)
+    out = []
+    for word in ('LSL', 'RSR', 'LSR', 'RSL'):
+        s1, _, s2 = WORDS[word]
+        i1, i2 = (0 if s1 > 0 else 1), (2 if s2 > 0 else 3)
+        v = (goal - ends[i1] - rot * ends[i2]) * np.conj(rot)
+        r = v.imag
+        # A sign change counts only where neither deflection wraps round, and
+        # a straight well below zero at both ends of a bracket is no path.
+        ok = (np.abs(np.diff(d[i1])) < math.pi) & (np.abs(np.diff(d[i2])) < math.pi)
+        ok &= np.maximum(v.real[:-1], v.real[1:]) > -_NEGATIVE_STRAIGHT
+        total = lengths[i1] + np.maximum(v.real, 0.0) + lengths[i2]
+        for i in np.flatnonzero(ok & (np.sign(r[:-1]) != np.sign(r[1:]))):
+            out.append(Bracket(float(min(total[i], total[i + 1])), word, float(phi[i]),
+                               float(phi[i + 1])))
+    return out
+
+
+def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary) -> PosePath | None:
+    """Solve a CSC bracket by Brent's method on the straight's heading; None if not one."""
+    s1, _, s2 = WORDS[br.word]
+
+    def gap(p):
+        e = complex(math.cos(p), math.sin(p))
+        return (goal - el.end(_wrap1(p, s1)) - e * el.end(_wrap1(psi - p, s2))) * e.conjugate()
+    f_lo, f_hi = gap(br.lo).imag, gap(br.hi).imag
+    if f_lo == 0.0 or f_hi == 0.0:
+        p = br.lo if f_lo == 0.0 else br.hi
+    elif (f_lo < 0.0) == (f_hi < 0.0):
+        return None  # the table's bracket was not one of the exact residual
+    else:
+        p = brentq(lambda q: gap(q).imag, br.lo, br.hi, xtol=1e-15,
+                   rtol=4.0 * np.finfo(float).eps)
+    a, b = _wrap1(p, s1), _wrap1(psi - p, s2)
+    length = gap(p).real
+    if length < -1e-12:
+        return None
+    length = max(0.0, length)
+    return PosePath(br.word, (a, length, b), float(el.length(a) + length + el.length(b)))
+
+
+def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
+    """
+    Return the Brackets of LRL and RLR: crossings of two curves of the middle centre.
+
+    The middle turn (a deflection of at least d_lim, so its start and end lie
+    on the circle about its centre) must have one centre seen from both ends:
+    A(d1) = end1 + exp(i d1) omega2 from the start, B(d3) = goal -
+    exp(i (psi - d3)) (end3 + conj(omega2)) from the goal.  The two curves are
+    intersected as polylines; a right turn's ends are a left one's mirrored.
+    """
+    t = np.linspace(1e-9, _TWO_PI - 1e-9, _CCC_GRID)
+    left = el.ends(t)
+    length = el.length(t)
+    out = []
+    for word in ('LRL', 'RLR'):
+        s1, s2, s3 = _CCC_SIGNS[word]
+        om2 = el.omega if s2 > 0 else el.omega.conjugate()
+        e = left if s1 > 0 else np.conj(left)
+        d1 = d3 = s1 * t
+        a = e + np.exp(1j * d1) * om2
+        b = goal - np.exp(1j * (psi - d3)) * (e + np.conj(om2))
+        for i, j, u, w in _polyline_crossings(a, b):
+            p, q = d1[i] + u * (d1[i + 1] - d1[i]), d3[j] + w * (d3[j + 1] - d3[j])
+            mid = _wrap1(psi - q - p, s2)
+            approx = float(length[i] + length[j] + el.length(mid))
+            out.append(Bracket(approx, word, float(p), float(q)))
+    return out
+
+
+def refine_ccc(br: Bracket, goal: complex, psi: float, el: Elementary) -> PosePath | None:
+    """Solve a CCC bracket by Newton's method; None if it is no such path."""
+    s1, s2, s3 = _CCC_SIGNS[br.word]
+    om2 = el.omega if s2 > 0 else el.omega.conjugate()
+    x = _newton_ccc((br.lo, br.hi), goal, psi, om2, el)
+    if x is None:
+        return None
+    p, q = x
+    if not (0.0 < s1 * p < _TWO_PI and 0.0 < s3 * q < _TWO_PI):
+        return None
+    mid = _wrap1(psi - q - p, s2)
+    if abs(mid) < el.d_lim:
+        return None
+    return PosePath(br.word, (p, mid, q), float(el.length(p) + el.length(mid) + el.length(q)))
+
+
+def _newton_ccc(x, goal, psi, om2, el):
+    """
+    Refine a crossing of the CCC curves, A(d1) = B(d3), by Newton's method.
+
+    Returns (d1, d3), or None if it does not converge to 1e-13 m.
+    """
+    p, q = float(x[0]), float(x[1])
+    for _ in range(20):
+        e1, de1 = el.end_and_slope(p)
+        e3, de3 = el.end_and_slope(q)
+        r1 = complex(math.cos(p), math.sin(p))
+        r3 = complex(math.cos(psi - q), math.sin(psi - q))
+        tail = e3 + om2.conjugate()
+        gap = e1 + r1 * om2 - goal + r3 * tail
+        if abs(gap) < 1e-13:
+            return p, q
+        jp = de1 + 1j * r1 * om2
+        jq = -1j * r3 * tail + r3 * de3
+        det = jp.real * jq.imag - jp.imag * jq.real
+        if det == 0.0:
+            return None
+        p -= (gap.real * jq.imag - gap.imag * jq.real) / det
+        q -= (jp.real * gap.imag - jp.imag * gap.real) / det
+    return None
+
+
+def _polyline_crossings(a: np.ndarray, b: np.ndarray) -> list:
+    """Return (i, j, u, w): piece i of polyline a crosses piece j of b at fractions u, w."""
+    da, db = np.diff(a), np.diff(b)
+    r = b[None, :-1] - a[:-1, None]
+
+    def cross(p, q):
+        return p.real * q.imag - p.imag * q.real
+    den = cross(da[:, None], db[None, :])
+    with np.errstate(divide='ignore', invalid='ignore'):
+        u = cross(r, db[None, :]) / den
+        w = cross(r, da[:, None]) / den
+    ii, jj = np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
+    return [(int(i), int(j), float(u[i, j]), float(w[i, j])) for i, j in zip(ii, jj)]
+
+
+def dip_half(d: float, kd: float, el: Elementary) -> tuple | None:
+    """
+    Return a left turn of deflection d > 0 from curvature 0 to kd >= 0, or None.
+
+    Rise 0 -> p, arc of p, fall p -> kd, both transitions as short as sigma
+    allows; they turn (2 p^2 - kd^2) pi / (4 sigma), so the peak is
+    p = min(kappa_max, sqrt((4 sigma d / pi + kd^2) / 2)) and the arc takes
+    the rest.  None where p would fall below kd (d too small for the dip).
+    """
+    sigma = el.sigma
+    p = min(el.kmax, math.sqrt((4.0 * sigma * d / math.pi + kd * kd) / 2.0))
+    if p <= kd or d <= 0.0:
+        return None
+    rise = Segment(p * math.pi / (2.0 * sigma), 0.0, p)
+    fall = Segment((p - kd) * math.pi / (2.0 * sigma), p, kd)
+    rest = d - rise.heading_change - fall.heading_change
+    return (rise, arc(max(0.0, rest / p), p), fall)
+
+
+def dip_segments(word: str, d1: float, kd: float, d2: float, el: Elementary) -> tuple | None:
+    """
+    Return the segments of a dip word (LDL, RDR), or None where it does not exist.
+
+    ``d1`` and ``d2`` are the halves' deflections as magnitudes, ``kd`` the
+    dip's curvature magnitude.
+    Two turns the same way whose curvature dips to kd between them instead
+    of falling to 0 on a straight: the second half is a dip half driven
+    backwards (``Segment.reversed``).  kd = 0 is LSL (RSR) with no straight.
+    """
+    sign = 1.0 if word == 'LDL' else -1.0
+    first, second = dip_half(d1, kd, el), dip_half(d2, kd, el)
+    if first is None or second is None:
+        return None
+    segs = first + tuple(seg.reversed() for seg in reversed(second))
+    segs = tuple(seg for seg in segs if seg.length > 0.0)
+    return segs if sign > 0 else tuple(seg.mirrored() for seg in segs)
+
+
+def _dip_gap(word, x, total, goal, el):
+    """Return the dip word's end minus the goal (complex), or None where it does not exist."""
+    segs = dip_segments(word, x[0], x[1], total - x[0], el)
+    if segs is None:
+        return None
+    end = chain(segs)
+    return complex(end.x[-1], end.y[-1]) - goal
+
+
+def solve_dip(word: str, goal: complex, psi: float, el: Elementary) -> list:
+    """
+    Return the dip word's PosePath to ``goal`` at heading ``psi`` (at most one).
+
+    Unknowns: the first half's deflection d1 (the second's is the rest of the
+    total, pi +- 45 deg) and the dip curvature kd.  Seeded on a coarse grid
+    and refined by Newton's method to 1e-12 m.  This fills the gap of the
+    elementary words between the tightest single turn and the turn with a
+    straight of zero length (the families' dip, generalised to a stagger and
+    an angle).
+    """
+    sign = 1.0 if word == 'LDL' else -1.0
+    total = abs(float(_wrap(psi, sign)))
+    seeds = []
+    for f in (0.2, 0.5, 0.8):
+        for r in (0.1, 0.5, 0.85):
+            x = (f * total, r * el.kmax)
+            gap = _dip_gap(word, x, total, goal, el)
+            if gap is not None:
+                seeds.append((abs(gap), x))
+    seeds.sort(key=lambda t: t[0])
+    for _, x in seeds[:2]:
+        x = _newton_dip(word, np.array(x), total, goal, el)
+        if x is not None:
+            d1, kd = float(x[0]), float(x[1])
+            segs = dip_segments(word, d1, kd, total - d1, el)
+            assert segs is not None
+            return [PosePath(word, (sign * d1, kd, sign * (total - d1)),
+                             float(sum(seg.length for seg in segs)))]
+    return []
+
+
+def _newton_dip(word, x, total, goal, el):
+    """
+    Refine (d1, kd) of a dip word by Newton's method; None unless it converges, kd >= 0.
+
+    The Jacobian comes from forward differences; a step that leaves the
+    word's domain is halved until it stays inside.
+    """
+    h = np.array([1e-7, 1e-7 * el.kmax])
+    gap = _dip_gap(word, x, total, goal, el)
+    for _ in range(30):
+        if gap is None:
+            return None
+        if abs(gap) < 1e-12:
+            return x if x[1] >= 0.0 else None
+        cols = []
+        for i in range(2):
+            step = np.zeros(2)
+            step[i] = h[i]
+            moved = _dip_gap(word, x + step, total, goal, el)
+            if moved is None:
+                return None
+            cols.append((moved - gap) / h[i])
+        jac = np.array([[cols[0].real, cols[1].real], [cols[0].imag, cols[1].imag]])
+        try:
+            dx = -np.linalg.solve(jac, np.array([gap.real, gap.imag]))
+        except np.linalg.LinAlgError:
+            return None
+        for _ in range(8):
+            trial = x + dx
+            if 0.0 < trial[0] < total and -0.5 * el.kmax < trial[1] < el.kmax:
+                new_gap = _dip_gap(word, trial, total, goal, el)
+                if new_gap is not None:
+                    break
+            dx = 0.5 * dx
+        else:
+            return None
+        x, gap = trial, new_gap
+    return None
+
+
+def candidates(goal: complex, psi: float, el: Elementary):
+    """
+    Yield solved words, shortest first, refining only as many as are asked for.
+
+    The brackets of all six words are ordered by their approximate length;
+    every bracket within _APPROX_SLACK of the shortest unrefined one is
+    refined before the shortest solution so far is handed out, so the order
+    is exact up to the grid.  The dip word of the goal's side (LDL to the
+    left) is solved when the same-side word with a straight (LSL) has no
+    solution (refined first): it is where that straight would be negative.
+    """
+    brackets = sorted(csc_brackets(goal, psi, el) + ccc_brackets(goal, psi, el),
+                      key=lambda b: b.approx)
+    same = 'LSL' if goal.imag > 0.0 else 'RSR'
+    solved = [p for p in (refine_csc(b, goal, psi, el) for b in brackets if b.word == same)
+              if p is not None]
+    brackets = [b for b in brackets if b.word != same]
+    if not solved:
+        solved = solve_dip('LDL' if goal.imag > 0.0 else 'RDR', goal, psi, el)
+    solved.sort(key=lambda q: q.length)
+    seen: list = []
+    while brackets or solved:
+        while brackets and (not solved or brackets[0].approx
+                            <= solved[0].length * (1.0 + _APPROX_SLACK)):
+            br = brackets.pop(0)
+            refine = refine_csc if WORDS[br.word][1] is None else refine_ccc
+            path = refine(br, goal, psi, el)
+            # Two brackets may refine to one solution; keep it once.
+            if path is not None and not any(
+                    q.word == path.word and max(abs(u - v) for u, v in
+                                                zip(q.pieces, path.pieces)) < 1e-9
+                    for q in seen + solved):
+                solved.append(path)
+                solved.sort(key=lambda q: q.length)
+        if solved:
+            seen.append(solved.pop(0))
+            yield seen[-1]
+
+
+def solve_words(goal: complex, psi: float, el: Elementary) -> list:
+    """Return every solution of the six words, and of the dip word, shortest first."""
+    return list(candidates(goal, psi, el))
+
+
+def path_segments(path: PosePath, el: Elementary) -> tuple:
+    """Return the segments of a solved word in driving order."""
+    a, mid, b = path.pieces
+    if path.word in ('LDL', 'RDR'):
+        segs = dip_segments(path.word, abs(a), mid, abs(b), el)
+        assert segs is not None
+        return segs
+    middle = (straight(mid),) if WORDS[path.word][1] is None else el.segments(mid)
+    return el.segments(a) + middle + el.segments(b)
+
+
+@dataclass(frozen=True)
+class CropEdge:
+    """
+    The crop edge as a line through ``a`` and ``b`` (turn frame, m).
+
+    The headland is the side the pass end drives into (its heading +x).
+    """
+
+    ax: float
+    ay: float
+    bx: float
+    by: float
+
+    def side(self, x, y):
+        """Return the signed distance of points from the edge, m, >= 0 on the headland side."""
+        dx, dy = self.bx - self.ax, self.by - self.ay
+        norm = math.hypot(dx, dy)
+        # The pass end heads into the headland: (1, 0) decides the sign.
+        sign = 1.0 if dy >= 0.0 else -1.0
+        if dy == 0.0:
+            raise ValueError('the crop edge must not run along the passes')
+        return sign * ((np.asarray(x) - self.ax) * dy - (np.asarray(y) - self.ay) * dx) / norm
+
+
+def edge_through(goal_x: float, goal_y: float) -> CropEdge:
+    """Return the default crop edge: the line through the pass end and the next pass's start."""
+    return CropEdge(0.0, 0.0, goal_x, goal_y)
+
+
+def extreme_points(turn: Turn, direction: float) -> np.ndarray:
+    """
+    Return the arc lengths where the distance along a normal to ``direction`` can peak.
+
+    The distance of the path from a line of heading ``direction`` (rad) is
+    stationary where the path runs parallel to it, heading = direction + n pi;
+    heading is monotonic inside every segment, so those points, the joints
+    and the ends are all its extremes.  Arcs have them in closed form,
+    transitions by Brent's method on eq. (4).
+    """
+    found = list(turn.segment_starts)
+    theta = 0.0
+    for s0, seg in zip(found[:-1], turn.segments):
+        t1 = theta + seg.heading_change
+        lo, hi = min(theta, t1), max(theta, t1)
+        for n in range(math.ceil((lo - direction) / math.pi),
+                       math.floor((hi - direction) / math.pi) + 1):
+            target = direction + n * math.pi - theta
+            if seg.k1 == seg.k2:
+                if seg.k1 != 0.0:
+                    found.append(s0 + target / seg.k1)
+                continue
+            mean, half, length = 0.5 * (seg.k1 + seg.k2), 0.5 * (seg.k2 - seg.k1), seg.length
+
+            def f(u, mean=mean, half=half, length=length, target=target):
+                return mean * u - half * length / math.pi * math.sin(math.pi * u / length) - target
+            if f(0.0) * f(length) < 0.0:
+                found.append(s0 + brentq(f, 0.0, length, xtol=1e-14))
+        theta = t1
+    return np.array(found)
+
+
+def crosses_edge(turn: Turn, edge: CropEdge) -> float:
+    """
+    Return how far the turn's reference point goes into the crop, m (0 if never).
+
+    Exact: the signed distance from the edge is evaluated at all its
+    extremes (``extreme_points``).
+    """
+    return depth_and_incursion(turn, edge)[1]
+
+
+def headland_depth(turn: Turn) -> float:
+    """Return the turn's largest x, as Turn.headland_depth, from ``extreme_points``."""
+    return max(0.0, float(np.max(turn.at_s(extreme_points(turn, 0.5 * math.pi)).x)))
+
+
+def depth_and_incursion(turn: Turn, edge: CropEdge) -> tuple:
+    """
+    Return (headland depth, how far into the crop), m, from one evaluation of the turn.
+
+    The depth is the largest x (extremes where the heading is pi/2 + n pi),
+    the incursion the deepest point on the crop's side of the edge (extremes
+    where the path runs parallel to it), 0 if none.
+    """
+    direction = math.atan2(edge.by - edge.ay, edge.bx - edge.ax)
+    at_x = extreme_points(turn, 0.5 * math.pi)
+    at_edge = extreme_points(turn, direction)
+    smp = turn.at_s(np.concatenate((at_x, at_edge)))
+    depth = max(0.0, float(np.max(smp.x[:len(at_x)])))
+    side = edge.side(smp.x[len(at_x):], smp.y[len(at_x):])
+    return depth, max(0.0, -float(np.min(side)))
+
+
+def loops(turn: Turn) -> bool:
+    """
+    Tell whether the turn's path crosses itself.
+
+    A path that turns by at most pi in all (the sum of |heading change| of
+    its pieces, each monotonic) cannot: a loop's tangent turns by more than
+    pi.  Otherwise the path sampled every LOOP_SPACING m is tested for a
+    crossing of two pieces that are not neighbours.
+    """
+    if sum(abs(seg.heading_change) for seg in turn.segments) <= math.pi * (1.0 + 1e-12):
+        return False
+    smp = turn.sample_spacing(LOOP_SPACING)
+    z = smp.x + 1j * smp.y
+    return any(j > i + 1 and 0.0 < u < 1.0 and 0.0 < w < 1.0
+               for i, j, u, w in _polyline_crossings(z, z))
+
+
+def _check_goal(request: TurnRequest, x: float, y: float, yaw: float) -> float:
+    """Validate the goal; return its heading wrapped to [0, 2 pi)."""
+    for name, value in (('x', x), ('y', y), ('yaw', yaw)):
+        require_finite(f'next-pass start {name}', value)
+    psi = math.fmod(yaw, _TWO_PI) % _TWO_PI
+    off = psi - math.pi
+    if abs(off) > MAX_HEADING_OFFSET * (1.0 + 1e-12):
+        raise ValueError(f'the next pass must head back within pi +- 45 deg of the pass, got '
+                         f'yaw {yaw!r} rad ({math.degrees(off):+.4g} deg from pi)')
+    dist = math.hypot(x, y)
+    if dist < MIN_GOAL_DISTANCE:
+        raise ValueError(f'the next pass starts {dist:.3g} m from the pass end; it must be at '
+                         f'least {MIN_GOAL_DISTANCE} m away')
+    if dist > 50.0 * request.rmin * (1.0 + 1e-9):
+        raise ValueError(f'the next pass must start within 50 Rmin = '
+                         f'{50.0 * request.rmin:.6g} m of the pass end, got {dist:.6g} m')
+    if y == 0.0:
+        raise ValueError('the next pass must start to one side of the pass (y != 0); '
+                         f'got ({x!r}, {y!r})')
+    return psi
+
+
+def _is_aligned(x: float, y: float, psi: float) -> bool:
+    """Tell whether the goal is the aligned next pass (0, +-W, pi) that plan_turn plans."""
+    return x == 0.0 and psi == math.pi
+
+
+def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
+                   edge: CropEdge | None = None) -> Turn:
+    """
+    Plan the shortest smooth forward turn from the pass end to the pose (x, y, yaw).
+
+    The pose is the next pass's start in the turn frame (m, m, rad); yaw is
+    taken modulo 2 pi and must be within pi +- 45 deg.  ``request`` (type
+    'auto') gives Rmin, the speed, the machine, its limits and the headland
+    depth; its width, skip and side are replaced by the pose.  The aligned
+    pose (0, +-W, pi) is the auto turn of width W, planned by ``plan_turn``;
+    its min speed is used only there.  ``edge`` is the crop edge (default the
+    line through the pass end and the pose), never crossed.
+
+    Raises ValueError with the reason when no candidate fits: the heading or
+    the distance out of range, every candidate crossing the crop edge or
+    deeper than the headland allows.
+    """
+    if request.kind != 'auto':
+        raise ValueError(f"a pose-to-pose turn is of type 'auto', got {request.kind!r}")
+    x, y, yaw = float(x), float(y), float(yaw)
+    psi = _check_goal(request, x, y, yaw)
+    if edge is None and _is_aligned(x, y, psi):
+        side = 'left' if y > 0.0 else 'right'
+        return plan_turn(replace(request, width=abs(y), skip=1, side=side))
+    edge = edge_through(x, y) if edge is None else edge
+    if edge.side(x, y) < -EDGE_TOL:
+        raise ValueError(f'the next pass at ({x:.6g}, {y:.6g}) starts {-edge.side(x, y):.3g} m '
+                         'inside the crop; it must start on the crop edge or the headland')
+    # Its heading must point into the crop: the side of a point one metre on.
+    if edge.side(x + math.cos(psi), y + math.sin(psi)) >= edge.side(x, y):
+        raise ValueError(f'the next pass at ({x:.6g}, {y:.6g}) heading {yaw:.6g} rad would '
+                         'start out of the crop, into the headland')
+    bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
+    el = Elementary.of(bounds)
+    reasons: list = []
+    tried: list = []
+    looping = None
+    for path in candidates(complex(x, y), psi, el):
+        turn = _turn(path, el, request.speed, bounds)
+        depth, into = depth_and_incursion(turn, edge)
+        tried.append(Candidate(path.word, path.length, depth))
+        if into > EDGE_TOL:
+            reasons.append(f'{path.word} {path.length:.4g} m crosses the crop edge by '
+                           f'{into:.3g} m')
+            continue
+        if request.max_depth is not None and depth > request.max_depth * (1.0 + 1e-12):
+            reasons.append(f'{path.word} {path.length:.4g} m needs a headland depth of '
+                           f'{depth:.4g} m, over the limit of '
+                           f'{request.max_depth:.4g} m')
+            continue
+        # A loop only where no candidate is loop-free, even a longer one.
+        if loops(turn):
+            looping = looping or turn
+            continue
+        return replace(turn, info=replace(turn.info, candidates=tuple(tried)))
+    if looping is not None:
+        return replace(looping, info=replace(looping.info, candidates=tuple(tried)))
+    if not tried:
+        raise ValueError(f'internal: no word reaches ({x!r}, {y!r}, {yaw!r})')
+    raise ValueError(f'no forward turn within the limits reaches ({x:.6g}, {y:.6g}, '
+                     f'{yaw:.6g} rad) without crossing the crop edge or the headland depth: '
+                     + '; '.join(reasons))
+
+
+def _turn(path: PosePath, el: Elementary, speed: float, bounds) -> Turn:
+    """Build the Turn of a solved word, its joints named P1, P2, ... and E."""
+    segs = tuple(seg for seg in path_segments(path, el) if seg.length > 0.0)
+    starts = np.cumsum([0.0] + [seg.length for seg in segs])
+    points = {'P0': 0.0, **{f'P{i}': float(s) for i, s in enumerate(starts[1:-1], 1)},
+              'E': float(starts[-1])}
+    info = TurnInfo(kappa_peak=peak_curvature(segs), bounds=bounds, family=f'pose-{path.word}')
+    return Turn(f'auto:pose-{path.word}', segs, points, speed, info)
