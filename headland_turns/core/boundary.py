@@ -1,0 +1,246 @@
+# Copyright 2026 headland_turns developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The field's boundary: where the machine may go, and how far it keeps from its edge.
+
+A ``Boundary`` is a polygon in the turn frame (pass end at the origin,
+heading +x): its exterior ring the field's edge (fence, ditch), its holes the
+obstacles inside (poles, ponds, trees), and a clearance ``margin`` every
+swept area must keep from them.  It is validated once and its geometries are
+prepared once, so that checking a turn's swept pieces (``footprint``) is a
+few vectorised shapely calls:
+
+- ``clearance``: the signed distance of a turn's swept areas to the
+  boundary and its worst point.  First one prepared ``contains`` on the
+  steps' covers (``footprint.pair_covers``, one conservative rectangle per
+  sampling step), then the exact pieces (``footprint.pair_pieces``) only of
+  the steps whose cover is not inside.  Inside, the distance from the swept
+  area to the nearest ring: ``shortest_line`` from the rings' prepared edge
+  index to the lines that hold the swept area's boundary
+  (``footprint.outline``).  Outside, minus how far the swept area reaches past
+  the boundary: the largest distance to the polygon over the parts of the
+  pieces outside it, taken at their vertices (densified every
+  ``DENSIFY`` m) and at the centres of their largest inscribed circles (so
+  that a pole swept over deep inside a piece counts its full depth);
+- ``fits``: every swept area's clearance is at least the margin, tested
+  without measuring it: the covers against the polygon shrunk by the margin
+  (slightly more, so that its chorded arcs are conservative), then only the
+  pieces of the steps whose cover is not inside that.
+
+``boundary_from_geojson`` reads a GeoJSON Polygon (RFC 7946, section 3.1.6)
+given as parsed JSON, its coordinates in metres in the turn frame.
+"""
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+import shapely
+
+from headland_turns.core.footprint import outline, pair_covers, pair_pieces, Sweep
+from headland_turns.core.validation import require_non_negative
+
+#: Spacing of the points where an outside part's depth is measured, m.
+DENSIFY = 0.05
+#: Segments per quarter circle of the shrunk polygon's arcs.
+_QUAD_SEGS = 8
+#: Largest inscribed circles are found to this tolerance, m.
+_INSCRIBED_TOL = 0.01
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """
+    Signed clearance of a swept area from the boundary, m, and its worst point.
+
+    ``distance`` >= 0 is the gap to the nearest ring (``x``, ``y`` the
+    swept area's point nearest to it); < 0 means the swept area reaches
+    -distance past the boundary, deepest at (``x``, ``y``).
+    """
+
+    distance: float
+    x: float
+    y: float
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """
+    The field polygon (holes: obstacles) and the clearance ``margin``, m.
+
+    Raises ValueError unless the polygon is a valid shapely Polygon with
+    finite coordinates and the pass end (the origin) strictly inside it.
+    """
+
+    polygon: shapely.Polygon
+    margin: float = 0.0
+    _rings: shapely.Geometry = field(init=False, repr=False, compare=False)
+    _field: shapely.Geometry = field(init=False, repr=False, compare=False)
+    _allowed: shapely.Geometry = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        poly = self.polygon
+        if not isinstance(poly, shapely.Polygon) or poly.is_empty:
+            raise ValueError(f'the field boundary must be a non-empty Polygon, got {poly!r}')
+        if not np.isfinite(shapely.get_coordinates(poly)).all():
+            raise ValueError('the field boundary has a coordinate that is not finite')
+        if not poly.is_valid:
+            raise ValueError(f'the field boundary is not a valid polygon: '
+                             f'{shapely.is_valid_reason(poly)}')
+        if not poly.contains(shapely.Point(0.0, 0.0)):
+            raise ValueError('the pass end (0, 0) must be inside the field boundary (and '
+                             'outside its obstacles); the boundary is in the turn frame: the '
+                             'pass end at the origin, heading +x, the crop at x < 0')
+        margin = require_non_negative('boundary clearance margin', self.margin)
+        object.__setattr__(self, 'margin', margin)
+        rings = poly.boundary
+        # Prepared copies (an index of their edges) for the many tests per
+        # turn; the caller's polygon is left as it was.
+        whole = shapely.transform(poly, lambda xy: xy)
+        # The shrunk polygon is a first, conservative test: its arcs are
+        # chords inside the true ones, up to m (1 - cos(pi / (4 q))) for q
+        # segments a quarter circle, so it is shrunk by that much more.
+        grow = 1.0 + (1.0 - math.cos(math.pi / (4 * _QUAD_SEGS))) + 1e-9
+        allowed = (poly.buffer(-margin * grow, quad_segs=_QUAD_SEGS) if margin > 0.0 else
+                   shapely.transform(poly, lambda xy: xy))
+        for geometry in (rings, whole, allowed):
+            shapely.prepare(geometry)
+        object.__setattr__(self, '_allowed', allowed)
+        object.__setattr__(self, '_rings', rings)
+        object.__setattr__(self, '_field', whole)
+
+    def fits(self, swept: Sweep) -> bool:
+        """
+        Tell whether every swept area keeps the margin inside the polygon (obstacles outside).
+
+        Steps whose cover is inside the polygon shrunk by the margin fit;
+        the exact pieces of the others must be inside the polygon and not
+        within the margin of its rings (a prepared distance-within test).
+        """
+        parts = [corners for _, corners in swept.parts]
+        covers = shapely.polygons(np.concatenate([pair_covers(c, swept.tol)[0] for c in parts]))
+        inside = shapely.contains(self._allowed, covers)
+        if inside.all():
+            return True
+        start = 0
+        for corners in parts:
+            steps = np.flatnonzero(~inside[start:start + len(corners) - 1])
+            start += len(corners) - 1
+            if not len(steps):
+                continue
+            pieces = shapely.geometrycollections(pair_pieces(corners, steps))
+            if not shapely.contains(self._field, pieces) or (
+                    self.margin > 0.0 and shapely.dwithin(self._rings, pieces, self.margin)):
+                return False
+        return True
+
+    def clearance(self, swept: Sweep, part: str | None = None) -> Clearance:
+        """Return the signed clearance (``Clearance``) of every swept area, or of one part's."""
+        found = [self._part_clearance(corners, swept.tol) for name, corners in swept.parts
+                 if part is None or name == part]
+        return min(found, key=lambda c: c.distance)
+
+    def _part_clearance(self, corners, tol) -> Clearance:
+        covers = shapely.polygons(pair_covers(corners, tol)[0])
+        crossing = np.flatnonzero(~shapely.contains(self._field, covers))
+        if len(crossing):
+            pieces = pair_pieces(corners, crossing)
+            outside = pieces[~shapely.contains(self._field, pieces)]
+            if len(outside):
+                return self._depth(outside)
+        # Inside: the nearest point is on the swept area's boundary (outline).
+        # With the rings first GEOS measures on their prepared edge index.
+        line = shapely.shortest_line(self._rings, outline(corners))
+        _, (x, y) = shapely.get_coordinates(line)
+        return Clearance(float(line.length), float(x), float(y))
+
+    def _depth(self, outside) -> Clearance:
+        """Return minus the deepest reach past the boundary of pieces that cross it."""
+        parts = shapely.get_parts(shapely.union_all(shapely.difference(outside, self.polygon)))
+        parts = parts[~shapely.is_empty(parts) & (shapely.area(parts) > 0.0)]
+        points = shapely.get_coordinates(shapely.segmentize(parts, DENSIFY))
+        centres = shapely.get_point(shapely.maximum_inscribed_circle(parts, _INSCRIBED_TOL), 0)
+        points = np.concatenate((points, shapely.get_coordinates(centres)))
+        depth = shapely.distance(self._field, shapely.points(points))
+        i = int(np.argmax(depth))
+        return Clearance(-float(depth[i]), float(points[i, 0]), float(points[i, 1]))
+
+    def free_depth(self) -> float:
+        """Return how far the boundary leaves free ahead of the pass end along +x, m."""
+        ray = shapely.LineString([(0.0, 0.0), (_far(self.polygon), 0.0)])
+        hits = shapely.get_coordinates(shapely.intersection(ray, self._rings))
+        return float(hits[:, 0].min()) if len(hits) else math.inf
+
+
+def _far(poly) -> float:
+    x0, y0, x1, y1 = poly.bounds
+    return 2.0 * (abs(x0) + abs(x1) + abs(y0) + abs(y1)) + 1.0
+
+
+def _ring(name: str, positions) -> np.ndarray:
+    """Return a GeoJSON linear ring as an (n, 2) array, validated."""
+    if not isinstance(positions, list) or not positions:
+        raise ValueError(f'{name} must be a list of positions [x, y], got {positions!r}')
+    rows = []
+    for i, p in enumerate(positions):
+        if (not isinstance(p, list) or len(p) not in (2, 3) or any(
+                isinstance(c, bool) or not isinstance(c, (int, float)) for c in p)):
+            raise ValueError(f'{name}, position {i}: must be [x, y] in metres, got {p!r}')
+        if not all(math.isfinite(c) for c in p):
+            raise ValueError(f'{name}, position {i}: coordinates must be finite, got {p!r}')
+        rows.append((float(p[0]), float(p[1])))
+    xy = np.array(rows)
+    if len(xy) < 4 or not np.array_equal(xy[0], xy[-1]):
+        raise ValueError(f'{name} must be a closed ring: at least 4 positions, the last equal '
+                         f'to the first (RFC 7946), got {len(xy)} positions'
+                         + ('' if len(xy) < 2 or np.array_equal(xy[0], xy[-1]) else
+                            f' from {rows[0]} to {rows[-1]}'))
+    if len(np.unique(xy[:-1], axis=0)) < 3:
+        raise ValueError(f'{name} needs at least 3 distinct points')
+    return xy
+
+
+def boundary_polygon_from_geojson(obj) -> shapely.Polygon:
+    """
+    Return the Polygon of a parsed GeoJSON Polygon, or of a Feature holding one.
+
+    Rings are closed lists of [x, y] positions (metres; a third coordinate
+    is ignored); the first is the field's edge, the others obstacles.
+    Raises ValueError saying what is wrong.
+    """
+    if isinstance(obj, dict) and obj.get('type') == 'Feature':
+        obj = obj.get('geometry')
+    if isinstance(obj, dict) and obj.get('type') == 'FeatureCollection':
+        feats = obj.get('features')
+        if not isinstance(feats, list) or len(feats) != 1:
+            raise ValueError('a FeatureCollection boundary must hold exactly one Feature, '
+                             f'got {len(feats) if isinstance(feats, list) else feats!r}')
+        return boundary_polygon_from_geojson(feats[0])
+    if not isinstance(obj, dict) or obj.get('type') != 'Polygon':
+        kind = obj.get('type') if isinstance(obj, dict) else type(obj).__name__
+        raise ValueError(f"the field boundary must be a GeoJSON Polygon (or a Feature with "
+                         f"one), got {kind!r}")
+    rings = obj.get('coordinates')
+    if not isinstance(rings, list) or not rings:
+        raise ValueError('a GeoJSON Polygon needs "coordinates": a list of rings, the first '
+                         'the exterior')
+    outer = _ring('the boundary exterior ring', rings[0])
+    holes = [_ring(f'obstacle ring {i}', r) for i, r in enumerate(rings[1:], 1)]
+    return shapely.Polygon(outer, holes)
+
+
+def boundary_from_geojson(obj, margin: float = 0.0) -> Boundary:
+    """Return the validated ``Boundary`` of a parsed GeoJSON Polygon with ``margin``, m."""
+    return Boundary(boundary_polygon_from_geojson(obj), margin)

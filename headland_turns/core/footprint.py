@@ -1,0 +1,546 @@
+# Copyright 2026 headland_turns developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The machine's footprint and the area it sweeps along a turn.
+
+The turn is planned for the reference point OT only; the tractor's body and
+its implement reach further.  The footprint is a set of rectangles:
+
+- the ``Body``: length ``ahead`` of and ``behind`` OT along the heading, and
+  its ``width``, centred on the path;
+- a ``Mounted`` implement, rigid on the tractor: its centre ``offset`` metres
+  behind OT, ``width`` across, ``depth`` along the heading;
+- a ``Trailed`` implement: the hitch ``hitch`` metres behind the rear axle
+  (``Machine.rear_axle`` behind OT: LTR for model II, 0 for model I), a
+  drawbar of length L = ``drawbar`` to the implement's own axle, and its
+  rectangle (``width`` x ``depth``) centred on that axle.
+
+Trailer kinematics (the hitch is dragged).  With a = the hitch's distance
+behind OT, theta the tractor's heading, kappa the path's curvature and
+theta_t the implement's heading, psi = theta - theta_t obeys
+
+    d theta_t / ds = (sin psi - a kappa cos psi) / L,
+    d psi / ds     = kappa - (sin psi - a kappa cos psi) / L.
+
+``trailer`` integrates it exactly per sample: between two samples the hitch is
+moved along the chord joining them, and along a straight the relative angle
+of a dragged axle is a tractrix, tan(psi/2) = tan(psi_0/2) exp(-c/L) after a
+chord of length c.  The error is that of replacing the hitch's path by its
+chords, bounded like the footprint's below (test_footprint checks it against
+solve_ivp on the equation above).  On a straight (kappa = 0) the same law
+says the implement's lateral offset from the tractor's line, L sin psi,
+decays exponentially with length constant L: that sets the run-in it needs
+(``run_in_length``).  It off-tracks inside turns: on an arc of radius R its
+axle settles on a radius sqrt(R^2 + a^2 - L^2).
+
+The swept area.  Between two samples each rectangle moves by a small rigid
+motion.  Every point the moving rectangle covers that it did not cover at the
+first sample was crossed by one of its edges, so the swept area is the
+rectangle at every sample plus, for every edge and every pair of consecutive
+samples, the quadrilateral that edge sweeps: its two positions joined by the
+chords of its end points (``pair_pieces``).  Where the edge turns about a
+point of itself (the inner tip of a wide implement about the turn's centre)
+that quadrilateral is a bow tie and becomes its two triangles.  The union of
+these pieces is the swept area up to how far any point's path bows away from
+its chord between samples, and that is bounded by the sampling step ds:
+
+    chord error <= max |p''| ds^2 / 8,  |p''| <= kappa + (|dkappa/ds| + kappa^2) b
+
+for a point p at distance b from OT (p = r + R(theta) b, differentiated
+twice).  ``sampling_step`` picks ds from the turn's peak curvature and
+curvature rate and the footprint's farthest point so that the error is at
+most ``tol`` (1 cm by default): the pieces may miss at most ``tol`` of the
+true swept area, and they never add more than ``tol`` either (a piece's
+points are all on or between chords).  Segments are sampled separately, so
+their joints (where a classical turn's curvature jumps) are samples.  For a
+trailed implement the same bound is applied with its own heading rate,
+|d theta_t/ds| <= sqrt(1 + a^2 kappa^2) / L, and its rate's rate in place of
+the path's curvature and curvature rate, and its farthest point measured
+from the hitch.  (The convex hull of consecutive footprints is exact for a
+translation but overfills by a first-order amount where a rectangle turns
+about a point near it: 13 cm at ds = 0.27 m for a 16 m implement in the
+paper's U-turn, hence the edge pieces.)  Building every piece is the costly
+part, so ``pair_covers`` gives one conservative rectangle per step (the
+footprint grown by how far its corners move) and the boundary builds the
+exact pieces only for the steps whose cover is near or past its edge.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+import shapely
+
+from headland_turns.core.limits import peak_curvature, peak_curvature_rate
+from headland_turns.core.steering import PAPER_LTR, Vehicle
+from headland_turns.core.turn import Turn
+from headland_turns.core.validation import require_non_negative, require_positive
+
+#: Default bound on the swept area's error from sampling, m.
+SWEEP_TOL = 0.01
+#: Body overhangs past the axles and the tyres' width past the track, m: the
+#: default body around the paper's small tractor (Vehicle()).
+FRONT_OVERHANG, REAR_OVERHANG, TYRE_WIDTH = 0.6, 0.5, 0.4
+#: At most this many samples per turn: a finer sampling would take seconds.
+MAX_SAMPLES = 20_000
+#: A trailed implement is on the next pass's line within these at the crop edge.
+LATERAL_TOL, HEADING_TOL = 0.05, math.radians(0.5)
+#: Edge pieces with less area than this (m^2) are an edge sliding along itself.
+_SLIVER = 1e-10
+
+
+@dataclass(frozen=True)
+class Body:
+    """The tractor's body: ``ahead`` and ``behind`` OT along the heading, ``width`` across, m."""
+
+    ahead: float
+    behind: float
+    width: float
+
+    def __post_init__(self):
+        require_non_negative('body length ahead of the reference point', self.ahead)
+        require_non_negative('body length behind the reference point', self.behind)
+        require_positive('body width', self.width)
+        if self.ahead + self.behind <= 0.0:
+            raise ValueError('the body needs a length > 0: ahead + behind of the '
+                             f'reference point, got {self.ahead!r} + {self.behind!r} m')
+
+
+@dataclass(frozen=True)
+class Mounted:
+    """A rigid implement: ``width`` across, ``depth`` along, its centre ``offset`` behind OT, m."""
+
+    width: float
+    offset: float
+    depth: float = 1.0
+
+    def __post_init__(self):
+        require_positive('implement width', self.width)
+        require_positive('implement depth', self.depth)
+        _require_real('implement offset', self.offset)
+
+
+@dataclass(frozen=True)
+class Trailed:
+    """
+    A trailed implement, m: ``width`` across, ``depth`` along, centred on its axle.
+
+    ``hitch`` is how far the hitch point is behind the tractor's rear axle
+    and ``drawbar`` the length L from the hitch to the implement's axle.
+    """
+
+    width: float
+    drawbar: float
+    hitch: float = 0.5
+    depth: float = 1.0
+
+    def __post_init__(self):
+        require_positive('implement width', self.width)
+        require_positive('drawbar length', self.drawbar)
+        require_non_negative('hitch distance behind the rear axle', self.hitch)
+        require_positive('implement depth', self.depth)
+
+
+@dataclass(frozen=True)
+class Machine:
+    """The footprint: the body, an implement or None, and the rear axle's distance behind OT, m."""
+
+    body: Body
+    implement: Mounted | Trailed | None = None
+    rear_axle: float = PAPER_LTR
+
+    def __post_init__(self):
+        if not isinstance(self.body, Body):
+            raise ValueError(f'body must be a Body, got {self.body!r}')
+        if self.implement is not None and not isinstance(self.implement, (Mounted, Trailed)):
+            raise ValueError(f'implement must be Mounted, Trailed or None, got '
+                             f'{self.implement!r}')
+        require_non_negative('rear axle distance behind the reference point', self.rear_axle)
+
+    @property
+    def trailed(self) -> bool:
+        """Tell whether the implement is trailed."""
+        return isinstance(self.implement, Trailed)
+
+    @property
+    def hitch_offset(self) -> float:
+        """Return a, the trailed implement's hitch distance behind OT, m."""
+        if not isinstance(self.implement, Trailed):
+            raise ValueError('only a trailed implement has a hitch')
+        return self.rear_axle + self.implement.hitch
+
+
+def _require_real(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f'{name} must be a finite real number, m, got {value!r}')
+
+
+def default_body(vehicle: Vehicle | None = None) -> Body:
+    """
+    Return a body around ``vehicle``'s axles (default the paper's), m.
+
+    FRONT_OVERHANG past the front axle, REAR_OVERHANG past the rear axle, and
+    the wider track plus TYRE_WIDTH across: 1.25 m ahead, 1.3 m behind and
+    2.05 m wide for the paper's machine.
+    """
+    v = Vehicle() if vehicle is None else vehicle
+    return Body(v.ltf + FRONT_OVERHANG, v.ltr + REAR_OVERHANG, max(v.btf, v.btr) + TYRE_WIDTH)
+
+
+def machine_for(vehicle: Vehicle | None = None, implement=None,
+                body: Body | None = None) -> Machine:
+    """Return the footprint of ``vehicle`` (default the paper's), ``implement`` and ``body``."""
+    v = Vehicle() if vehicle is None else vehicle
+    return Machine(default_body(v) if body is None else body, implement, float(v.ltr))
+
+
+# --- rectangles and their sweeps ---------------------------------------------------
+
+def rectangle_corners(x, y, heading, behind: float, width: float, depth: float) -> np.ndarray:
+    """
+    Return the corners, shape (n, 4, 2), of a rectangle on each pose.
+
+    The rectangle is ``width`` across and ``depth`` along the heading, its
+    centre ``behind`` metres behind the pose along the heading; corners go
+    front-left, rear-left, rear-right, front-right (counter-clockwise).
+    """
+    along = np.array([0.5, -0.5, -0.5, 0.5]) * depth - behind
+    across = np.array([0.5, 0.5, -0.5, -0.5]) * width
+    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
+    px = np.asarray(x)[:, None] + c * along - s * across
+    py = np.asarray(y)[:, None] + s * along + c * across
+    return np.stack((px, py), axis=-1)
+
+
+def _cross(a, b):
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _crossing(p, p2, q, q2):
+    """Return (mask, point) where the segments p-p2 and q-q2 cross properly."""
+    r, d = p2 - p, q2 - q
+    den = _cross(r, d)
+    safe = np.where(den == 0.0, 1.0, den)
+    t = _cross(q - p, d) / safe
+    u = _cross(q - p, r) / safe
+    mask = (den != 0.0) & (t > 0.0) & (t < 1.0) & (u > 0.0) & (u < 1.0)
+    return mask, p + t[..., None] * r
+
+
+def _edge_pieces(a: np.ndarray, b: np.ndarray):
+    """
+    Return (quadrilaterals (m, 4, 2), triangles (k, 3, 2)) the edges sweep from ``a`` to ``b``.
+
+    ``a`` and ``b`` (p, 4, 2) are the rectangle's corners at the start and
+    the end of p sampling steps.  Edge j joins corners j and j+1 and sweeps
+    the quadrilateral v0 v1 v2 v3 = A_j A_j+1 B_j+1 B_j.  If two opposite
+    sides of it cross at X it is a bow tie (the edge turned about X: sides
+    v0v1 and v2v3; or its ends' chords cross: v1v2 and v3v0), and it is the
+    two triangles meeting at X.  Slivers of no area (an edge sliding along
+    itself) are dropped: the rectangles at the samples cover them.
+    """
+    nxt = [1, 2, 3, 0]
+    quads = np.stack((a, a[:, nxt], b[:, nxt], b), axis=2).reshape(-1, 4, 2)
+    v0, v1, v2, v3 = (quads[:, k] for k in range(4))
+    turned, x = _crossing(v0, v1, v3, v2)
+    chords, y = _crossing(v1, v2, v0, v3)
+    plain = ~(turned | chords)
+    q = quads[plain]
+    area = 0.5 * np.abs(_cross(q[:, 2] - q[:, 0], q[:, 3] - q[:, 1]))
+    tri = np.concatenate([
+        np.stack((v0[turned], x[turned], v3[turned]), axis=1),
+        np.stack((x[turned], v1[turned], v2[turned]), axis=1),
+        np.stack((v0[chords], v1[chords], y[chords]), axis=1),
+        np.stack((y[chords], v2[chords], v3[chords]), axis=1)])
+    tri_area = 0.5 * np.abs(_cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))
+    return q[area > _SLIVER], tri[tri_area > _SLIVER]
+
+
+def pair_pieces(corners: np.ndarray, pairs=None) -> np.ndarray:
+    """
+    Return the polygons whose union is the area a rectangle sweeps over some steps.
+
+    ``corners`` (n, 4, 2) are its corners at consecutive samples and
+    ``pairs`` the steps i (from sample i to i + 1; default all).  The result
+    is a numpy array of shapely polygons: the rectangle at both ends of every
+    step, then the quadrilaterals and triangles its edges sweep (module
+    docstring).
+    """
+    pairs = np.arange(len(corners) - 1) if pairs is None else np.asarray(pairs, dtype=int)
+    rects = corners[np.union1d(pairs, pairs + 1)] if len(corners) > 1 else corners
+    quads, tris = _edge_pieces(corners[pairs], corners[pairs + 1])
+    return np.concatenate((shapely.polygons(rects), shapely.polygons(quads),
+                           shapely.polygons(tris)))
+
+
+def pair_covers(corners: np.ndarray, tol: float) -> tuple:
+    """
+    Return (covers (n-1, 4, 2), their margin delta (n-1,)): one rectangle around each step.
+
+    The rectangle at sample i grown by delta_i = (the largest distance a
+    corner moves to sample i + 1) + tol on every side.  Under a rigid motion
+    a point's displacement is largest at a corner, and it bows at most tol
+    from its chord, so the whole step's swept area is inside: a cheap,
+    conservative first test (``boundary``) before the exact pieces.
+    """
+    a, b = corners[:-1], corners[1:]
+    delta = np.linalg.norm(b - a, axis=-1).max(axis=1) + tol
+    u = a[:, 0] - a[:, 1]
+    v = a[:, 0] - a[:, 3]
+    u = u / np.linalg.norm(u, axis=-1, keepdims=True)
+    v = v / np.linalg.norm(v, axis=-1, keepdims=True)
+    signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    grow = signs[None, :, :1] * u[:, None] + signs[None, :, 1:] * v[:, None]
+    return a + delta[:, None, None] * grow, delta
+
+
+#: Points per piece of a corner's path in ``outline``: short pieces let GEOS
+#: skip far ones by their envelopes when it measures a distance.
+_OUTLINE_CHUNK = 9
+
+
+def outline(corners: np.ndarray) -> shapely.MultiLineString:
+    """
+    Return lines holding the boundary of a rectangle's swept area.
+
+    The boundary of the union of ``pair_pieces`` lies on the rectangles'
+    edges at the samples and on the chords of its corners' paths (every
+    piece's side is one or the other, a bow tie's halves included), and all
+    of these lie in the swept area: so the swept area's distance to any
+    geometry outside it is the distance to these lines, one GEOS call on
+    n + 4 n / 8 short lines instead of a union.
+    """
+    n = len(corners)
+    rects = shapely.linestrings(np.concatenate((corners, corners[:, :1]), axis=1))
+    starts = np.arange(0, max(n - 1, 1), _OUTLINE_CHUNK - 1)
+    idx = np.minimum(starts[:, None] + np.arange(_OUTLINE_CHUNK), n - 1)
+    paths = corners[idx].transpose(2, 0, 1, 3).reshape(-1, _OUTLINE_CHUNK, 2)
+    # One multi-line from the arrays: collecting parts of finished
+    # multi-lines would copy every line again.
+    return shapely.multilinestrings(np.concatenate((rects, shapely.linestrings(paths))))
+
+
+# --- the trailer ---------------------------------------------------------------------
+
+def trailer(hx, hy, heading0: float, drawbar: float):
+    """
+    Return the implement's axle x, y and heading (arrays) behind hitch positions ``hx, hy``.
+
+    The implement starts aligned at ``heading0`` (behind the hitch) and is
+    dragged along the chords between consecutive hitch positions: after a
+    chord of length c in direction beta its angle to the chord,
+    psi = beta - theta_t, is 2 atan(tan(psi/2) exp(-c/L)) (the tractrix).
+    A sequential recurrence, so plain floats in one loop.
+    """
+    length = require_positive('drawbar length', drawbar)
+    hx, hy = np.asarray(hx, dtype=float), np.asarray(hy, dtype=float)
+    dx, dy = np.diff(hx), np.diff(hy)
+    betas = np.arctan2(dy, dx).tolist()
+    decay = np.exp(-np.hypot(dx, dy) / length).tolist()
+    theta = float(heading0)
+    out = [theta]
+    pi, two_pi = math.pi, 2.0 * math.pi
+    for beta, k in zip(betas, decay):
+        psi = (beta - theta + pi) % two_pi - pi
+        theta = beta - 2.0 * math.atan(math.tan(0.5 * psi) * k)
+        out.append(theta)
+    th = np.unwrap(np.array(out))
+    return hx - length * np.cos(th), hy - length * np.sin(th), th
+
+
+def run_in_length(psi: float, drawbar: float, lateral_tol: float = LATERAL_TOL,
+                  heading_tol: float = HEADING_TOL) -> float:
+    """
+    Return the straight the hitch must drive for the implement to settle, m.
+
+    On a straight with the hitch on the tractor's line, psi (the tractor's
+    heading minus the implement's) obeys d psi/ds = -sin(psi)/L, so
+    tan(psi/2) = tan(psi_0/2) exp(-s/L): the implement's heading error psi
+    and its axle's lateral offset L sin(psi) decay with length constant L.
+    Both are within tolerance once |psi| <= psi_tol = min(heading_tol,
+    asin(lateral_tol / L)), after
+
+        s = L ln(tan(|psi_0|/2) / tan(psi_tol/2))   (0 if already within).
+    """
+    length = require_positive('drawbar length', drawbar)
+    tol = heading_tol if lateral_tol >= length else min(heading_tol,
+                                                        math.asin(lateral_tol / length))
+    if abs(psi) <= tol:
+        return 0.0
+    return length * math.log(math.tan(0.5 * abs(psi)) / math.tan(0.5 * tol))
+
+
+# --- the sweep along a turn ------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PathSamples:
+    """OT's poses at the samples: arc length ``s``, ``x``, ``y``, ``heading`` (arrays)."""
+
+    s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """
+    What the machine sweeps along a turn.
+
+    ``body_corners`` and ``implement_corners`` (n, 4, 2) are the rectangles
+    at the samples (the latter empty without an implement); ``path`` the
+    samples; ``step`` the sampling step and ``tol`` the chord-error bound it
+    keeps, m; ``trailer_heading`` the implement's heading at the samples
+    (trailed only, else None) and ``peak_hitch_angle`` the largest
+    |theta - theta_t| there, rad.  ``pieces`` and ``pair_pieces`` give the
+    polygons whose union is each swept area.
+    """
+
+    body_corners: np.ndarray
+    implement_corners: np.ndarray
+    path: PathSamples
+    step: float
+    tol: float
+    trailer_heading: np.ndarray | None = None
+    peak_hitch_angle: float = 0.0
+
+    @property
+    def parts(self) -> tuple:
+        """Return (name, corners) of every rigid part: the body, then any implement."""
+        out = (('body', self.body_corners),)
+        if len(self.implement_corners):
+            out += (('implement', self.implement_corners),)
+        return out
+
+    def pieces(self, part: str | None = None) -> np.ndarray:
+        """Return the polygons of one part's swept area (default: every part's)."""
+        return np.concatenate([pair_pieces(c) for name, c in self.parts
+                               if part is None or name == part])
+
+
+def reach(machine: Machine) -> float:
+    """Return the distance from OT (trailed: the hitch) of the footprint's farthest point, m."""
+    b = machine.body
+    out = math.hypot(max(b.ahead, b.behind), 0.5 * b.width)
+    imp = machine.implement
+    if isinstance(imp, Mounted):
+        out = max(out, math.hypot(abs(imp.offset) + 0.5 * imp.depth, 0.5 * imp.width))
+    elif isinstance(imp, Trailed):
+        out = max(out, machine.hitch_offset,
+                  math.hypot(imp.drawbar + 0.5 * imp.depth, 0.5 * imp.width))
+    return out
+
+
+def sampling_step(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> float:
+    """
+    Return the sampling step ds that keeps the swept area's chord error <= ``tol``, m.
+
+    ds = sqrt(8 tol / (kappa + (sigma + kappa^2) b)) with kappa and sigma the
+    turn's peak curvature and curvature rate (within segments) and b the
+    footprint's reach; for a trailed implement kappa and sigma are also
+    taken as its heading's rate and that rate's rate (module docstring).
+    """
+    tol = require_positive('swept-area tolerance', tol)
+    kappa = peak_curvature(turn.segments)
+    sigma = peak_curvature_rate(turn.segments)
+    b = reach(machine)
+    if isinstance(machine.implement, Trailed):
+        a, length = machine.hitch_offset, machine.implement.drawbar
+        k_t = math.sqrt(1.0 + (a * kappa) ** 2) / length
+        sigma = max(sigma, (a * sigma + (1.0 + a * kappa) * (kappa + k_t)) / length)
+        kappa = max(kappa, k_t)
+    bound = kappa + (sigma + kappa * kappa) * b
+    return math.inf if bound == 0.0 else math.sqrt(8.0 * tol / bound)
+
+
+def sample_path(turn: Turn, step: float, run_on: float = 0.0) -> PathSamples:
+    """
+    Sample OT along ``turn`` at most ``step`` apart, every joint included.
+
+    ``run_on`` (m) continues straight on along the next pass past the end,
+    for a trailed implement still following the tractor.
+    """
+    starts = turn.segment_starts
+    total = turn.length + run_on
+    if math.isfinite(step) and total / step > MAX_SAMPLES:
+        raise ValueError(f'sweeping the {total:.6g} m turn every {step:.3g} m needs '
+                         f'{total / step:,.0f} samples, over {MAX_SAMPLES:,}; give a larger '
+                         'swept-area tolerance')
+    parts = []
+    for lo, hi in zip(starts[:-1], starts[1:]):
+        n = max(1, math.ceil((hi - lo) / step)) if math.isfinite(step) else 1
+        parts.append(np.linspace(lo, hi, n + 1)[:-1])
+    parts.append(starts[-1:])
+    smp = turn.at_s(np.concatenate(parts))
+    s, x, y, heading = smp.s, smp.x, smp.y, smp.heading
+    if run_on > 0.0:
+        n = max(1, math.ceil(run_on / step)) if math.isfinite(step) else 1
+        ds = np.linspace(0.0, run_on, n + 1)[1:]
+        xe, ye, he = turn.end_pose
+        s = np.concatenate((s, turn.length + ds))
+        x = np.concatenate((x, xe + ds * math.cos(he)))
+        y = np.concatenate((y, ye + ds * math.sin(he)))
+        heading = np.concatenate((heading, np.full(n, he)))
+    return PathSamples(s, x, y, heading)
+
+
+def trailer_run_on(machine: Machine) -> float:
+    """Return how far OT drives on past the turn's end until a trailed axle is there, m."""
+    if not isinstance(machine.implement, Trailed):
+        return 0.0
+    return machine.hitch_offset + machine.implement.drawbar
+
+
+def _trailer_on(path: PathSamples, machine: Machine):
+    """Return the trailed implement's axle x, y and heading along ``path``."""
+    a = machine.hitch_offset
+    hx, hy = path.x - a * np.cos(path.heading), path.y - a * np.sin(path.heading)
+    return trailer(hx, hy, float(path.heading[0]), machine.implement.drawbar)
+
+
+def trailer_end_angle(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> float:
+    """Return psi = theta - theta_t where ``turn`` ends, for a trailed implement, rad."""
+    path = sample_path(turn, sampling_step(turn, machine, tol))
+    return float(path.heading[-1] - _trailer_on(path, machine)[2][-1])
+
+
+def sweep(turn: Turn, machine: Machine, tol: float = SWEEP_TOL,
+          step: float | None = None) -> Sweep:
+    """
+    Return what ``machine`` sweeps along ``turn`` (the turn frame).
+
+    ``step`` overrides the sampling step (tests use a finer one); by default
+    it is ``sampling_step(turn, machine, tol)``.  A trailed implement starts
+    aligned behind the tractor and is followed until its axle reaches the
+    turn's end line (OT drives ``trailer_run_on`` further on the next pass).
+    """
+    tol = require_positive('swept-area tolerance', tol)
+    ds = sampling_step(turn, machine, tol) if step is None else require_positive('step', step)
+    path = sample_path(turn, ds, trailer_run_on(machine))
+    b = machine.body
+    body = rectangle_corners(path.x, path.y, path.heading, 0.5 * (b.behind - b.ahead),
+                             b.width, b.ahead + b.behind)
+    imp = machine.implement
+    trailer_heading, hitch_angle = None, 0.0
+    if isinstance(imp, Mounted):
+        corners = rectangle_corners(path.x, path.y, path.heading, imp.offset, imp.width,
+                                    imp.depth)
+    elif isinstance(imp, Trailed):
+        ax, ay, trailer_heading = _trailer_on(path, machine)
+        corners = rectangle_corners(ax, ay, trailer_heading, 0.0, imp.width, imp.depth)
+        hitch_angle = float(np.max(np.abs(path.heading - trailer_heading)))
+    else:
+        corners = np.empty((0, 4, 2))
+    return Sweep(body, corners, path, ds, tol, trailer_heading, hitch_angle)

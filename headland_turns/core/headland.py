@@ -1,0 +1,280 @@
+# Copyright 2026 headland_turns developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Choosing the turn whose swept areas fit the headland: between the crop and the fence.
+
+``fit_turn`` takes a request, the machine's footprint (``footprint``) and the
+field boundary (``boundary``), and returns the shortest candidate turn whose
+swept areas (body and implement) all stay inside the boundary with its
+clearance margin, or refuses (ValueError) saying how far the best candidate's
+footprint reaches outside and where.
+
+The candidates (``candidate_turns``), tried shortest first:
+
+1. the turn ``plan.plan_turn`` plans for the request (if it plans one);
+2. every family's turn for the request's span (``families.family_half``
+   within ``limits.curvature_bounds`` of the request's Rmin, speed, vehicle
+   and limits, built by ``Half.turn`` at the request's speed and side,
+   named ``auto:<family>``), the request's ``max_depth`` respected;
+3. when auto may slow down (kind 'auto' with a minimum speed), auto again
+   with its max depth cut to what the boundary leaves free ahead of the pass
+   end (``Boundary.free_depth``, less the body's length ahead and the margin):
+   a slower, shallower turn that keeps away from a fence ahead.
+
+Duplicates (the same segments: the paper's U-turn is the u-arc at its
+own sharpness) are tried once, under the first name.  A trailed
+implement must end on the next pass's line (within 5 cm and 0.5 deg) where
+its axle reaches the crop edge x = 0; a candidate that leaves it further
+off gets a straight run-out and run-in d at both ends (``with_run_in``):
+the turn is moved d deeper into the headland, so the implement has the
+straight d + a + L cos(psi_tol) behind the tractor to settle in, with d from
+``footprint.run_in_length``:
+
+    d = max(0, L ln(tan(|psi_E|/2) / tan(psi_tol/2)) - a - L cos(psi_tol))
+
+where psi_E is the implement's angle to the tractor where the turn ends, a
+the hitch's distance behind OT and L the drawbar.  Lengths, depths and the
+max depth are those of the turn with its run-in.
+"""
+
+from dataclasses import dataclass, replace
+import math
+
+import shapely
+
+from headland_turns.core import families as fam
+from headland_turns.core.boundary import Boundary, Clearance
+from headland_turns.core.curves import straight
+from headland_turns.core.footprint import (
+    HEADING_TOL, LATERAL_TOL, Machine, run_in_length, SWEEP_TOL, sweep, Sweep, Trailed,
+    trailer_end_angle)
+from headland_turns.core.limits import curvature_bounds
+from headland_turns.core.plan import plan_turn
+from headland_turns.core.request import TurnRequest
+from headland_turns.core.turn import Turn
+
+#: Relative slack on the max depth, as the planners allow.
+_DEPTH_RTOL = 1e-12
+
+
+@dataclass(frozen=True)
+class Tried:
+    """One candidate as tried: its kind, length and depth (m), run-in (m) and clearance."""
+
+    kind: str
+    length: float
+    depth: float
+    run_in: float
+    clearance: Clearance | None
+    fits: bool
+
+
+@dataclass(frozen=True)
+class Alignment:
+    """A trailed implement where its axle reaches the crop edge: offset, m, heading error, rad."""
+
+    lateral: float
+    heading: float
+
+
+@dataclass(frozen=True)
+class Fit:
+    """
+    The chosen turn and what it sweeps.
+
+    ``clearance`` is the whole footprint's (the smallest of ``body_clearance``
+    and ``implement_clearance``, the latter None without an implement);
+    ``run_in`` the straight added at each end for a trailed implement (m);
+    ``alignment`` the trailed implement's at the crop edge (else None);
+    ``tried`` every candidate in the order tried.
+    """
+
+    turn: Turn
+    sweep: Sweep
+    clearance: Clearance
+    body_clearance: Clearance
+    implement_clearance: Clearance | None
+    run_in: float
+    alignment: Alignment | None
+    tried: tuple
+
+
+def with_run_in(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> tuple:
+    """
+    Return (the turn with a straight run-out and run-in d at its ends, d, psi_E).
+
+    d = 0 (the same turn) unless the implement is trailed and needs it to
+    settle on the next pass's line by the crop edge (module docstring).  The
+    added straights' ends are the points R (run-out end) and R' (run-in
+    start); P0 and E stay the pass end and the turn's end.
+    """
+    imp = machine.implement
+    if not isinstance(imp, Trailed):
+        return turn, 0.0, 0.0
+    psi = trailer_end_angle(turn, machine, tol)
+    a, length = machine.hitch_offset, imp.drawbar
+    psi_tol = _psi_tol(length)
+    d = max(0.0, run_in_length(psi, length, LATERAL_TOL, HEADING_TOL)
+            - a - length * math.cos(psi_tol))
+    if d == 0.0:
+        return turn, 0.0, psi
+    points = {('R' if n == 'P0' else "R'" if n == 'E' else n): s + d
+              for n, s in turn.points.items()}
+    points.update(P0=0.0, E=turn.length + 2.0 * d)
+    longer = Turn(turn.kind, (straight(d),) + turn.segments + (straight(d),), points,
+                  turn.speed, turn.info, turn.symmetric)
+    return longer, d, psi
+
+
+def _psi_tol(length: float) -> float:
+    return HEADING_TOL if LATERAL_TOL >= length else min(HEADING_TOL,
+                                                         math.asin(LATERAL_TOL / length))
+
+
+def alignment(psi_end: float, run_in: float, machine: Machine) -> Alignment | None:
+    """
+    Return the trailed implement's offset and heading error at the crop edge.
+
+    After the turn's end the hitch drives l = d + a + L cos(psi) straight
+    until the axle is at x = 0, and tan(psi/2) = tan(psi_E/2) exp(-l/L)
+    there; the fixed point in l converges in a few steps (cos psi ~ 1).
+    """
+    imp = machine.implement
+    if not isinstance(imp, Trailed):
+        return None
+    a, length = machine.hitch_offset, imp.drawbar
+    psi = psi_end
+    for _ in range(50):
+        travel = run_in + a + length * math.cos(psi)
+        new = 2.0 * math.atan(math.tan(0.5 * psi_end) * math.exp(-travel / length))
+        if abs(new - psi) < 1e-15:
+            break
+        psi = new
+    return Alignment(length * math.sin(psi), psi)
+
+
+def _family_turns(request: TurnRequest) -> list:
+    bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
+    out = []
+    for name in fam.FAMILIES:
+        half = fam.family_half(name, bounds, request.span, request.rmin)
+        if half is not None:
+            out.append(half.turn(request.speed, request.side, kind=f'auto:{name}'))
+    return out
+
+
+def _shallower_auto(request: TurnRequest, machine: Machine, boundary: Boundary) -> list:
+    if request.kind != 'auto' or request.min_speed is None:
+        return []
+    depth = boundary.free_depth() - machine.body.ahead - boundary.margin
+    if not math.isfinite(depth) or depth <= 0.0 or (
+            request.max_depth is not None and depth >= request.max_depth):
+        return []
+    try:
+        return [plan_turn(replace(request, max_depth=depth))]
+    except ValueError:
+        return []
+
+
+def candidate_turns(request: TurnRequest, machine: Machine, boundary: Boundary,
+                    tol: float = SWEEP_TOL) -> tuple:
+    """
+    Return the candidates (module docstring) as (turn with run-in, run-in, psi_E), shortest first.
+
+    Raises ValueError (plan_turn's, or naming the depth) if there are none.
+    """
+    turns, problems = [], []
+    try:
+        turns.append(plan_turn(request))
+    except ValueError as exc:
+        problems.append(str(exc))
+    turns += _family_turns(request) + _shallower_auto(request, machine, boundary)
+    seen, out = set(), []
+    for turn in turns:
+        key = tuple((round(g.length, 9), round(g.k1, 9), round(g.k2, 9))
+                    for g in turn.segments)
+        if key in seen:
+            continue
+        seen.add(key)
+        longer, d, psi = with_run_in(turn, machine, tol)
+        if request.max_depth is not None and longer.headland_depth > request.max_depth * (
+                1.0 + _DEPTH_RTOL):
+            problems.append(f'{turn.kind} needs a headland depth of '
+                            f'{longer.headland_depth:.6g} m')
+            continue
+        out.append((longer, d, psi))
+    if not out:
+        raise ValueError('no candidate turn for the field boundary: ' + '; '.join(problems))
+    # sorted is stable: on equal length plan_turn's turn comes first.
+    return tuple(sorted(out, key=lambda c: c[0].length))
+
+
+def _parts_clearance(boundary: Boundary, swept: Sweep) -> tuple:
+    body = boundary.clearance(swept, 'body')
+    imp = boundary.clearance(swept, 'implement') if len(swept.parts) > 1 else None
+    worst = body if imp is None or body.distance <= imp.distance else imp
+    return worst, body, imp
+
+
+def fit_turn(request: TurnRequest, machine: Machine, boundary: Boundary,
+             tol: float = SWEEP_TOL) -> Fit:
+    """
+    Return the shortest candidate whose swept areas keep the margin inside the boundary.
+
+    Raises ValueError if none fits, naming the candidate that came closest,
+    how far its footprint reaches outside (or into the margin) and where.
+    """
+    tried, best = [], None
+    for turn, d, psi in candidate_turns(request, machine, boundary, tol):
+        swept = sweep(turn, machine, tol)
+        if boundary.fits(swept):
+            worst, body, imp = _parts_clearance(boundary, swept)
+            tried.append(Tried(turn.kind, turn.length, turn.headland_depth, d, worst, True))
+            return Fit(turn, swept, worst, body, imp, d, alignment(psi, d, machine),
+                       tuple(tried))
+        worst, body, imp = _parts_clearance(boundary, swept)
+        part = 'body' if worst is body else 'implement'
+        tried.append(Tried(turn.kind, turn.length, turn.headland_depth, d, worst, False))
+        if best is None or worst.distance > best[1].distance:
+            best = (turn, worst, part)
+    raise _refusal(boundary, tried, best)
+
+
+def _where(c: Clearance, margin: float) -> str:
+    if c.distance < 0.0:
+        return f'{-c.distance:.3f} m outside the boundary at ({c.x:.3f}, {c.y:.3f})'
+    return (f'{c.distance:.3f} m from the boundary at ({c.x:.3f}, {c.y:.3f}), '
+            f'{margin - c.distance:.3f} m inside the margin of {margin:.3g} m')
+
+
+def _refusal(boundary: Boundary, tried: list, best) -> ValueError:
+    turn, worst, part = best
+    others = '; '.join(f'{t.kind} {t.length:.2f} m: {_where(t.clearance, boundary.margin)}'
+                       for t in tried if t.clearance is not None)
+    return ValueError(
+        f'no candidate turn keeps the machine inside the field boundary (clearance margin '
+        f'{boundary.margin:.3g} m): the closest, {turn.kind} ({turn.length:.3f} m), has its '
+        f'{part} {_where(worst, boundary.margin)}; tried {len(tried)}: {others}')
+
+
+def swept_figures(swept: Sweep) -> dict:
+    """Return the swept areas' figures: area (m^2) and extent (m) of the body and the implement."""
+    out = {}
+    for name, _ in swept.parts:
+        union = shapely.union_all(swept.pieces(name))
+        x0, y0, x1, y1 = union.bounds
+        out[name] = {'area': float(union.area), 'min_x': x0, 'max_x': x1, 'min_y': y0,
+                     'max_y': y1}
+    return out
