@@ -63,10 +63,12 @@ from headland_turns.core.footprint import (
 from headland_turns.core.limits import curvature_bounds
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.request import TurnRequest
-from headland_turns.core.turn import Turn
+from headland_turns.core.turn import Candidate, Turn
 
 #: Relative slack on the max depth, as the planners allow.
 _DEPTH_RTOL = 1e-12
+#: The run-in aims this fraction of the alignment tolerances.
+_TOL_SHRINK = 1.0 - 1e-6
 
 
 @dataclass(frozen=True)
@@ -98,13 +100,14 @@ class Fit:
     and ``implement_clearance``, the latter None without an implement);
     ``run_in`` the straight added at each end for a trailed implement (m);
     ``alignment`` the trailed implement's at the crop edge (else None);
-    ``tried`` every candidate in the order tried.
+    ``tried`` every candidate in the order tried.  Without a boundary the
+    clearances are None and ``tried`` is empty.
     """
 
     turn: Turn
     sweep: Sweep
-    clearance: Clearance
-    body_clearance: Clearance
+    clearance: Clearance | None
+    body_clearance: Clearance | None
     implement_clearance: Clearance | None
     run_in: float
     alignment: Alignment | None
@@ -125,9 +128,10 @@ def with_run_in(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> tuple:
         return turn, 0.0, 0.0
     psi = trailer_end_angle(turn, machine, tol)
     a, length = machine.hitch_offset, imp.drawbar
-    psi_tol = _psi_tol(length)
-    d = max(0.0, run_in_length(psi, length, LATERAL_TOL, HEADING_TOL)
-            - a - length * math.cos(psi_tol))
+    # A hair inside the tolerances, so that rounding cannot land on them.
+    psi_tol = _psi_tol(length) * _TOL_SHRINK
+    d = max(0.0, run_in_length(psi, length, LATERAL_TOL * _TOL_SHRINK,
+                               HEADING_TOL * _TOL_SHRINK) - a - length * math.cos(psi_tol))
     if d == 0.0:
         return turn, 0.0, psi
     points = {('R' if n == 'P0' else "R'" if n == 'E' else n): s + d
@@ -167,12 +171,12 @@ def alignment(psi_end: float, run_in: float, machine: Machine) -> Alignment | No
 
 def _family_turns(request: TurnRequest) -> list:
     bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
-    out = []
-    for name in fam.FAMILIES:
-        half = fam.family_half(name, bounds, request.span, request.rmin)
-        if half is not None:
-            out.append(half.turn(request.speed, request.side, kind=f'auto:{name}'))
-    return out
+    halves = [h for h in (fam.family_half(name, bounds, request.span, request.rmin)
+                          for name in fam.FAMILIES) if h is not None]
+    # As the auto planner records them: the bounds and every family's size.
+    found = tuple(Candidate(h.family, h.length, h.depth) for h in halves)
+    return [replace(h, info=replace(h.info, bounds=bounds, candidates=found)).turn(
+        request.speed, request.side, kind=f'auto:{h.family}') for h in halves]
 
 
 def _shallower_auto(request: TurnRequest, machine: Machine, boundary: Boundary) -> list:
@@ -228,14 +232,18 @@ def _parts_clearance(boundary: Boundary, swept: Sweep) -> tuple:
     return worst, body, imp
 
 
-def fit_turn(request: TurnRequest, machine: Machine, boundary: Boundary,
+def fit_turn(request: TurnRequest, machine: Machine, boundary: Boundary | None,
              tol: float = SWEEP_TOL) -> Fit:
     """
     Return the shortest candidate whose swept areas keep the margin inside the boundary.
 
     Raises ValueError if none fits, naming the candidate that came closest,
     how far its footprint reaches outside (or into the margin) and where.
+    Without a boundary it is plan_turn's turn (with a trailed implement's
+    run-in) and what it sweeps, its clearances None.
     """
+    if boundary is None:
+        return _unbounded(request, machine, tol)
     tried, best = [], None
     for turn, d, psi in candidate_turns(request, machine, boundary, tol):
         swept = sweep(turn, machine, tol)
@@ -250,6 +258,17 @@ def fit_turn(request: TurnRequest, machine: Machine, boundary: Boundary,
         if best is None or worst.distance > best[1].distance:
             best = (turn, worst, part)
     raise _refusal(boundary, tried, best)
+
+
+def _unbounded(request: TurnRequest, machine: Machine, tol: float) -> Fit:
+    turn, d, psi = with_run_in(plan_turn(request), machine, tol)
+    if request.max_depth is not None and turn.headland_depth > request.max_depth * (
+            1.0 + _DEPTH_RTOL):
+        raise ValueError(f'max headland depth: with the run-in of {d:.6g} m its trailed '
+                         f'implement needs, the {turn.kind} turn needs {turn.headland_depth:.6g} '
+                         f'm, more than the limit of {request.max_depth:.6g} m')
+    return Fit(turn, sweep(turn, machine, tol), None, None, None, d,
+               alignment(psi, d, machine), ())
 
 
 def _where(c: Clearance, margin: float) -> str:

@@ -48,10 +48,13 @@ from headland_turns.tools import sweep as sw
 from headland_turns.core import width as width_solve
 from headland_turns.core.analysis import absurdities, curvature_jumps, profiles, with_passes
 from headland_turns.core.auto import max_auto_speed
+from headland_turns.core.boundary import boundary_from_geojson
 from headland_turns.core.config import (
     DEFAULTS, first_side, node_parameters, PLANNER_NODE, request, Settings, settings_from,
     with_defaults)
+from headland_turns.core.footprint import Body, default_body, machine_for, Mounted, Trailed
 from headland_turns.core.frames import Pose2D
+from headland_turns.core.headland import fit_turn, swept_figures
 from headland_turns.core.limits import (
     advise_speed, curvature_bounds, limit_violations, peak_curvature, peak_wheel_angle,
     peak_wheel_rate)
@@ -114,6 +117,33 @@ def _add_machine_options(p):
                    help='headland depth available past the pass-end line, m')
 
 
+def _add_footprint_options(p):
+    """Add the options of the machine's footprint and the field boundary (``plan``)."""
+    g = p.add_argument_group('footprint and field boundary (issue 14)')
+    g.add_argument('--boundary', metavar='FILE.geojson',
+                   help='field boundary: a GeoJSON Polygon in metres in the turn frame (pass '
+                        'end at the origin, heading +x, crop at x < 0), holes = obstacles; '
+                        'the shortest candidate turn whose swept areas fit is planned')
+    g.add_argument('--boundary-margin', type=float, default=0.0,
+                   help='clearance every swept area keeps from the boundary, m (default 0)')
+    g.add_argument('--implement-width', type=float, help='implement width, m')
+    g.add_argument('--implement-offset', type=float,
+                   help='mounted implement: its centre is this far behind the reference point, m')
+    g.add_argument('--implement-depth', type=float, default=1.0,
+                   help='implement length along the heading, m (default 1)')
+    g.add_argument('--drawbar', type=float,
+                   help='trailed implement: drawbar length from the hitch to its axle, m')
+    g.add_argument('--hitch', type=float, default=0.5,
+                   help='trailed implement: hitch distance behind the rear axle, m (default 0.5)')
+    for name, what in (('ahead', 'length ahead of'), ('behind', 'length behind'),
+                       ('width', 'width across')):
+        g.add_argument(f'--body-{name}', type=float,
+                       help=f'tractor body {what} the reference point, m (default: the axles '
+                            'with overhangs, footprint.default_body)')
+    g.add_argument('--sweep-tol', type=float, default=0.01,
+                   help='largest error of the swept areas from sampling, m (default 0.01)')
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the argument parser of ``python -m headland_turns``."""
     parser = argparse.ArgumentParser(prog='python -m headland_turns', description=__doc__,
@@ -135,6 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument('--csv', metavar='FILE', help='write sampled profiles')
     plan.add_argument('--dt', type=float, default=0.01, help='CSV sample period, s')
     plan.add_argument('--plot', metavar='FILE.png', help='write the figure sheet')
+    _add_footprint_options(plan)
 
     swp = sub.add_parser('sweep', help='auto against the paper\'s turns over a width range')
     swp.add_argument('--widths', default='0.5:40:0.5', metavar='A:B:STEP',
@@ -220,7 +251,8 @@ def run_plan(args) -> int:
     side = first_side(s)
     # The node's request; --min-speed is the CLI's own.
     req = replace(request(s, side), min_speed=args.min_speed)
-    turn = plan_turn(req)
+    fit = _fit(args, s, req)
+    turn = fit.turn if fit else plan_turn(req)
     vehicle = s.vehicle
     vehicle.check_curvature(peak_curvature(turn.segments))
     _refuse_broken_limits(turn, s, req)
@@ -228,12 +260,14 @@ def run_plan(args) -> int:
         _check_samples(turn, dt)
     data = summary(turn, vehicle, _inputs(s, side))
     data.update(_limit_report(turn, req, s.rmin))
+    if fit:
+        data.update(_footprint_report(fit, args))
     table = None
     if args.csv:
         prof = profiles(turn, vehicle, with_passes(turn, turn.sample(dt), dt))
         table = profile_table(prof, Pose2D(*args.pose) if args.pose else None)
     print(json.dumps(data, indent=2) if args.json else
-          format_summary(data) + _format_limit_report(data))
+          format_summary(data) + _format_limit_report(data) + _format_footprint(data))
     for warning in _plan_warnings(turn, s, req.span):
         print(f'warning: {warning}', file=sys.stderr)
     if table is not None:
@@ -243,6 +277,95 @@ def run_plan(args) -> int:
         from headland_turns.tools.plotting import plot_turn
         plot_turn(turn, vehicle, args.plot, dt=dt)
     return 0
+
+
+def _machine(args, s: Settings):
+    """Return the footprint the options give, or None without any footprint option."""
+    body_given = any(getattr(args, f'body_{n}') is not None for n in ('ahead', 'behind', 'width'))
+    if args.implement_offset is not None and args.drawbar is not None:
+        raise ValueError('--implement-offset is for a mounted implement and --drawbar for a '
+                         'trailed one; give one of them')
+    implement = None
+    if args.implement_offset is not None or args.drawbar is not None:
+        if args.implement_width is None:
+            raise ValueError('an implement needs its width: give --implement-width')
+        implement = (Mounted(args.implement_width, args.implement_offset, args.implement_depth)
+                     if args.drawbar is None else
+                     Trailed(args.implement_width, args.drawbar, args.hitch, args.implement_depth))
+    elif args.implement_width is not None:
+        raise ValueError('--implement-width needs --implement-offset (mounted) or --drawbar '
+                         '(trailed)')
+    if implement is None and not body_given and args.boundary is None:
+        return None
+    body = default_body(s.vehicle)
+    body = Body(*(b if a is None else a for a, b in (
+        (args.body_ahead, body.ahead), (args.body_behind, body.behind),
+        (args.body_width, body.width))))
+    return machine_for(s.vehicle, implement, body)
+
+
+def _fit(args, s: Settings, req):
+    """Return the fitted turn (``headland.Fit``) of the footprint options, or None."""
+    machine = _machine(args, s)
+    if machine is None:
+        return None
+    boundary = None
+    if args.boundary is not None:
+        with open(args.boundary, encoding='utf-8') as f:
+            try:
+                data = json.load(f)
+            except json.JSONDecodeError as exc:
+                raise ValueError(f'--boundary {args.boundary}: not JSON: {exc}') from None
+        try:
+            boundary = boundary_from_geojson(data, args.boundary_margin)
+        except ValueError as exc:
+            raise ValueError(f'--boundary {args.boundary}: {exc}') from None
+    return fit_turn(req, machine, boundary, args.sweep_tol)
+
+
+def _footprint_report(fit, args) -> dict:
+    """Return the JSON's ``clearance`` (m, negative outside; null: no boundary) and ``swept``."""
+    swept = fit.sweep
+    figures = swept_figures(swept)
+    for name, c in (('body', fit.body_clearance), ('implement', fit.implement_clearance)):
+        if name in figures:
+            figures[name]['clearance'] = None if c is None else c.distance
+            figures[name]['nearest'] = None if c is None else [c.x, c.y]
+    out = {'tolerance': swept.tol, 'step': swept.step, 'run_in': fit.run_in, **figures}
+    if swept.trailer_heading is not None:
+        out['peak_hitch_angle_deg'] = math.degrees(swept.peak_hitch_angle)
+    if fit.alignment is not None:
+        out['alignment'] = {'lateral': fit.alignment.lateral,
+                            'heading_deg': math.degrees(fit.alignment.heading)}
+    if fit.tried:
+        out['margin'] = args.boundary_margin
+        out['tried'] = [{'turn': t.kind, 'length': t.length, 'depth': t.depth,
+                         'run_in': t.run_in, 'clearance': t.clearance.distance, 'fits': t.fits}
+                        for t in fit.tried]
+    return {'clearance': None if fit.clearance is None else fit.clearance.distance,
+            'swept': out}
+
+
+def _format_footprint(data) -> str:
+    """Format the additions of ``_footprint_report`` for the terminal."""
+    if 'swept' not in data:
+        return ''
+    sw_, lines = data['swept'], []
+    if data['clearance'] is not None:
+        lines.append(f"  clearance from the field boundary {data['clearance']:.3f} m "
+                     f"(margin {sw_['margin']:g} m); tried "
+                     + ', '.join(f"{t['turn']} {t['clearance']:+.3f} m" for t in sw_['tried']))
+    for name in ('body', 'implement'):
+        if name in sw_:
+            f = sw_[name]
+            lines.append(f"  {name} sweeps {f['area']:.2f} m^2, x {f['min_x']:.3f} .. "
+                         f"{f['max_x']:.3f} m, y {f['min_y']:.3f} .. {f['max_y']:.3f} m")
+    if 'alignment' in sw_:
+        a = sw_['alignment']
+        lines.append(f"  trailed implement: run-in {sw_['run_in']:.3f} m, at the crop edge "
+                     f"{a['lateral'] * 100:.2f} cm and {a['heading_deg']:.3f} deg off the "
+                     f"pass, peak hitch angle {sw_['peak_hitch_angle_deg']:.2f} deg")
+    return '\n' + '\n'.join(lines)
 
 
 def _refuse_broken_limits(turn, s: Settings, req):
