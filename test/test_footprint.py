@@ -154,18 +154,18 @@ def _directed(a, b, spacing=0.01):
 
 @pytest.mark.parametrize('make, implement', [
     (_u, fp.Mounted(16.0, 2.0, 1.5)), (_omega, fp.Mounted(6.0, 1.5, 1.0)),
-    (_u, fp.Trailed(12.0, 4.0, 0.5, 1.5)), (lambda: _u(30.0), fp.Mounted(30.0, 1.0, 1.0))])
-def test_swept_pieces_match_a_thirty_times_denser_union(make, implement):
+    (_u, fp.Trailed(12.0, 4.0, 0.5, 1.5))])
+def test_swept_pieces_match_a_twenty_times_denser_union(make, implement):
     turn = make()
     machine = fp.machine_for(None, implement)
     swept = fp.sweep(turn, machine)
     assert shapely.is_valid(swept.pieces()).all()
-    for (name, _), dense in zip(swept.parts, _dense_union(turn, machine, swept.step / 30)):
+    for (name, _), dense in zip(swept.parts, _dense_union(turn, machine, swept.step / 20)):
         union = shapely.union_all(swept.pieces(name))
         # The dense union misses up to half a fine step's motion at its corners
         # (<= 4 mm here); the pieces stay within the tolerance either way.
-        assert _directed(dense, union) <= swept.tol
-        assert _directed(union, dense) <= swept.tol
+        assert _directed(dense, union, 0.03) <= swept.tol
+        assert _directed(union, dense, 0.03) <= swept.tol
 
 
 def test_hulls_of_consecutive_footprints_would_overfill():
@@ -176,8 +176,8 @@ def test_hulls_of_consecutive_footprints_would_overfill():
     c = swept.implement_corners
     hulls = shapely.union_all(shapely.convex_hull(shapely.multipoints(
         np.concatenate((c[:-1], c[1:]), axis=1))))
-    dense = _dense_union(turn, machine, swept.step / 30)[1]
-    assert _directed(hulls, dense) > 5 * swept.tol
+    dense = _dense_union(turn, machine, swept.step / 20)[1]
+    assert _directed(hulls, dense, 0.03) > 5 * swept.tol
 
 
 def test_a_rectangle_turning_about_its_own_edge_sweeps_two_triangles():

@@ -85,7 +85,12 @@ class Tried:
 
 @dataclass(frozen=True)
 class Alignment:
-    """A trailed implement where its axle reaches the crop edge: offset, m, heading error, rad."""
+    """
+    A trailed implement where its axle reaches the crop edge, in the turn frame.
+
+    ``lateral``: the axle's y minus the next pass's, m; ``heading``: the
+    implement's heading minus the tractor's, rad.
+    """
 
     lateral: float
     heading: float
@@ -166,7 +171,8 @@ def alignment(psi_end: float, run_in: float, machine: Machine) -> Alignment | No
         if abs(new - psi) < 1e-15:
             break
         psi = new
-    return Alignment(length * math.sin(psi), psi)
+    # The axle is L behind the hitch at the tractor's heading minus psi.
+    return Alignment(-length * math.sin(psi), -psi)
 
 
 def _family_turns(request: TurnRequest) -> list:
