@@ -23,9 +23,10 @@ tested with shapely's ``contains`` and ``distance`` against the polygon.
 
 import json
 import math
+import os
 import re
 
-from hypothesis import assume, given, HealthCheck, settings, strategies as st
+from hypothesis import assume, event, given, HealthCheck, settings, strategies as st
 import numpy as np
 import pytest
 import shapely
@@ -44,7 +45,7 @@ BIG = shapely.box(-200.0, -200.0, 200.0, 200.0)
 
 
 def _corners(x, y, heading, behind, width, depth):
-    """The rectangle's corners, written here again so that the check is independent."""
+    """Return the rectangle's corners, written here again so that the check is independent."""
     local = np.array([[0.5 * depth - behind, 0.5 * width], [-0.5 * depth - behind, 0.5 * width],
                       [-0.5 * depth - behind, -0.5 * width], [0.5 * depth - behind, -0.5 * width]])
     c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
@@ -93,7 +94,7 @@ def _dense_clearance(turn, machine, polygon):
 
 @st.composite
 def fields(draw, span):
-    """A field around the turn: crop behind, a wavy fence ahead, obstacles inside."""
+    """Draw a field around the turn: crop behind, a wavy fence ahead, obstacles inside."""
     x_fence = draw(st.floats(3.0, 30.0))
     y_lo = -draw(st.floats(1.0, 15.0))
     y_hi = span + draw(st.floats(1.0, 15.0))
@@ -117,7 +118,12 @@ implements = st.one_of(
               st.floats(0.5, 2.0)))
 
 
-@settings(max_examples=45, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+#: HEADLAND_EXAMPLES=300 searches harder (a local run, not CI).
+EXAMPLES = int(os.environ.get('HEADLAND_EXAMPLES', '45'))
+
+
+@settings(max_examples=EXAMPLES, deadline=None,
+          suppress_health_check=[HealthCheck.filter_too_much])
 @given(data=st.data(), span=st.floats(3.0, 24.0), implement=implements,
        margin=st.sampled_from([0.0, 0.2, 0.5]), side=st.sampled_from(['left', 'right']))
 def test_a_returned_turn_fits_and_a_refused_one_fits_no_candidate(data, span, implement,
@@ -132,12 +138,14 @@ def test_a_returned_turn_fits_and_a_refused_one_fits_no_candidate(data, span, im
     try:
         fit = fit_turn(req, machine, boundary)
     except ValueError as exc:
+        event('refused')
         assert re.search(r'-?\d+\.\d+ m (outside the boundary|from the boundary) at '
                          r'\(-?\d+\.\d+, -?\d+\.\d+\)', str(exc)), str(exc)
         for turn, _, _ in candidate_turns(req, machine, boundary):
             dense = _dense_clearance(turn, machine, polygon)
             assert dense < margin + tol, (turn.kind, dense)
         return
+    event(f'fits, after {len(fit.tried) - 1} refused')
     dense = _dense_clearance(fit.turn, machine, polygon)
     assert dense >= margin - tol, (fit.turn.kind, dense, fit.clearance)
     assert fit.clearance.distance >= margin
@@ -260,6 +268,7 @@ def test_auto_that_may_slow_down_offers_a_shallower_turn_for_a_fence_ahead():
 # --- the GeoJSON boundary ----------------------------------------------------------------
 
 SQUARE = [[-10, -10], [10, -10], [10, 10], [-10, 10], [-10, -10]]
+HOLE_AT_ORIGIN = [[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]]
 
 
 @pytest.mark.parametrize('obj, match', [
@@ -275,8 +284,7 @@ SQUARE = [[-10, -10], [10, -10], [10, 10], [-10, 10], [-10, -10]]
      'not a valid polygon'),
     ({'type': 'Polygon', 'coordinates': [[[1, 1], [5, 1], [5, 5], [1, 5], [1, 1]]]},
      r'pass end \(0, 0\) must be inside'),
-    ({'type': 'Polygon', 'coordinates': [SQUARE, [[-1, -1], [1, -1], [1, 1], [-1, 1],
-                                                   [-1, -1]]]}, r'pass end \(0, 0\)'),
+    ({'type': 'Polygon', 'coordinates': [SQUARE, HOLE_AT_ORIGIN]}, r'pass end \(0, 0\)'),
     ({'type': 'FeatureCollection', 'features': []}, 'exactly one'),
 ])
 def test_bad_geojson_boundaries_are_refused_saying_why(obj, match):

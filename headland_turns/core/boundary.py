@@ -35,9 +35,10 @@ few vectorised shapely calls:
   ``DENSIFY`` m) and at the centres of their largest inscribed circles (so
   that a pole swept over deep inside a piece counts its full depth);
 - ``fits``: every swept area's clearance is at least the margin, tested
-  without measuring it: the covers against the polygon shrunk by the margin
-  (slightly more, so that its chorded arcs are conservative), then only the
-  pieces of the steps whose cover is not inside that.
+  without measuring it: covers of groups of steps, then of single steps,
+  against the polygon shrunk by the margin (slightly more, so that its
+  chorded arcs are conservative), then only the pieces of the steps whose
+  cover is not inside that.
 
 ``boundary_from_geojson`` reads a GeoJSON Polygon (RFC 7946, section 3.1.6)
 given as parsed JSON, its coordinates in metres in the turn frame.
@@ -49,7 +50,8 @@ import math
 import numpy as np
 import shapely
 
-from headland_turns.core.footprint import outline, pair_covers, pair_pieces, Sweep
+from headland_turns.core.footprint import (
+    COVER_GROUP, outline, pair_covers, pair_pieces, polygons, Sweep)
 from headland_turns.core.validation import require_non_negative
 
 #: Spacing of the points where an outside part's depth is measured, m.
@@ -125,19 +127,26 @@ class Boundary:
         """
         Tell whether every swept area keeps the margin inside the polygon (obstacles outside).
 
-        Steps whose cover is inside the polygon shrunk by the margin fit;
-        the exact pieces of the others must be inside the polygon and not
+        Covers inside the polygon shrunk by the margin fit: first those of
+        COVER_GROUP steps, then single steps' of the groups that failed; the
+        exact pieces of the steps left must be inside the polygon and not
         within the margin of its rings (a prepared distance-within test).
         """
         parts = [corners for _, corners in swept.parts]
-        covers = shapely.polygons(np.concatenate([pair_covers(c, swept.tol)[0] for c in parts]))
-        inside = shapely.contains(self._allowed, covers)
+        groups = [pair_covers(c, swept.tol, group=COVER_GROUP)[0] for c in parts]
+        inside = shapely.contains(self._allowed, polygons(np.concatenate(groups)))
         if inside.all():
             return True
         start = 0
-        for corners in parts:
-            steps = np.flatnonzero(~inside[start:start + len(corners) - 1])
-            start += len(corners) - 1
+        for corners, covers in zip(parts, groups):
+            failed = np.flatnonzero(~inside[start:start + len(covers)]) * COVER_GROUP
+            start += len(covers)
+            steps = (failed[:, None] + np.arange(COVER_GROUP)).ravel()
+            steps = steps[steps < len(corners) - 1]
+            if not len(steps):
+                continue
+            steps = steps[~shapely.contains(self._allowed, polygons(
+                pair_covers(corners, swept.tol, steps)[0]))]
             if not len(steps):
                 continue
             pieces = shapely.geometrycollections(pair_pieces(corners, steps))
@@ -147,13 +156,13 @@ class Boundary:
         return True
 
     def clearance(self, swept: Sweep, part: str | None = None) -> Clearance:
-        """Return the signed clearance (``Clearance``) of every swept area, or of one part's."""
+        """Return the signed clearance of every swept area, or of one part's (``Clearance``)."""
         found = [self._part_clearance(corners, swept.tol) for name, corners in swept.parts
                  if part is None or name == part]
         return min(found, key=lambda c: c.distance)
 
     def _part_clearance(self, corners, tol) -> Clearance:
-        covers = shapely.polygons(pair_covers(corners, tol)[0])
+        covers = polygons(pair_covers(corners, tol)[0])
         crossing = np.flatnonzero(~shapely.contains(self._field, covers))
         if len(crossing):
             pieces = pair_pieces(corners, crossing)

@@ -72,9 +72,11 @@ from the hitch.  (The convex hull of consecutive footprints is exact for a
 translation but overfills by a first-order amount where a rectangle turns
 about a point near it: 13 cm at ds = 0.27 m for a 16 m implement in the
 paper's U-turn, hence the edge pieces.)  Building every piece is the costly
-part, so ``pair_covers`` gives one conservative rectangle per step (the
-footprint grown by how far its corners move) and the boundary builds the
-exact pieces only for the steps whose cover is near or past its edge.
+part, so ``pair_covers`` gives one conservative rectangle per group of
+steps (the footprint grown by how far its corners move) and the boundary
+tests those first, groups of ``COVER_GROUP`` steps and then single steps,
+and builds the exact pieces only for the steps whose cover is near or past
+its edge.
 """
 
 from dataclasses import dataclass
@@ -93,6 +95,8 @@ SWEEP_TOL = 0.01
 #: Body overhangs past the axles and the tyres' width past the track, m: the
 #: default body around the paper's small tractor (Vehicle()).
 FRONT_OVERHANG, REAR_OVERHANG, TYRE_WIDTH = 0.6, 0.5, 0.4
+#: Steps per cover in the boundary's first test.
+COVER_GROUP = 4
 #: At most this many samples per turn: a finer sampling would take seconds.
 MAX_SAMPLES = 20_000
 #: A trailed implement is on the next pass's line within these at the crop edge.
@@ -196,14 +200,20 @@ def default_body(vehicle: Vehicle | None = None) -> Body:
     2.05 m wide for the paper's machine.
     """
     v = Vehicle() if vehicle is None else vehicle
-    return Body(v.ltf + FRONT_OVERHANG, v.ltr + REAR_OVERHANG, max(v.btf, v.btr) + TYRE_WIDTH)
+    return Body(v.ltf + FRONT_OVERHANG, _rear_axle(v) + REAR_OVERHANG,
+                max(v.btf, v.btr) + TYRE_WIDTH)
+
+
+def _rear_axle(vehicle: Vehicle) -> float:
+    # Vehicle fills LTR in on construction; None only before that.
+    return 0.0 if vehicle.ltr is None else float(vehicle.ltr)
 
 
 def machine_for(vehicle: Vehicle | None = None, implement=None,
                 body: Body | None = None) -> Machine:
     """Return the footprint of ``vehicle`` (default the paper's), ``implement`` and ``body``."""
     v = Vehicle() if vehicle is None else vehicle
-    return Machine(default_body(v) if body is None else body, implement, float(v.ltr))
+    return Machine(default_body(v) if body is None else body, implement, _rear_axle(v))
 
 
 # --- rectangles and their sweeps ---------------------------------------------------
@@ -222,6 +232,21 @@ def rectangle_corners(x, y, heading, behind: float, width: float, depth: float) 
     px = np.asarray(x)[:, None] + c * along - s * across
     py = np.asarray(y)[:, None] + s * along + c * across
     return np.stack((px, py), axis=-1)
+
+
+def polygons(rings: np.ndarray) -> np.ndarray:
+    """
+    Return shapely polygons of rings with the same number of vertices, shape (k, m, 2).
+
+    One ``from_ragged_array`` call over the closed rings: about four times
+    faster than ``shapely.polygons`` for the small polygons of a sweep.
+    """
+    k, m = rings.shape[:2]
+    if k == 0:
+        return np.empty(0, dtype=object)
+    closed = np.concatenate((rings, rings[:, :1]), axis=1).reshape(-1, 2)
+    return shapely.from_ragged_array(shapely.GeometryType.POLYGON, closed,
+                                     (np.arange(0, k * (m + 1) + 1, m + 1), np.arange(k + 1)))
 
 
 def _cross(a, b):
@@ -281,26 +306,32 @@ def pair_pieces(corners: np.ndarray, pairs=None) -> np.ndarray:
     pairs = np.arange(len(corners) - 1) if pairs is None else np.asarray(pairs, dtype=int)
     rects = corners[np.union1d(pairs, pairs + 1)] if len(corners) > 1 else corners
     quads, tris = _edge_pieces(corners[pairs], corners[pairs + 1])
-    return np.concatenate((shapely.polygons(rects), shapely.polygons(quads),
-                           shapely.polygons(tris)))
+    return np.concatenate((polygons(rects), polygons(quads), polygons(tris)))
 
 
-def pair_covers(corners: np.ndarray, tol: float) -> tuple:
+def pair_covers(corners: np.ndarray, tol: float, starts=None, group: int = 1) -> tuple:
     """
-    Return (covers (n-1, 4, 2), their margin delta (n-1,)): one rectangle around each step.
+    Return (covers (k, 4, 2), their margins delta (k,)): one rectangle around steps.
 
-    The rectangle at sample i grown by delta_i = (the largest distance a
-    corner moves to sample i + 1) + tol on every side.  Under a rigid motion
-    a point's displacement is largest at a corner, and it bows at most tol
-    from its chord, so the whole step's swept area is inside: a cheap,
-    conservative first test (``boundary``) before the exact pieces.
+    Cover j holds the steps starts[j] .. starts[j] + group - 1 (default: every
+    ``group``-th step from 0): the rectangle at sample i = starts[j] grown by
+    delta_j = (the largest distance a corner gets from where it was at i,
+    up to sample i + group) + tol on every side.  Under a rigid motion a
+    point's displacement is largest at a corner (it is convex in the point),
+    and a corner bows at most tol from its chords, so those steps' swept area
+    is inside: a cheap, conservative test (``boundary``) before the exact
+    pieces.
     """
-    a, b = corners[:-1], corners[1:]
-    delta = np.linalg.norm(b - a, axis=-1).max(axis=1) + tol
+    n = len(corners)
+    starts = (np.arange(0, n - 1, group) if starts is None
+              else np.asarray(starts, dtype=int))
+    a = corners[starts]
+    later = corners[np.minimum(starts[:, None] + np.arange(1, group + 1), n - 1)]
+    delta = np.sqrt(((later - a[:, None]) ** 2).sum(axis=-1)).max(axis=(1, 2)) + tol
     u = a[:, 0] - a[:, 1]
     v = a[:, 0] - a[:, 3]
-    u = u / np.linalg.norm(u, axis=-1, keepdims=True)
-    v = v / np.linalg.norm(v, axis=-1, keepdims=True)
+    u = u / np.sqrt((u * u).sum(axis=-1))[:, None]
+    v = v / np.sqrt((v * v).sum(axis=-1))[:, None]
     signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
     grow = signs[None, :, :1] * u[:, None] + signs[None, :, 1:] * v[:, None]
     return a + delta[:, None, None] * grow, delta
@@ -419,10 +450,10 @@ class Sweep:
     @property
     def parts(self) -> tuple:
         """Return (name, corners) of every rigid part: the body, then any implement."""
-        out = (('body', self.body_corners),)
+        out: list = [('body', self.body_corners)]
         if len(self.implement_corners):
-            out += (('implement', self.implement_corners),)
-        return out
+            out.append(('implement', self.implement_corners))
+        return tuple(out)
 
     def pieces(self, part: str | None = None) -> np.ndarray:
         """Return the polygons of one part's swept area (default: every part's)."""
@@ -505,9 +536,11 @@ def trailer_run_on(machine: Machine) -> float:
 
 def _trailer_on(path: PathSamples, machine: Machine):
     """Return the trailed implement's axle x, y and heading along ``path``."""
+    imp = machine.implement
+    assert isinstance(imp, Trailed), 'only a trailed implement follows a hitch'
     a = machine.hitch_offset
     hx, hy = path.x - a * np.cos(path.heading), path.y - a * np.sin(path.heading)
-    return trailer(hx, hy, float(path.heading[0]), machine.implement.drawbar)
+    return trailer(hx, hy, float(path.heading[0]), imp.drawbar)
 
 
 def trailer_end_angle(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> float:
