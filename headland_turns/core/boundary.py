@@ -127,26 +127,12 @@ class Boundary:
         """
         Tell whether every swept area keeps the margin inside the polygon (obstacles outside).
 
-        Covers inside the polygon shrunk by the margin fit: first those of
-        COVER_GROUP steps, then single steps' of the groups that failed; the
-        exact pieces of the steps left must be inside the polygon and not
+        Covers inside the polygon shrunk by the margin fit (``_uncovered``);
+        the exact pieces of the steps left must be inside the polygon and not
         within the margin of its rings (a prepared distance-within test).
         """
-        parts = [corners for _, corners in swept.parts]
-        groups = [pair_covers(c, swept.tol, group=COVER_GROUP)[0] for c in parts]
-        inside = shapely.contains(self._allowed, polygons(np.concatenate(groups)))
-        if inside.all():
-            return True
-        start = 0
-        for corners, covers in zip(parts, groups):
-            failed = np.flatnonzero(~inside[start:start + len(covers)]) * COVER_GROUP
-            start += len(covers)
-            steps = (failed[:, None] + np.arange(COVER_GROUP)).ravel()
-            steps = steps[steps < len(corners) - 1]
-            if not len(steps):
-                continue
-            steps = steps[~shapely.contains(self._allowed, polygons(
-                pair_covers(corners, swept.tol, steps)[0]))]
+        for _, corners in swept.parts:
+            steps = _uncovered(corners, swept.tol, self._allowed)
             if not len(steps):
                 continue
             pieces = shapely.geometrycollections(pair_pieces(corners, steps))
@@ -162,10 +148,9 @@ class Boundary:
         return min(found, key=lambda c: c.distance)
 
     def _part_clearance(self, corners, tol) -> Clearance:
-        covers = polygons(pair_covers(corners, tol)[0])
-        crossing = np.flatnonzero(~shapely.contains(self._field, covers))
-        if len(crossing):
-            pieces = pair_pieces(corners, crossing)
+        steps = _uncovered(corners, tol, self._field)
+        if len(steps):
+            pieces = pair_pieces(corners, steps)
             outside = pieces[~shapely.contains(self._field, pieces)]
             if len(outside):
                 return self._depth(outside)
@@ -191,6 +176,22 @@ class Boundary:
         ray = shapely.LineString([(0.0, 0.0), (_far(self.polygon), 0.0)])
         hits = shapely.get_coordinates(shapely.intersection(ray, self._rings))
         return float(hits[:, 0].min()) if len(hits) else math.inf
+
+
+def _uncovered(corners, tol: float, target) -> np.ndarray:
+    """
+    Return the steps whose cover (``footprint.pair_covers``) is not inside ``target``.
+
+    Covers of COVER_GROUP steps first, then single steps' only in the
+    groups whose cover is not inside: most of a turn is far from any fence.
+    """
+    groups = pair_covers(corners, tol, group=COVER_GROUP)[0]
+    failed = np.flatnonzero(~shapely.contains(target, polygons(groups))) * COVER_GROUP
+    steps = (failed[:, None] + np.arange(COVER_GROUP)).ravel()
+    steps = steps[steps < len(corners) - 1]
+    if not len(steps):
+        return steps
+    return steps[~shapely.contains(target, polygons(pair_covers(corners, tol, steps)[0]))]
 
 
 def _far(poly) -> float:
