@@ -95,7 +95,7 @@ def _dense_clearance(turn, machine, polygon):
 @st.composite
 def fields(draw, span):
     """Draw a field around the turn: crop behind, a wavy fence ahead, obstacles inside."""
-    x_fence = draw(st.floats(3.0, 30.0))
+    x_fence = draw(st.floats(3.0, 45.0))
     y_lo = -draw(st.floats(1.0, 15.0))
     y_hi = span + draw(st.floats(1.0, 15.0))
     ys = np.linspace(y_hi, y_lo, draw(st.integers(2, 6)))
