@@ -24,7 +24,7 @@ reach, "tight" 0.35 m past it (every step near the fence is checked piece by
 piece).  "check" is ``footprint.sweep`` plus ``Boundary.fits`` (what
 ``headland.fit_turn`` does per candidate); "clearance" is the chosen turn's
 report on top (``Boundary.clearance`` of body and implement).  Wall-clock
-medians (perf_counter) and, beside them, CPU-time medians (process_time),
+medians (timeit, perf_counter) and, beside them, CPU-time medians (process_time),
 which a shared machine's other load inflates less.  Figures are printed,
 never asserted in tests.
 """
@@ -35,6 +35,7 @@ import pathlib
 import platform
 import sys
 import time
+import timeit
 
 import numpy as np
 import shapely
@@ -73,14 +74,9 @@ def field(turn, machine, gap):
 
 
 def timed(f, timer):
-    """Return the median over REPEAT runs of f's duration by ``timer``, s."""
+    """Return the median over REPEAT runs (timeit, after one warm-up) of f by ``timer``, s."""
     f()
-    out = []
-    for _ in range(REPEAT):
-        t0 = timer()
-        f()
-        out.append(timer() - t0)
-    return float(np.median(out))
+    return float(np.median(timeit.repeat(f, timer=timer, number=1, repeat=REPEAT)))
 
 
 def main():
