@@ -70,7 +70,8 @@ def ros():
 #: these first keeps one worker from running the longest alone at the end
 #: while the other idles (the suite's wall time).
 LONGEST_FIRST = ('test_shutdown.py', 'test_field_sim.py', 'test_follow_closed_loop.py',
-                 'test_closed_loop.py', 'test_auto.py', 'test_follow.py')
+                 'test_closed_loop.py', 'test_auto.py', 'test_follow.py', 'test_auto_exact.py',
+                 'test_headland.py', 'test_follow_untold.py')
 
 
 def pytest_collection_modifyitems(items):
