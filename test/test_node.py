@@ -18,6 +18,8 @@ import math
 import pathlib
 import time
 
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.srv import GetPlan
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
@@ -26,7 +28,8 @@ from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
 from headland_turns.ros.interface import (
-    TurnCompleted, TurnPlanned, TurnRejected, TurnReplaced, TurnStarted)
+    GET_PLAN, LATCHED, NEXT_PASS_START, TurnCompleted, TurnPlanned, TurnRejected, TurnReplaced,
+    TurnStarted)
 from headland_turns.ros.parameters import PARAMETERS
 from ros_harness import parameter_names, PlannerStarter
 
@@ -377,3 +380,63 @@ def test_the_parameter_files_name_only_the_planners_parameters(name):
     names = parameter_names(ROOT / 'config' / name)
     assert {'vehicle.model', 'turn.type', 'stream.control_rate'} <= names
     assert names <= {p[0] for p in PARAMETERS}
+
+
+def _stamped(x, y, yaw, frame='map'):
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.pose.position.x, msg.pose.position.y = x, y
+    msg.pose.orientation.z, msg.pose.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+    return msg
+
+
+def _yaw_of(pose):
+    q = pose.pose.orientation
+    return math.atan2(2 * q.w * q.z, 1 - 2 * q.z ** 2)
+
+
+def test_a_next_pass_start_turns_the_next_pass_end_to_it_once(planner):
+    node, probe = planner(**{'turn.type': 'auto', 'turn.width': 16.0})
+    pass_end = Pose2D(5.0, 2.0, 0.4)
+    # A staggered, oblique next pass: 2 m ahead, 14 m to the left, 10 deg off.
+    gx, gy, gyaw = (float(v) for v in pass_end.apply(2.0, 14.0, math.pi - 0.17))
+    pub = probe.create_publisher(PoseStamped, NEXT_PASS_START, LATCHED)
+    pub.publish(_stamped(gx, gy, gyaw))
+    time.sleep(0.3)
+    probe.send_pass_end(pass_end.x, pass_end.y, pass_end.yaw)
+    path = probe.wait_for(lambda: probe.messages('turn_path'))[-1]
+    assert _pose_xy(path.poses[-1]) == pytest.approx((gx, gy), abs=1e-9)
+    assert math.remainder(_yaw_of(path.poses[-1]) - gyaw, 2 * math.pi) == pytest.approx(
+        0.0, abs=1e-9)
+    # Once: the pass end after it turns by the width again (16 m to the left).
+    probe.clear()
+    time.sleep(0.25)
+    probe.send_pass_end(0.0, 0.0, 0.0)
+    path = probe.wait_for(lambda: probe.messages('turn_path'))[-1]
+    assert _pose_xy(path.poses[-1]) == pytest.approx((0.0, 16.0), abs=1e-9)
+
+
+def test_get_plan_answers_the_turn_between_two_poses_and_refuses_with_the_reason(planner):
+    node, probe = planner(**{'turn.type': 'auto'})
+    client = probe.create_client(GetPlan, GET_PLAN)
+    assert client.wait_for_service(timeout_sec=10.0)
+
+    def ask(start, goal):
+        req = GetPlan.Request(start=start, goal=goal)
+        future = client.call_async(req)
+        assert probe.wait_for(future.done, timeout=20.0)
+        return future.result().plan
+
+    plan = ask(_stamped(1.0, 1.0, 0.0), _stamped(1.5, 10.0, math.pi + 0.2))
+    assert plan.header.frame_id == 'map' and len(plan.poses) > 100
+    assert _pose_xy(plan.poses[0]) == pytest.approx((1.0, 1.0), abs=1e-12)
+    assert _pose_xy(plan.poses[-1]) == pytest.approx((1.5, 10.0), abs=1e-9)
+    # Nothing streams for a path-only answer.
+    assert not probe.messages('reference')
+    # A goal heading away from the crop cannot be reached forward: refused, with why.
+    plan = ask(_stamped(0.0, 0.0, 0.0), _stamped(0.0, 10.0, 0.0))
+    assert len(plan.poses) == 0
+    rejected = probe.wait_for(lambda: [e for e in probe.events() if e['event'] == 'rejected'])
+    assert 'pi +- 45 deg' in rejected[-1]['reason']
+    plan = ask(_stamped(0.0, 0.0, 0.0), _stamped(0.0, 10.0, math.pi, frame='odom'))
+    assert len(plan.poses) == 0

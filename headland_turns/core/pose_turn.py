@@ -51,6 +51,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from headland_turns.core.frames import Pose2D
 from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
 from headland_turns.core.limits import curvature_bounds, CurvatureBounds, peak_curvature
 from headland_turns.core.plan import plan_turn
@@ -754,3 +755,14 @@ def _turn(path: PosePath, el: Elementary, speed: float, bounds) -> Turn:
               'E': float(starts[-1])}
     info = TurnInfo(kappa_peak=peak_curvature(segs), bounds=bounds, family=f'pose-{path.word}')
     return Turn(f'auto:pose-{path.word}', segs, points, speed, info)
+
+
+def plan_between(request: TurnRequest, pass_end: Pose2D, next_start: Pose2D) -> Turn:
+    """
+    Plan the turn from ``pass_end`` to ``next_start``, two poses in one fixed frame.
+
+    The next pass's start is taken into the pass end's frame (the turn frame)
+    and planned there by ``plan_pose_turn``; ValueError says why not.
+    """
+    x, y, yaw = pass_end.to_local(next_start.x, next_start.y, next_start.yaw)
+    return plan_pose_turn(request, float(x), float(y), float(yaw))

@@ -39,6 +39,12 @@ PASS_END = 'pass_end'
 ODOM = 'odom'
 #: The planner's service (std_srvs/Trigger): release the stop an aborted turn holds.
 RESET = 'reset'
+#: Into the planner, latched (geometry_msgs/PoseStamped): the next pass's start,
+#: in the pass ends' fixed frame; the next accepted pass_end turns to it, once.
+NEXT_PASS_START = 'next_pass_start'
+#: The planner's path-only service (nav_msgs/GetPlan): start = the pass end,
+#: goal = the next pass's start; the turn as a Path, nothing streamed.
+GET_PLAN = 'plan_turn'
 #: Out of the planner, once a turn: its path, markers and whole-turn trajectory.
 TURN_PATH = 'turn_path'
 TURN_MARKERS = 'turn_markers'

@@ -27,7 +27,7 @@ Trigger), after which it is idle, streaming nothing, as before any turn.
 While it holds, ``/diagnostics`` says ERROR with the abort's reason.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 
 import rclpy
@@ -39,6 +39,7 @@ from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
+from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import SetParametersResult
 from std_msgs.msg import Float64, Float64MultiArray, Header, String
 from std_srvs.srv import Trigger
@@ -54,6 +55,7 @@ from headland_turns.core.follow import (
     STREAMING)
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
 from headland_turns.core.plan import plan_turn
+from headland_turns.core.pose_turn import plan_between
 from headland_turns.core.steering import steered_wheel_columns
 from headland_turns.ros.parameters import current_values, declare_all
 
@@ -83,6 +85,7 @@ class PlannerNode(Node):
         self._last_event = 'idle'
         self._released = None     # the turn whose held stop reset released last
         self._next_side = 'left'
+        self._next_start = None   # (frame_id, Pose2D) of next_pass_start, for one pass end
 
         self._path_pub = self._publisher(Path, interface.TURN_PATH, interface.LATCHED)
         self._marker_pub = self._publisher(MarkerArray, interface.TURN_MARKERS, interface.LATCHED)
@@ -108,6 +111,9 @@ class PlannerNode(Node):
         self._last_step_ns = None  # the instant of the last setpoint, ns
         self.create_subscription(Odometry, interface.ODOM, self._on_odom, interface.DEFAULT)
         self.create_service(Trigger, interface.RESET, self._on_reset)
+        self.create_subscription(PoseStamped, interface.NEXT_PASS_START,
+                                 self._on_next_pass_start, interface.LATCHED)
+        self.create_service(GetPlan, interface.GET_PLAN, self._on_get_plan)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
@@ -151,6 +157,7 @@ class PlannerNode(Node):
             self._reject(str(exc), msg.header.frame_id)
             return
         self._last_pass_end_ns = now_ns
+        self._next_start = None   # it applied to this pass end only
         replaced = self._active
         turn, pass_end = follower.turn, follower.pass_end
         self._turns += 1
@@ -180,6 +187,52 @@ class PlannerNode(Node):
         start = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg())
         self._publish_trajectory(turn, settings, start)
 
+    def _read_pose(self, msg, what: str) -> Pose2D:
+        """Return a stamped pose's Pose2D, or ValueError naming what is wrong with it."""
+        if not msg.header.frame_id.strip():
+            raise ValueError(f'{what} has an empty header.frame_id; give the fixed frame '
+                             '(map or odom) the pose is in')
+        p, q = msg.pose.position, msg.pose.orientation
+        yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w, self._settings.level_tolerance)
+        if not math.isfinite(p.z):
+            raise ValueError(f'{what} pose z must be finite, got {p.z!r}')
+        return Pose2D(p.x, p.y, yaw)
+
+    def _on_next_pass_start(self, msg: PoseStamped):
+        try:
+            self._next_start = (msg.header.frame_id, self._read_pose(msg, 'next_pass_start'))
+        except ValueError as exc:
+            self._next_start = None
+            self._reject(str(exc), msg.header.frame_id)
+
+    def _turn_to(self, s, side, pass_end: Pose2D, frame_id: str, goal) -> object:
+        """Plan the turn at a pass end: to ``goal`` ((frame, Pose2D)) if given, else by width."""
+        if goal is None:
+            return plan_turn(request(s, side))
+        goal_frame, goal_pose = goal
+        if goal_frame != frame_id:
+            raise ValueError(f'the next pass start is in frame {goal_frame!r} and the pass end '
+                             f'in {frame_id!r}; give both in one fixed frame')
+        return plan_between(replace(request(s, side), kind='auto'), pass_end, goal_pose)
+
+    def _on_get_plan(self, req, response):
+        """Answer GetPlan: the turn from req.start to req.goal as a Path; empty if refused."""
+        try:
+            start = self._read_pose(req.start, 'start')
+            goal = self._read_pose(req.goal, 'goal')
+            s = self._settings
+            turn = self._turn_to(s, 'left', start, req.start.header.frame_id,
+                                 (req.goal.header.frame_id, goal))
+        except ValueError as exc:
+            self.get_logger().warning(f'plan_turn refused: {exc}')
+            self._event(interface.TurnRejected(reason=str(exc),
+                                               frame_id=req.start.header.frame_id))
+            response.plan = Path(header=req.start.header)
+            return response
+        response.plan = messages.path_message(turn, start, req.start.header,
+                                              self._settings.path_spacing)
+        return response
+
     def _plan(self, msg, now_ns):
         """Validate a pass end, plan its turn and start following it; ValueError says why not."""
         s = self._settings
@@ -193,16 +246,9 @@ class PlannerNode(Node):
             gap = (now_ns - self._last_pass_end_ns) * 1e-9
             raise ValueError(f'pass_end came {gap:.3f} s after the last accepted one; at most '
                              f'one per {s.min_interval:g} s (parameter pass_end.min_interval)')
-        if not msg.header.frame_id.strip():
-            raise ValueError('pass_end has an empty header.frame_id; give the fixed frame '
-                             '(map or odom) the pose is in')
-        p, q = msg.pose.position, msg.pose.orientation
-        yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w, s.level_tolerance)
-        pass_end = Pose2D(p.x, p.y, yaw)
-        if not math.isfinite(p.z):
-            raise ValueError(f'pose z must be finite, got {p.z!r}')
+        pass_end = self._read_pose(msg, 'pass_end')
         side = s.side if s.side != 'alternate' else self._next_side
-        turn = plan_turn(request(s, side))
+        turn = self._turn_to(s, side, pass_end, msg.header.frame_id, self._next_start)
         # Indexed by odometry, the follower refuses to start blind.
         follower = start_following(turn, pass_end, msg.header.frame_id, now_ns,
                                    follow_options(s), self._odom)
