@@ -18,7 +18,7 @@ import math
 import pathlib
 import time
 
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Point32, PolygonStamped, PoseStamped
 from nav_msgs.srv import GetPlan
 import numpy as np
 import pytest
@@ -28,8 +28,8 @@ from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.steering import Vehicle, wheel_angles
 from headland_turns.ros.interface import (
-    GET_PLAN, LATCHED, NEXT_PASS_START, TurnCompleted, TurnPlanned, TurnRejected, TurnReplaced,
-    TurnStarted)
+    FIELD_BOUNDARY, GET_PLAN, LATCHED, NEXT_PASS_START, TurnCompleted, TurnPlanned,
+    TurnRejected, TurnReplaced, TurnStarted)
 from headland_turns.ros.parameters import PARAMETERS
 from ros_harness import parameter_names, PlannerStarter
 
@@ -440,3 +440,39 @@ def test_get_plan_answers_the_turn_between_two_poses_and_refuses_with_the_reason
     assert 'pi +- 45 deg' in rejected[-1]['reason']
     plan = ask(_stamped(0.0, 0.0, 0.0), _stamped(0.0, 10.0, math.pi, frame='odom'))
     assert len(plan.poses) == 0
+
+
+def _fence(node_or_probe, corners, frame='map', pub=None):
+    msg = PolygonStamped()
+    msg.header.frame_id = frame
+    for x, y in corners:
+        p = Point32()
+        p.x, p.y = float(x), float(y)
+        msg.polygon.points.append(p)
+    pub = pub or node_or_probe.create_publisher(PolygonStamped, FIELD_BOUNDARY, LATCHED)
+    pub.publish(msg)
+    return pub
+
+
+def test_turns_fit_the_field_boundary_with_the_implement_or_are_refused_with_where(planner):
+    node, probe = planner(**{'turn.type': 'auto', 'turn.width': 16.0,
+                             'implement.type': 'mounted', 'implement.width': 6.0,
+                             'implement.offset': 2.0})
+    # The field: the crop below y = 0 (the pass runs +y, ends at the headland),
+    # a fence 14 m past the pass end; the turn and its 6 m implement fit.
+    pub = _fence(probe, [(-20.0, -50.0), (40.0, -50.0), (40.0, 14.0), (-20.0, 14.0)])
+    assert probe.wait_for(lambda: node._boundary is not None), 'no boundary'
+    probe.send_pass_end(0.0, 0.0, math.pi / 2)
+    path = probe.wait_for(lambda: probe.messages('turn_path'))[-1]
+    ys = [p.pose.position.y for p in path.poses]
+    assert max(ys) < 14.0 - 0.3
+    assert _pose_xy(path.poses[-1]) == pytest.approx((-16.0, 0.0), abs=1e-9)
+    # The fence 3 m past the pass end: no turn fits; refused with how far out and where.
+    probe.clear()
+    _fence(probe, [(-20.0, -50.0), (40.0, -50.0), (40.0, 3.0), (-20.0, 3.0)], pub=pub)
+    # The planner holds the last boundary it received: wait until it has this one.
+    assert probe.wait_for(lambda: node._boundary is not None and node._boundary[1][2, 1] == 3.0)
+    probe.send_pass_end(0.0, 0.0, math.pi / 2)
+    rejected = probe.wait_for(lambda: [e for e in probe.events() if e['event'] == 'rejected'])
+    assert 'outside' in rejected[-1]['reason'] or 'margin' in rejected[-1]['reason']
+    assert not probe.messages('turn_path')

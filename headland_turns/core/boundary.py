@@ -254,3 +254,17 @@ def boundary_polygon_from_geojson(obj) -> shapely.Polygon:
 def boundary_from_geojson(obj, margin: float = 0.0) -> Boundary:
     """Return the validated ``Boundary`` of a parsed GeoJSON Polygon with ``margin``, m."""
     return Boundary(boundary_polygon_from_geojson(obj), margin)
+
+
+def boundary_seen_from(pass_end, ring, margin: float = 0.0) -> Boundary:
+    """
+    Return the boundary ``ring`` ((N, 2) m, a fixed frame) in ``pass_end``'s turn frame.
+
+    ``pass_end`` is a ``frames.Pose2D`` in the same fixed frame; the ring is
+    the outer edge (closed or not).  ValueError as for ``Boundary``.
+    """
+    ring = np.asarray(ring, dtype=float)
+    if ring.ndim != 2 or ring.shape[1] != 2 or len(ring) < 3:
+        raise ValueError(f'a field boundary needs at least 3 points (x, y), got {len(ring)}')
+    x, y, _ = pass_end.to_local(ring[:, 0], ring[:, 1], 0.0)
+    return Boundary(shapely.Polygon(np.column_stack((x, y))), margin)

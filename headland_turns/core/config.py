@@ -40,6 +40,7 @@ import math
 from typing import NamedTuple
 
 from headland_turns.core.follow import FollowOptions
+from headland_turns.core.footprint import machine_for, Machine, Mounted, Trailed
 from headland_turns.core.frames import LEVEL_TOLERANCE
 from headland_turns.core.limits import angle_curvature_limit, curvature_bounds, SteeringLimits
 from headland_turns.core.plan import plan_turn, SIDES, TURN_KINDS, TurnRequest
@@ -144,9 +145,21 @@ PARAMETERS = tuple(Parameter(*p) for p in (
      "what auto optimises: 'shortest' (the shortest turn within the limits) or 'gentlest' "
      '(the lowest peak steering rate within turn.max_length and turn.max_depth)', None),
     ('turn.max_length', 0.0, 'longest turn auto may plan, m (0: no limit)', (0.0, 100000.0)),
+    ('implement.type', 'none', 'the implement whose swept area is checked against '
+     'field_boundary: none, mounted or trailed', None),
+    ('implement.width', 3.0, 'implement width across the heading, m', (0.01, 100.0)),
+    ('implement.depth', 1.0, 'implement length along the heading, m', (0.01, 50.0)),
+    ('implement.offset', 1.5, 'mounted: its centre behind the reference point, m',
+     (-50.0, 50.0)),
+    ('implement.drawbar', 3.0, 'trailed: hitch to the implement\'s axle, m', (0.01, 50.0)),
+    ('implement.hitch', 0.5, 'trailed: hitch point behind the rear axle, m', (0.0, 20.0)),
+    ('field.boundary_margin', 0.3, 'clearance every swept area keeps from field_boundary '
+     '(and its obstacles), m', (0.0, 100.0)),
 ))
 
 _BY_NAME = {p.name: p for p in PARAMETERS}
+#: What implement.type may say.
+IMPLEMENTS = ('none', 'mounted', 'trailed')
 #: Name -> default of every planner parameter.
 DEFAULTS = {p.name: p.default for p in PARAMETERS}
 #: The machine's geometry, which the field simulator drives.
@@ -322,6 +335,8 @@ class Settings:
     max_length: float | None = None
     identify: bool = False
     fix_smoothing: float = 0.0
+    machine: Machine | None = None
+    boundary_margin: float = 0.0
     miss_lateral: float = 0.025
     miss_heading: float = math.radians(0.3)
 
@@ -377,6 +392,8 @@ def settings_from(values: dict, limited: bool = True, trial: bool = True) -> Set
         estimate_grip=bool(v['follow.estimate_grip']),
         grip_distance=require_positive('follow.grip_distance', v['follow.grip_distance']),
         identify=bool(v['follow.identify']),
+        machine=machine_from(v, vehicle),
+        boundary_margin=float(v['field.boundary_margin']),
         fix_smoothing=float(v['follow.fix_smoothing']),
         miss_lateral=float(v['follow.miss_lateral']),
         miss_heading=float(v['follow.miss_heading']),
@@ -447,6 +464,19 @@ def request(settings: Settings, side: str) -> TurnRequest:
                        skip=s.skip, max_depth=s.max_depth, vehicle=s.vehicle, limits=s.limits,
                        design_rate_fraction=s.design_rate_fraction, objective=s.objective,
                        max_length=s.max_length)
+
+
+def machine_from(values: dict, vehicle: Vehicle) -> Machine:
+    """Return the footprint of ``values``: the body about ``vehicle``'s axles, the implement."""
+    v = values
+    kind = require_choice('implement.type', v['implement.type'], IMPLEMENTS)
+    implement: Mounted | Trailed | None = None
+    if kind == 'mounted':
+        implement = Mounted(v['implement.width'], v['implement.offset'], v['implement.depth'])
+    elif kind == 'trailed':
+        implement = Trailed(v['implement.width'], v['implement.drawbar'], v['implement.hitch'],
+                            v['implement.depth'])
+    return machine_for(vehicle, implement)
 
 
 def follow_options(settings: Settings) -> FollowOptions:

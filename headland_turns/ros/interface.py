@@ -45,6 +45,9 @@ NEXT_PASS_START = 'next_pass_start'
 #: The planner's path-only service (nav_msgs/GetPlan): start = the pass end,
 #: goal = the next pass's start; the turn as a Path, nothing streamed.
 GET_PLAN = 'plan_turn'
+#: Into the planner, latched (geometry_msgs/PolygonStamped): the field's boundary in
+#: the pass ends' fixed frame; every turn's swept areas are checked against the last one.
+FIELD_BOUNDARY = 'field_boundary'
 #: Out of the planner, once a turn: its path, markers and whole-turn trajectory.
 TURN_PATH = 'turn_path'
 TURN_MARKERS = 'turn_markers'

@@ -30,6 +30,7 @@ While it holds, ``/diagnostics`` says ERROR with the abort's reason.
 from dataclasses import dataclass, replace
 import math
 
+import numpy as np
 import rclpy
 import rclpy.time
 from rclpy.clock import ROSClock
@@ -37,7 +38,7 @@ from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PolygonStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import SetParametersResult
@@ -54,6 +55,8 @@ from headland_turns.core.follow import (
     ABORTED, COMPLETED, Follower, OdometrySample, Setpoint, start as start_following,
     STREAMING)
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
+from headland_turns.core.boundary import boundary_seen_from
+from headland_turns.core.headland import fit_turn
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.pose_turn import plan_between
 from headland_turns.core.steering import steered_wheel_columns
@@ -86,6 +89,7 @@ class PlannerNode(Node):
         self._released = None     # the turn whose held stop reset released last
         self._next_side = 'left'
         self._next_start = None   # (frame_id, Pose2D) of next_pass_start, for one pass end
+        self._boundary = None     # (frame_id, (N, 2) ring) of the last field_boundary
 
         self._path_pub = self._publisher(Path, interface.TURN_PATH, interface.LATCHED)
         self._marker_pub = self._publisher(MarkerArray, interface.TURN_MARKERS, interface.LATCHED)
@@ -114,6 +118,8 @@ class PlannerNode(Node):
         self.create_subscription(PoseStamped, interface.NEXT_PASS_START,
                                  self._on_next_pass_start, interface.LATCHED)
         self.create_service(GetPlan, interface.GET_PLAN, self._on_get_plan)
+        self.create_subscription(PolygonStamped, interface.FIELD_BOUNDARY,
+                                 self._on_field_boundary, interface.LATCHED)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
@@ -205,8 +211,22 @@ class PlannerNode(Node):
             self._next_start = None
             self._reject(str(exc), msg.header.frame_id)
 
+    def _on_field_boundary(self, msg: PolygonStamped):
+        ring = np.array([(p.x, p.y) for p in msg.polygon.points], dtype=float).reshape(-1, 2)
+        if not msg.header.frame_id.strip() or len(ring) < 3 or not np.isfinite(ring).all():
+            self._boundary = None
+            self.get_logger().error(
+                'field_boundary ignored: it needs a fixed frame_id and at least 3 finite '
+                f'points, got frame {msg.header.frame_id!r} and {len(ring)} points; turns '
+                'are not checked against a boundary until a good one comes')
+            return
+        self._boundary = (msg.header.frame_id, ring)
+        self.get_logger().info(f'field_boundary: {len(ring)} points in {msg.header.frame_id}')
+
     def _turn_to(self, s, side, pass_end: Pose2D, frame_id: str, goal) -> object:
         """Plan the turn at a pass end: to ``goal`` ((frame, Pose2D)) if given, else by width."""
+        if goal is None and (self._boundary is not None or s.machine.trailed):
+            return self._turn_in_field(s, side, pass_end, frame_id)
         if goal is None:
             return plan_turn(request(s, side))
         goal_frame, goal_pose = goal
@@ -214,6 +234,22 @@ class PlannerNode(Node):
             raise ValueError(f'the next pass start is in frame {goal_frame!r} and the pass end '
                              f'in {frame_id!r}; give both in one fixed frame')
         return plan_between(replace(request(s, side), kind='auto'), pass_end, goal_pose)
+
+    def _turn_in_field(self, s, side, pass_end: Pose2D, frame_id: str):
+        """
+        Plan the shortest turn whose swept areas keep inside the last field_boundary.
+
+        Without a boundary (a trailed implement only): the turn with the
+        straight run-in that puts the implement on the next pass.
+        """
+        boundary = None
+        if self._boundary is not None:
+            boundary_frame, ring = self._boundary
+            if boundary_frame != frame_id:
+                raise ValueError(f'field_boundary is in frame {boundary_frame!r} and the pass '
+                                 f'end in {frame_id!r}; give both in one fixed frame')
+            boundary = boundary_seen_from(pass_end, ring, s.boundary_margin)
+        return fit_turn(request(s, side), s.machine, boundary).turn
 
     def _on_get_plan(self, req, response):
         """Answer GetPlan: the turn from req.start to req.goal as a Path; empty if refused."""
