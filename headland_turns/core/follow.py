@@ -50,10 +50,10 @@ import numpy as np
 from headland_turns.core.frames import LEVEL_TOLERANCE, Pose2D, wrap_angle, yaw_from_quaternion
 from headland_turns.core.kinematic_model import arc
 from headland_turns.core.steering import (
-    max_rate_per_curvature_rate, steered_wheel_columns, Vehicle)
+    max_rate_per_curvature_rate, steered_wheel_columns, steered_wheels_at, Vehicle)
 from headland_turns.core.tracking import (
     commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
-    lag_compensated, predict_miss, PredictedMiss, predictive_curvature, project, Progress,
+    predict_miss, PredictedMiss, predictive_curvature, project, Progress,
     rate_limited, update_grip, wheel_curvature_of_angles)
 from headland_turns.core.turn import Turn
 from headland_turns.core.validation import require_non_negative, require_positive
@@ -208,18 +208,21 @@ def setpoint(options: FollowOptions, kappa: float, dkappa_dt: float, speed: floa
     """
     vehicle = options.vehicle
     kappa_wheels, dkappa_wheels = kappa / grip, dkappa_dt / grip
-    angles, rates = steered_wheel_columns(vehicle, [kappa_wheels], [dkappa_wheels])
-    # The wheels get what their lagging actuators need to be at the plan;
-    # the path curvature stays the motion wanted of the body.
-    lag = options.steering_lag if lag is None else lag
-    limit = options.max_angle
-    commands = lag_compensated(angles[0], rates[0], lag, limit)
+    # Plain floats: this runs at every control tick, for one curvature.
+    angles, rates = steered_wheels_at(vehicle, kappa_wheels, dkappa_wheels)
+    # The wheels get what their lagging actuators need to be at the plan
+    # (tracking.lag_compensated); the path curvature stays the motion wanted
+    # of the body.
+    lag = require_non_negative('steering time constant',
+                               options.steering_lag if lag is None else lag)
+    limit = math.inf if options.max_angle is None else options.max_angle
+    commands = tuple(min(limit, max(-limit, d + lag * r)) for d, r in zip(angles, rates))
     # The bicycle-model angle at the front axle's centre.
     a = vehicle.ltf
     steer_rate = a * dkappa_wheels / (1.0 + (a * kappa_wheels) ** 2)
-    steer = float(lag_compensated(math.atan(a * kappa_wheels), steer_rate, lag, limit))
-    return Setpoint(kappa, dkappa_dt, speed, grip, vehicle.steered_wheels,
-                    tuple(float(c) for c in commands), steer, steer_rate, status, reason)
+    steer = min(limit, max(-limit, math.atan(a * kappa_wheels) + lag * steer_rate))
+    return Setpoint(kappa, dkappa_dt, speed, grip, vehicle.steered_wheels, commands, steer,
+                    steer_rate, status, reason)
 
 
 @dataclass(frozen=True)
@@ -267,9 +270,8 @@ class Follower:
         t = (now_ns - self.start_ns) * 1e-9
         if t >= self.turn.duration:
             return self._complete()
-        smp = self.turn.at_t([t])
-        sp = setpoint(self.options, float(smp.kappa[0]),
-                      float(smp.dkappa_ds[0]) * self.turn.speed, self.options.speed)
+        kappa, dkappa_ds = self.turn.curvature_at(t * self.turn.speed)
+        sp = setpoint(self.options, kappa, dkappa_ds * self.turn.speed, self.options.speed)
         return self._rate_limited(now_ns, sp)
 
     def at_odometry(self, now_ns: int, sample: OdometrySample | None) -> tuple:
@@ -344,8 +346,14 @@ class Follower:
         previous = self.commands or (0.0,) * len(wanted)
         period = 1.0 / o.control_rate if self.tick_ns is None else max(
             (now_ns - self.tick_ns) * 1e-9, 0.0)
-        limited = tuple(float(c) for c in rate_limited(wanted, previous, period, o.max_rate,
-                                                       future))
+        if future is None:
+            # tracking.rate_limited without anticipation, in plain floats (every tick).
+            step = o.max_rate * period
+            limited = tuple(min(p + step, max(p - step, float(u)))
+                            for u, p in zip(wanted, previous))
+        else:
+            limited = tuple(float(c) for c in rate_limited(wanted, previous, period,
+                                                           o.max_rate, future))
         return (replace(self, commands=limited, tick_ns=now_ns),
                 replace(sp, commands=limited[:-1], steer=limited[-1]))
 
