@@ -262,7 +262,7 @@ def test_non_unit_quaternion_is_normalised(planner):
     ('vehicle.joint_names', ['a', 'a', 'b', 'c'], 'distinct'),
     ('vehicle.joint_names', ['a', 'b', 'c'], 'distinct names'),
     ('base_frame', ' ', 'base_frame'),
-    ('turn.skip', 1000, 'poses'),
+    ('turn.skip', 1000, '50 Rmin'),
 ])
 def test_bad_parameter_is_refused_with_a_reason(planner, name, value, reason):
     node, probe = planner()
