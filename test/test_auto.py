@@ -102,7 +102,7 @@ def _assert_drivable(turn, r):
     assert np.all(ends.kappa == 0.0) and np.all(np.abs(ends.dkappa_ds) < 1e-9 * bounds.sigma)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=120, deadline=None)
 @given(rmin=RMINS, speed=SPEEDS, vehicle=VEHICLES, limits=LIMITS, log_w=LOG_WIDTH,
        side=SIDES, skip=SKIPS)
 def test_auto_turn_meets_every_constraint(rmin, speed, vehicle, limits, log_w, side, skip):

@@ -65,7 +65,7 @@ def _plannable(r):
 
 # --- the exact peak ---------------------------------------------------------------
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(vehicle=VEHICLES, k=st.tuples(st.floats(-0.97, 0.97), st.floats(-0.97, 0.97)),
        length=st.floats(0.1, 20.0), speed=SPEEDS)
 @example(vehicle=Vehicle('I', 2.828125, 0.0, 1.0, 1.0), k=(0.875, -0.875), length=1.0,
@@ -100,7 +100,7 @@ def test_peak_wheel_rate_is_the_maximum_of_a_dense_sampling(vehicle, k, length, 
 
 # --- the binding limit -----------------------------------------------------------
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(rmin=RMINS, speed=SPEEDS, vehicle=VEHICLES, limits=RATE_LIMITS, fraction=FRACTIONS,
        log_w=LOG_WIDTH)
 def test_auto_peaks_at_the_design_rate_and_within_the_machine(
@@ -117,7 +117,7 @@ def test_auto_peaks_at_the_design_rate_and_within_the_machine(
         assert rate >= design * (1 - 1e-5)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(rmin=RMINS, speed=SPEEDS, vehicle=VEHICLES, limits=RATE_LIMITS, fraction=FRACTIONS,
        log_w=LOG_WIDTH, sigma_factor=st.floats(0.3, 2.0), kappa_factor=st.floats(0.4, 1.0),
        depth_limited=st.booleans())

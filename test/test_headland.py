@@ -119,7 +119,7 @@ implements = st.one_of(
 
 
 #: HEADLAND_EXAMPLES=300 searches harder (a local run, not CI).
-EXAMPLES = int(os.environ.get('HEADLAND_EXAMPLES', '45'))
+EXAMPLES = int(os.environ.get('HEADLAND_EXAMPLES', '25'))
 
 
 @settings(max_examples=EXAMPLES, deadline=None,

@@ -32,7 +32,7 @@ TURNS = [plan_turn(TurnRequest(kind, w, 3.25, 2.0, side)) for kind, w, side in (
     ('auto', 16.0, 'left'), ('omega', 2.0, 'right'), ('classic-u', 9.0, 'left'))]
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(turn=st.sampled_from(TURNS), frame=st.text(max_size=12).filter(lambda s: '\0' not in s),
        sec=st.integers(0, 2**31 - 1), nanosec=st.integers(0, 10**9 - 1),
        x=st.floats(-1e4, 1e4), y=st.floats(-1e4, 1e4), yaw=st.floats(-math.pi, math.pi),

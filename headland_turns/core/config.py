@@ -37,10 +37,9 @@ Pure: no rclpy, no message package, no file access (the caller parses YAML).
 
 from dataclasses import dataclass
 import math
-from typing import NamedTuple
+from typing import NamedTuple, TYPE_CHECKING
 
 from headland_turns.core.follow import FollowOptions
-from headland_turns.core.footprint import machine_for, Machine, Mounted, Trailed
 from headland_turns.core.frames import LEVEL_TOLERANCE
 from headland_turns.core.limits import angle_curvature_limit, curvature_bounds, SteeringLimits
 from headland_turns.core.plan import plan_turn, SIDES, TURN_KINDS, TurnRequest
@@ -48,6 +47,9 @@ from headland_turns.core.request import OBJECTIVES
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.tracking import FeedbackGains
 from headland_turns.core.validation import require_choice, require_finite, require_positive
+
+if TYPE_CHECKING:  # footprint imports shapely: only a node with an implement needs it
+    from headland_turns.core.footprint import Machine
 
 #: The planner node's name, whose section of a parameter file the CLI reads.
 PLANNER_NODE = 'headland_planner'
@@ -335,7 +337,7 @@ class Settings:
     max_length: float | None = None
     identify: bool = False
     fix_smoothing: float = 0.0
-    machine: Machine | None = None
+    machine: 'Machine | None' = None
     boundary_margin: float = 0.0
     miss_lateral: float = 0.025
     miss_heading: float = math.radians(0.3)
@@ -392,7 +394,7 @@ def settings_from(values: dict, limited: bool = True, trial: bool = True) -> Set
         estimate_grip=bool(v['follow.estimate_grip']),
         grip_distance=require_positive('follow.grip_distance', v['follow.grip_distance']),
         identify=bool(v['follow.identify']),
-        machine=machine_from(v, vehicle),
+        machine=None if v['implement.type'] == 'none' else machine_from(v, vehicle),
         boundary_margin=float(v['field.boundary_margin']),
         fix_smoothing=float(v['follow.fix_smoothing']),
         miss_lateral=float(v['follow.miss_lateral']),
@@ -466,17 +468,18 @@ def request(settings: Settings, side: str) -> TurnRequest:
                        max_length=s.max_length)
 
 
-def machine_from(values: dict, vehicle: Vehicle) -> Machine:
+def machine_from(values: dict, vehicle: Vehicle) -> 'Machine':
     """Return the footprint of ``values``: the body about ``vehicle``'s axles, the implement."""
+    from headland_turns.core.footprint import machine_for, Mounted, Trailed
     v = values
     kind = require_choice('implement.type', v['implement.type'], IMPLEMENTS)
-    implement: Mounted | Trailed | None = None
     if kind == 'mounted':
-        implement = Mounted(v['implement.width'], v['implement.offset'], v['implement.depth'])
-    elif kind == 'trailed':
-        implement = Trailed(v['implement.width'], v['implement.drawbar'], v['implement.hitch'],
-                            v['implement.depth'])
-    return machine_for(vehicle, implement)
+        return machine_for(vehicle, Mounted(v['implement.width'], v['implement.offset'],
+                                            v['implement.depth']))
+    if kind == 'trailed':
+        return machine_for(vehicle, Trailed(v['implement.width'], v['implement.drawbar'],
+                                            v['implement.hitch'], v['implement.depth']))
+    return machine_for(vehicle)
 
 
 def follow_options(settings: Settings) -> FollowOptions:

@@ -55,8 +55,6 @@ from headland_turns.core.follow import (
     ABORTED, COMPLETED, Follower, OdometrySample, Setpoint, start as start_following,
     STREAMING)
 from headland_turns.core.frames import Pose2D, yaw_from_quaternion
-from headland_turns.core.boundary import boundary_seen_from
-from headland_turns.core.headland import fit_turn
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.pose_turn import plan_between
 from headland_turns.core.steering import steered_wheel_columns
@@ -225,7 +223,8 @@ class PlannerNode(Node):
 
     def _turn_to(self, s, side, pass_end: Pose2D, frame_id: str, goal) -> object:
         """Plan the turn at a pass end: to ``goal`` ((frame, Pose2D)) if given, else by width."""
-        if goal is None and (self._boundary is not None or s.machine.trailed):
+        if goal is None and (self._boundary is not None
+                             or (s.machine is not None and s.machine.trailed)):
             return self._turn_in_field(s, side, pass_end, frame_id)
         if goal is None:
             return plan_turn(request(s, side))
@@ -242,6 +241,10 @@ class PlannerNode(Node):
         Without a boundary (a trailed implement only): the turn with the
         straight run-in that puts the implement on the next pass.
         """
+        # Only here: footprints and boundaries need shapely, a process start's 0.4 s.
+        from headland_turns.core.boundary import boundary_seen_from
+        from headland_turns.core.footprint import machine_for
+        from headland_turns.core.headland import fit_turn
         boundary = None
         if self._boundary is not None:
             boundary_frame, ring = self._boundary
@@ -249,7 +252,8 @@ class PlannerNode(Node):
                 raise ValueError(f'field_boundary is in frame {boundary_frame!r} and the pass '
                                  f'end in {frame_id!r}; give both in one fixed frame')
             boundary = boundary_seen_from(pass_end, ring, s.boundary_margin)
-        return fit_turn(request(s, side), s.machine, boundary).turn
+        machine = s.machine if s.machine is not None else machine_for(s.vehicle)
+        return fit_turn(request(s, side), machine, boundary).turn
 
     def _on_get_plan(self, req, response):
         """Answer GetPlan: the turn from req.start to req.goal as a Path; empty if refused."""
