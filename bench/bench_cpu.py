@@ -50,9 +50,9 @@ from rclpy.node import Node  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, Header  # noqa: E402
 
 from headland_turns.ros import interface, messages  # noqa: E402
+from bench_node import cpu_seconds  # noqa: E402 - this directory is on the path
 from ros_harness import Probe, RosFixture  # noqa: E402
 
-CLK_TCK = os.sysconf('SC_CLK_TCK')
 EXECUTORS = ('single', 'events')
 
 
@@ -94,13 +94,6 @@ def _child(which, executor, args):
     node = PlannerNode if which == 'planner' else BareStream
     cls = SingleThreadedExecutor if executor == 'single' else EventsExecutor
     entry.run_node(node, which, args, executor_class=cls)
-
-
-def cpu_seconds(pid):
-    """Return user + system CPU time of process ``pid``, s."""
-    with open(f'/proc/{pid}/stat', encoding='ascii') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
 def _start(which, executor, namespace, rate):

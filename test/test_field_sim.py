@@ -219,7 +219,13 @@ def _yaw(q):
     return math.atan2(2 * q.w * q.z, 1 - 2 * q.z ** 2)
 
 
-def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(ros):
+def _recorded_field(ros, complete, planner, sim):
+    """
+    Work a field with a ``Recorder`` alongside; return (events, what it recorded).
+
+    ``complete(got, end_ns)`` tells when the recorder has everything up to the
+    field's end at ``end_ns`` (sim time).
+    """
     recorders = []
 
     def recorder(context, ns):
@@ -227,24 +233,30 @@ def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(
         return recorders[-1]
 
     def recorded_all(nodes):
+        done = [e for e in list(nodes[2].events) if e['event'] == SimFieldDone.EVENT]
+        with recorders[0].lock:
+            return bool(done) and complete(recorders[0].got,
+                                           round(done[0]['sim_time'] * 1e9))
+
+    events, _ = drive_field(ros, planner=planner, sim=sim, extra_nodes=[recorder],
+                            until=recorded_all)
+    with recorders[0].lock:
+        return events, {k: list(v) for k, v in recorders[0].got.items()}
+
+
+def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(ros):
+    def complete(got, end_ns):
         # The last /clock is the field's end: everything before it has come
         # too (one publisher's messages arrive in order; odom, sim_pose and
         # /clock are published together at the end).
-        done = [e for e in list(nodes[2].events) if e['event'] == SimFieldDone.EVENT]
-        with recorders[0].lock:
-            got = recorders[0].got
-            return done and got['/clock'] and got['odom'] and got['sim_pose'] and (
-                _ns(got['/clock'][-1].clock) == round(done[0]['sim_time'] * 1e9))
+        return bool(got['/clock'] and got['odom'] and got['sim_pose']) and (
+            _ns(got['/clock'][-1].clock) == end_ns)
 
-    events, nodes = drive_field(ros, planner={'turn.type': 'u', 'turn.width': 16.0},
-                                sim={'sim.wait_for_observer': True}, extra_nodes=[recorder],
-                                until=recorded_all)
+    events, got = _recorded_field(ros, complete, planner={'turn.type': 'u', 'turn.width': 16.0},
+                                  sim={'sim.wait_for_observer': True})
     turns = turns_of(events)
     assert [e['event'] for e in events] == [k.EVENT for k in (
         SimReady, SimPassEnd, SimTurn, SimPassEnd, SimTurn, SimPassEnd, SimFieldDone)]
-    rec = recorders[0]
-    with rec.lock:
-        got = {k: list(v) for k, v in rec.got.items()}
     # The planner got one pass end per turn, the poses the simulator reports.
     assert len(got['pass_end']) == 2
     for msg, turn in zip(got['pass_end'], turns):
@@ -285,29 +297,16 @@ def test_a_field_in_sim_time_publishes_consistent_odometry_pass_ends_and_events(
 
 
 def test_odom_through_a_gnss_like_receiver_and_the_wheel_angles_on_joint_states(ros):
-    recorders = []
-
-    def recorder(context, ns):
-        recorders.append(Recorder(context, ns))
-        return recorders[-1]
-
-    def recorded_all(nodes):
-        done = [e for e in list(nodes[2].events) if e['event'] == SimFieldDone.EVENT]
-        with recorders[0].lock:
-            got = recorders[0].got
-            return done and got['sim_pose'] and (
-                _ns(got['sim_pose'][-1].header.stamp) == round(done[0]['sim_time'] * 1e9))
+    def complete(got, end_ns):
+        return bool(got['sim_pose']) and _ns(got['sim_pose'][-1].header.stamp) == end_ns
 
     sigma, heading_sigma = 0.02, 0.004
     sensor = {'sensor.position_sigma': sigma, 'sensor.heading_sigma': heading_sigma,
               'sensor.rate': 10.0, 'sensor.latency': 0.1, 'sensor.seed': 7}
-    events, _ = drive_field(ros, planner={'turn.type': 'u', 'turn.width': 16.0},
-                            sim=dict(sensor, **{'sim.wait_for_observer': True,
-                                                'field.passes': 2}),
-                            extra_nodes=[recorder], until=recorded_all)
+    events, got = _recorded_field(ros, complete, planner={'turn.type': 'u', 'turn.width': 16.0},
+                                  sim=dict(sensor, **{'sim.wait_for_observer': True,
+                                                      'field.passes': 2}))
     assert events[-1]['event'] == SimFieldDone.EVENT
-    with recorders[0].lock:
-        got = {k: list(v) for k, v in recorders[0].got.items()}
     odom = got['odom']
     # One fix every 0.1 s of sim time on the receiver's own clock, taken at the
     # first simulator step due (steps are 5 ms, and a pass end lands between
