@@ -24,24 +24,35 @@ import pathlib
 import sys
 
 import pytest
+from hypothesis import settings
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-# A domain of this run's own, so that concurrent runs don't cross-talk: 1..50
-# for the run, and 50 more for each pytest-xdist worker (gw0, gw1), whose
-# namespaces would otherwise collide (each counts its own from 1).  Linux
-# leaves DDS the ports of domains 0..101.
-os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 50 + 1))
+# A domain of this run's own, so that concurrent runs don't cross-talk, and one
+# for each pytest-xdist worker (gw0, gw1, ...), whose namespaces would otherwise
+# collide (each counts its own from 1): the domains 1..101 that Linux leaves
+# DDS the ports of, split into one band per worker.
 _WORKER = os.environ.get('PYTEST_XDIST_WORKER', '')
+_WORKERS = max(1, int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1') or 1))
+_BAND = 101 // _WORKERS
+os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % _BAND + 1))
 if _WORKER.startswith('gw'):
-    os.environ['ROS_DOMAIN_ID'] = str((int(os.environ['ROS_DOMAIN_ID']) - 1) % 50 + 1
-                                      + 50 * (int(_WORKER[2:]) % 2))
+    os.environ['ROS_DOMAIN_ID'] = str((int(os.environ['ROS_DOMAIN_ID']) - 1) % _BAND + 1
+                                      + _BAND * (int(_WORKER[2:]) % _WORKERS))
 os.environ.setdefault('ROS_LOG_DIR', str(ROOT / 'log' / 'ros'))
 os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
 os.environ.setdefault('MPLBACKEND', 'Agg')
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+# CI (.ci/run sets CI=true) draws the same examples every run: the property
+# tests' time is then the same on every clean machine, and a failure found there
+# is reproduced by running again.  A local run draws new examples each time and
+# keeps exploring.
+settings.register_profile('ci', derandomize=True, database=None)
+if os.environ.get('CI'):
+    settings.load_profile('ci')
 
 # Before any test imports headland_turns.ros.planner, so that its optional
 # ackermann_cmd publisher exists and is tested for real.
