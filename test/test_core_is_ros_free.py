@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The core imports no ROS module: numpy, scipy and shapely only."""
+"""The core imports no ROS module: numpy, scipy, shapely and (lazily, geodesy) pyproj only."""
 
 import ast
 import pathlib
@@ -20,7 +20,7 @@ import subprocess
 import sys
 
 CORE = pathlib.Path(__file__).resolve().parents[1] / 'headland_turns' / 'core'
-ALLOWED_THIRD_PARTY = {'numpy', 'scipy', 'shapely'}
+ALLOWED_THIRD_PARTY = {'numpy', 'scipy', 'shapely', 'pyproj'}
 
 
 def _imported_top_level_names(path):
