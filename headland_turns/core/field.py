@@ -103,7 +103,9 @@ class FieldSettings:
     clock.  The disturbances make the tractor disobey the plan:
     ``speed_scale`` times the commanded speed, ``slip`` the fraction of the
     wheels' curvature lost sideways, ``start_offset`` m to the left of the
-    pass end it reports.
+    pass end it reports.  ``pass_lengths`` (m, one per pass), when given,
+    replaces ``pass_length`` pass by pass: a whole field's swaths, each as
+    long as the worked area lets it be.
     """
 
     vehicle: Vehicle
@@ -118,6 +120,7 @@ class FieldSettings:
     speed_scale: float = 1.0
     slip: float = 0.0
     start_offset: float = 0.0
+    pass_lengths: tuple = ()
 
     def __post_init__(self):
         if not isinstance(self.vehicle, Vehicle) or not isinstance(self.actuator, Actuator):
@@ -137,6 +140,16 @@ class FieldSettings:
         object.__setattr__(self, 'slip', slip)
         object.__setattr__(self, 'start_offset',
                            require_finite('start offset', self.start_offset))
+        lengths = tuple(require_positive(f'length of pass {i}', v)
+                        for i, v in enumerate(self.pass_lengths, 1))
+        if lengths and len(lengths) != self.passes:
+            raise ValueError(f'pass_lengths gives {len(lengths)} lengths for {self.passes} '
+                             'passes: one per pass, or none (every pass pass_length long)')
+        object.__setattr__(self, 'pass_lengths', lengths)
+
+    def length_of(self, number: int) -> float:
+        """Return the length of pass ``number`` (1-based), m."""
+        return self.pass_lengths[number - 1] if self.pass_lengths else self.pass_length
 
 
 def _require_count(name, value, least):
@@ -475,7 +488,7 @@ class Field:
         self._settings = s
         self._phase = Phase.CONNECTING
         self._motion = _Motion(SimState(s.start.x, s.start.y, s.start.yaw), speed=s.speed)
-        self._progress = _Progress(pass_end_at=s.pass_length)
+        self._progress = _Progress(pass_end_at=s.length_of(1))
         # From a pass end to the next pass (AWAIT_TURN, TURN); None on a pass.
         self._turn: _Turn | None = None
 
@@ -710,7 +723,7 @@ class Field:
         result = turn.result()
         progress.results.append(result)
         progress.number += 1
-        progress.pass_end_at = crossed.odometer + self._settings.pass_length
+        progress.pass_end_at = crossed.odometer + self._settings.length_of(progress.number)
         self._turn = None
         self._go(Phase.PASS)
         return result

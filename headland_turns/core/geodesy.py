@@ -29,7 +29,7 @@ pyproj is imported only when a projection is made: the planner node and the
 rest of the core never pay for it.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -44,6 +44,8 @@ class LocalFrame:
 
     lon0: float
     lat0: float
+    # The two pyproj transformers, made on first use (each costs ~0.1 s to make).
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, 'lon0', require_within('origin longitude', self.lon0,
@@ -59,9 +61,11 @@ class LocalFrame:
                 '+ellps=WGS84 +units=m +no_defs')
 
     def _transformer(self, inverse: bool):
-        from pyproj import Transformer   # only here: a projection is rarely needed
-        src, dst = ('EPSG:4326', self.proj) if not inverse else (self.proj, 'EPSG:4326')
-        return Transformer.from_crs(src, dst, always_xy=True)
+        if inverse not in self._cache:
+            from pyproj import Transformer   # only here: a projection is rarely needed
+            src, dst = ('EPSG:4326', self.proj) if not inverse else (self.proj, 'EPSG:4326')
+            self._cache[inverse] = Transformer.from_crs(src, dst, always_xy=True)
+        return self._cache[inverse]
 
     def to_local(self, lon, lat) -> tuple:
         """Return x east and y north (m, arrays) of WGS84 ``lon``, ``lat`` (deg)."""

@@ -27,6 +27,17 @@ field itself (its phases, the tractor, crossings and results) is
 topics and the clock: the handshake with the planner, the /clock lockstep and
 its pace, pairing the five setpoint topics, publishing.
 
+A whole field (``field.file``: a WGS84 GeoJSON Polygon, its holes obstacles):
+the simulator projects it into ``field.frame_id`` (a local ENU frame centred
+on the field), lays swaths ``field.working_width`` apart along the AB line
+(``field.ab_line``, default the longest edge) clipped to the boundary shrunk
+by ``field.headland`` (``core.field_plan``), and drives them in turn, each as
+long as its swath.  It publishes the field's edge on ``field_boundary``
+(PolygonStamped, latched, once) and, as each pass begins, where the pass
+after it starts on ``next_pass_start`` (latched: the planner turns to it at
+that pass's end).  Without a file the field is ``field.passes`` straight
+passes of ``field.pass_length``, as before.
+
 Two clocks:
 
 - ``sim.publish_clock: true`` (sim time): the simulator owns time.  It steps
@@ -63,6 +74,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
 from headland_turns.ros import interface
+from geometry_msgs.msg import Point32, PolygonStamped
 from headland_turns.core.config import check_all, GEOMETRY, parameters, vehicle_from
 from headland_turns.core.field import (
     Aborted, Completed, Failed, Field, FieldDone, FieldSettings, Moved, OffSchedule,
@@ -122,6 +134,18 @@ PARAMETERS = parameters(SHARED) + (
      '(sensor_msgs/JointState) with odom, as a steering angle sensor would', None),
     ('disturbance.start_offset', 0.0, 'lateral offset of the tractor from the pass end it '
      'reports, to the left, m', (-5.0, 5.0)),
+    ('field.file', '', 'a WGS84 GeoJSON Polygon to work whole, its swaths replacing '
+     'field.passes, field.pass_length and field.start_* (empty: those passes)', None),
+    ('field.working_width', 8.0, 'with field.file: distance between swaths, m',
+     (0.1, 100.0)),
+    ('field.headland', 12.0, 'with field.file: headland width, m (the swaths end this far '
+     'inside the edge and round the obstacles)', (0.1, 500.0)),
+    ('field.ab_line', '', "with field.file: the AB line 'xa,ya,xb,yb', m, in the field's "
+     'local frame (empty: the longest edge)', None),
+    ('field.first_swath', 0, 'with field.file: the first swath worked (0: the first)',
+     (0, 100000)),
+    ('field.swaths', 0, 'with field.file: how many swaths are worked (0: all from '
+     'field.first_swath)', (0, 100000)),
 )
 
 _DECLARED = frozenset(name for name, *_ in PARAMETERS)
@@ -162,6 +186,7 @@ class SimSettings:
     sensor: SensorModel = SensorModel()
     joint_states: bool = True
     joint_names: tuple = ()
+    plan: object = None     # a core.field_plan.FieldPlan with field.file, else None
 
 
 def _period_ns(rate: float) -> int:
@@ -182,6 +207,12 @@ def settings_from(values: dict) -> SimSettings:
     passes = v['field.passes']
     if isinstance(passes, bool) or not isinstance(passes, int) or passes < 1:
         raise ValueError(f'field.passes must be a whole number >= 1, got {passes!r}')
+    plan = _field_plan(v)
+    if plan is not None:
+        first = plan.passes[0]
+        passes, v = len(plan.passes), dict(v, **{
+            'field.pass_length': first.length, 'field.start_x': first.start.x,
+            'field.start_y': first.start.y, 'field.start_yaw': first.start.yaw})
     return SimSettings(
         vehicle=vehicle,
         actuator=Actuator(float(v['actuator.time_constant']), max_rate or None),
@@ -208,7 +239,24 @@ def settings_from(values: dict) -> SimSettings:
             float(v['sensor.speed_sigma']), float(v['sensor.yaw_rate_sigma']),
             float(v['sensor.rate']) or None, float(v['sensor.latency']), int(v['sensor.seed'])),
         joint_states=bool(v['sim.joint_states']),
-        joint_names=_joint_names(v['vehicle.joint_names'], vehicle.steered_wheels))
+        joint_names=_joint_names(v['vehicle.joint_names'], vehicle.steered_wheels),
+        plan=plan)
+
+
+def _field_plan(v: dict):
+    """Return the FieldPlan of ``field.file``, or None without one; ValueError says why not."""
+    path = str(v['field.file']).strip()
+    if not path:
+        return None
+    # Only here: a whole field needs shapely and pyproj, which plain passes do not.
+    from headland_turns.core.field_plan import parse_ab, plan_field, read_field_file
+    count = int(v['field.swaths']) or None
+    try:
+        return plan_field(read_field_file(path), float(v['field.working_width']),
+                          float(v['field.headland']), parse_ab(v['field.ab_line']),
+                          int(v['field.first_swath']), count)
+    except ValueError as exc:
+        raise ValueError(f'field.file {path!r}: {exc}') from None
 
 
 def _joint_names(names, wheels) -> tuple:
@@ -227,7 +275,8 @@ def field_settings(cfg: SimSettings) -> FieldSettings:
         pass_length=cfg.pass_length, speed=cfg.speed, start=cfg.start,
         control_period_ns=cfg.control_period_ns, step_ns=cfg.step_ns,
         lockstep=cfg.publish_clock, speed_scale=cfg.speed_scale, slip=cfg.slip,
-        start_offset=cfg.start_offset)
+        start_offset=cfg.start_offset,
+        pass_lengths=() if cfg.plan is None else tuple(p.length for p in cfg.plan.passes))
 
 
 def planner_event(event: interface.Event):
@@ -366,6 +415,13 @@ class FieldSim(Node):
                                                  interface.EVENTS)
         self._clock_pub = (self.create_publisher(ClockMsg, interface.CLOCK, interface.DEFAULT)
                            if cfg.publish_clock else None)
+        # A whole field: its edge and, pass by pass, where the next pass starts.
+        self._boundary_pub = self._next_start_pub = None
+        if cfg.plan is not None:
+            self._boundary_pub = self.create_publisher(
+                PolygonStamped, interface.FIELD_BOUNDARY, interface.LATCHED)
+            self._next_start_pub = self.create_publisher(
+                PoseStamped, interface.NEXT_PASS_START, interface.LATCHED)
         self._wheel_subs = [
             self.create_subscription(Float64, interface.WHEEL_TOPICS[w], self._buffer(w),
                                      interface.BUFFERED)
@@ -380,6 +436,12 @@ class FieldSim(Node):
         self._step_timer = None
         self._settle_timer = None
         mode = 'sim time (publishing /clock)' if cfg.publish_clock else 'wall time'
+        if cfg.plan is not None:
+            plan = cfg.plan
+            self.get_logger().info(
+                f'field {plan.field.name!r}: {len(plan.swaths.swaths)} swaths '
+                f'{plan.swaths.width:g} m apart, headland {plan.swaths.headland:g} m; working '
+                f'{len(plan.passes)} of them')
         self.get_logger().info(
             f'model {cfg.vehicle.model}, {cfg.passes} passes of {cfg.pass_length:g} m at '
             f'{cfg.speed:g} m/s, {mode}, actuator {self._actuator_text()}; waiting for the '
@@ -481,6 +543,9 @@ class FieldSim(Node):
         if self._clock_pub is not None and not self._clock_follower():
             missing.append(f'a /clock subscriber in {self.get_namespace()} (the planner with '
                            'use_sim_time:=true)')
+        for pub in (self._boundary_pub, self._next_start_pub):
+            if pub is not None and pub.get_subscription_count() == 0:
+                missing.append(f'a {pub.topic_name} subscriber')
         if self._cfg.wait_for_observer and self._pose_pub.get_subscription_count() == 0:
             missing.append('a sim_pose subscriber (sim.wait_for_observer is true)')
         return missing
@@ -505,6 +570,9 @@ class FieldSim(Node):
                                                  start_offset=cfg.start_offset),
             control_rate=1e9 / cfg.control_period_ns, rate=1e9 / cfg.step_ns))
         self.get_logger().info('planner found: driving pass 1')
+        if cfg.plan is not None:
+            self._publish_boundary()
+            self._publish_next_start(0)
         if cfg.publish_clock:
             self._publish_clock()
             self._publish_pose(self._field.reading(), force=True)
@@ -617,6 +685,9 @@ class FieldSim(Node):
 
     def _on_turn(self, result: TurnResult):
         self._status(turn_event(result))
+        if self._cfg.plan is not None:
+            # On the next pass: say where the one after it starts, long before its end.
+            self._publish_next_start(result.turn_number)
         self.get_logger().info(
             f'turn {result.turn_number}: {result.kind} to the {result.side}, closing error '
             f'{result.lateral_error * 1e3:+.3f} mm, '
@@ -645,6 +716,25 @@ class FieldSim(Node):
 
     def _status(self, event: interface.Event):
         self._status_pub.publish(interface.status_message(event))
+
+    def _publish_boundary(self):
+        """Publish the field's edge (the exterior ring, m) in field.frame_id, latched."""
+        cfg = self._cfg
+        msg = PolygonStamped()
+        msg.header.frame_id = cfg.frame_id
+        msg.header.stamp = _time_msg(self._field.time_ns).clock
+        ring = cfg.plan.field.polygon.exterior.coords[:-1]
+        msg.polygon.points = [Point32(x=float(x), y=float(y)) for x, y in ring]
+        self._boundary_pub.publish(msg)
+
+    def _publish_next_start(self, index: int):
+        """Publish the start of the pass after the next pass end (turn ``index + 1``'s goal)."""
+        goals = self._cfg.plan.goals
+        if index >= len(goals):
+            return
+        start = goals[index].next_start
+        self._next_start_pub.publish(_pose_message(self._cfg.frame_id, self._field.time_ns,
+                                                   SimState(start.x, start.y, start.yaw)))
 
     def _publish_clock(self):
         if self._clock_pub is not None:

@@ -34,6 +34,19 @@ with the time-indexed stream and with the odometry-indexed one
 the lag), and draws both side by side.  A
 time-indexed turn that never reaches the next pass is a result there, not a
 failure; the odometry-indexed run must work the whole field.
+
+``--field FILE`` works a whole WGS84 GeoJSON field (``config/fields/``): the
+simulator lays its swaths (``core.field_plan``: projection, swaths along the
+AB line clipped to the headland-shrunk boundary, their order), publishes the
+field's edge and each next pass's start, and the planner turns from every
+pass end to it.  ``--headland-angle DEG`` does the same on a rectangular
+field whose headland edges run at DEG to the passes.  The table then gives,
+per turn, the clearance of the swept areas (tractor and implement, measured
+on the driven track) to the field and its obstacles, and the closing error
+at the next pass (reference point; for a trailed implement its axle too);
+the PNG shows the boundary, obstacles, swaths, swept areas, track and any
+violation; the run is recorded as a rosbag2 MCAP bag beside the PNG
+(``tools.whole_field``).
 """
 
 import argparse
@@ -113,10 +126,44 @@ def parse_args(argv=None):
     p.add_argument('--out', default='out/field_demo.png', help='PNG of the field (default: '
                    '%(default)s); the logs go beside it')
     p.add_argument('--namespace', default='/field_demo', help='namespace of both nodes')
-    p.add_argument('--timeout', type=float, default=120.0, help='give up after this many s')
+    p.add_argument('--timeout', type=float, default=None,
+                   help='give up after this many s (default 120; a whole field: 1800)')
+    whole = p.add_mutually_exclusive_group()
+    whole.add_argument('--field', help='work this WGS84 GeoJSON field whole (e.g. '
+                       'config/fields/lublin_oblique.geojson)')
+    whole.add_argument('--headland-angle', type=float, metavar='DEG',
+                       help='work a rectangular 150 m x 80 m field whose headland edges run '
+                       'at DEG to the passes (90: square)')
+    p.add_argument('--working-width', type=float, default=8.0,
+                   help='with a field: distance between swaths, m (default %(default)s)')
+    p.add_argument('--headland', type=float, default=12.0,
+                   help='with a field: headland width, m (default %(default)s)')
+    p.add_argument('--ab-line', default='', help="with a field: the AB line 'xa,ya,xb,yb', m, "
+                   'local frame (default the longest edge)')
+    p.add_argument('--first-swath', type=int, default=0, help='with a field: first swath')
+    p.add_argument('--swaths', type=int, default=0,
+                   help='with a field: swaths worked (default 0: all)')
+    p.add_argument('--implement', choices=('none', 'mounted', 'trailed'), default='mounted',
+                   help='with a field: the implement (default %(default)s)')
+    p.add_argument('--implement-width', type=float,
+                   help='with a field: implement width, m (default the working width)')
+    p.add_argument('--implement-offset', type=float, default=1.5,
+                   help='mounted: its centre behind the reference point, m (default 1.5)')
+    p.add_argument('--drawbar', type=float, default=3.0,
+                   help='trailed: hitch to the implement\'s axle, m (default 3)')
+    p.add_argument('--pass-speed', type=float,
+                   help='speed on the passes, m/s (default field_sim.yaml: the turns\' '
+                   '2.094); the turns keep the planner\'s speed')
+    p.add_argument('--record', help='with a field: the rosbag2 bag directory (default beside '
+                   'the PNG, <name>_bag)')
     args = p.parse_args(argv)
+    whole_field = args.field is not None or args.headland_angle is not None
+    if args.timeout is None:
+        args.timeout = 1800.0 if whole_field else 120.0
+    if whole_field and args.compare:
+        p.error('--compare works the small field; not with --field or --headland-angle')
     for name in ('passes', 'pass_length', 'width', 'lag', 'max_rate', 'rtf', 'timeout',
-                 'speed_scale', 'slip'):
+                 'speed_scale', 'slip', 'pass_speed'):
         value = getattr(args, name)
         if value is not None and not (math.isfinite(value) and value >= 0):
             p.error(f'--{name.replace("_", "-")} must be a finite number >= 0, got {value!r}')
@@ -160,6 +207,7 @@ def commands(args, config: pathlib.Path, follow: bool | None = None) -> tuple:
     if args.compensate:
         planner += ['-p', f'vehicle.steering_lag:={_float(args.lag or 0.0)}']
     for name, value in (('field.passes', args.passes), ('field.pass_length', args.pass_length),
+                        ('field.speed', getattr(args, 'pass_speed', None)),
                         ('actuator.time_constant', args.lag),
                         ('actuator.max_rate', args.max_rate),
                         ('disturbance.speed_scale', args.speed_scale),
@@ -173,7 +221,33 @@ def commands(args, config: pathlib.Path, follow: bool | None = None) -> tuple:
     for item in shared:
         planner += ['-p', item]
         sim += ['-p', item]
+    if getattr(args, 'field_file', None):
+        planner, sim = _field_commands(args, planner, sim)
     return planner, sim
+
+
+def _field_commands(args, planner: list, sim: list) -> tuple:
+    """Add a whole field's parameters: the simulator's swaths, the planner's implement."""
+    sim = sim + ['-p', f'field.file:={args.field_file}',
+                 '-p', f'field.working_width:={_float(args.working_width)}',
+                 '-p', f'field.headland:={_float(args.headland)}',
+                 '-p', f'field.first_swath:={int(args.first_swath)}',
+                 '-p', f'field.swaths:={int(args.swaths)}',
+                 '-p', 'field.frame_id:=map']
+    if args.ab_line:
+        sim += ['-p', f'field.ab_line:={args.ab_line}']
+    planner = planner + ['-p', f'turn.width:={_float(args.working_width)}',
+                         '-p', f'implement.type:={args.implement}']
+    if args.implement != 'none':
+        planner += ['-p', f'implement.width:={_float(implement_width(args))}',
+                    '-p', f'implement.offset:={_float(args.implement_offset)}',
+                    '-p', f'implement.drawbar:={_float(args.drawbar)}']
+    return planner, sim
+
+
+def implement_width(args) -> float:
+    """Return the implement's width, m: as given, else the working width."""
+    return args.implement_width if args.implement_width is not None else args.working_width
 
 
 def _gnss(args) -> tuple:
@@ -267,6 +341,8 @@ class FieldRun:
     done: interface.SimFieldDone | None = None
     wall: float = 0.0
     codes: tuple = ()
+    stamped: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    pass_ends: dict = field(default_factory=dict)
 
     def closing(self) -> list:
         """Return (turn number, lateral m, heading rad, reached) per turn, the missed one last."""
@@ -422,7 +498,7 @@ def _mm(metres) -> str:
 class _Observer:
     """The runner's node: the simulator's events, its track and the planned turns."""
 
-    def __init__(self, namespace):
+    def __init__(self, namespace, recorder=None):
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node('field_demo', namespace=namespace, context=self.context)
@@ -438,6 +514,42 @@ class _Observer:
             interface.PATH_RECORDER)
         self._track = None
         self._track_args = (PoseStamped, interface.SIM_POSE, interface.TRACK_RECORDER)
+        self.stamped = []   # (t s, x, y, yaw) of every sim_pose
+        self.recorder = recorder
+        if recorder is not None:
+            self._record_topics()
+
+    def _record_topics(self):
+        """Subscribe to what the bag keeps, each message serialized as it came."""
+        from rclpy.serialization import serialize_message
+        from geometry_msgs.msg import PolygonStamped, TwistStamped
+        from nav_msgs.msg import Odometry
+        from std_msgs.msg import Float64, Float64MultiArray
+        latched, events = interface.LATCHED, interface.EVENTS
+        stream, odom = interface.RECORDER, interface.TRACK_RECORDER
+        topics = [(PoseStamped, interface.PASS_END, 'geometry_msgs/msg/PoseStamped', stream),
+                  (PoseStamped, interface.NEXT_PASS_START, 'geometry_msgs/msg/PoseStamped',
+                   latched),
+                  (PolygonStamped, interface.FIELD_BOUNDARY,
+                   'geometry_msgs/msg/PolygonStamped', latched),
+                  (Path, interface.TURN_PATH, 'nav_msgs/msg/Path', interface.PATH_RECORDER),
+                  (String, interface.TURN_STATUS_TOPIC, 'std_msgs/msg/String', events),
+                  (String, interface.SIM_STATUS_TOPIC, 'std_msgs/msg/String', events),
+                  (TwistStamped, interface.REFERENCE, 'geometry_msgs/msg/TwistStamped', stream),
+                  (Float64MultiArray, interface.COMMANDS, 'std_msgs/msg/Float64MultiArray',
+                   stream),
+                  (Odometry, interface.ODOM, 'nav_msgs/msg/Odometry', odom)]
+        topics += [(Float64, t, 'std_msgs/msg/Float64', stream)
+                   for t in interface.WHEEL_TOPICS.values()]
+        for msg_type, topic, name, qos in topics:
+            full = self.node.resolve_topic_name(topic)
+
+            def keep(msg, full=full, name=name):
+                header = getattr(msg, 'header', None)
+                stamp = (header.stamp.sec * 10**9 + header.stamp.nanosec
+                         if header is not None else None)
+                self.recorder.record(full, name, serialize_message(msg), stamp)
+            self.node.create_subscription(msg_type, topic, keep, qos)
 
     def follow_track(self) -> bool:
         """
@@ -448,10 +560,14 @@ class _Observer:
         """
         if self._track is None and self._paths.get_publisher_count() > 0:
             msg_type, topic, qos = self._track_args
-            self._track = self.node.create_subscription(
-                msg_type, topic,
-                lambda m: self.track.append((m.pose.position.x, m.pose.position.y)), qos)
+            self._track = self.node.create_subscription(msg_type, topic, self._on_pose, qos)
         return self._track is not None
+
+    def _on_pose(self, m):
+        p, q = m.pose.position, m.pose.orientation
+        self.track.append((p.x, p.y))
+        self.stamped.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, p.x, p.y,
+                             2.0 * math.atan2(q.z, q.w)))
 
     def spin(self, seconds):
         """Process the next message, waiting at most ``seconds``."""
@@ -500,17 +616,27 @@ def progress(event: interface.Event, ready: interface.SimReady | None) -> str:
     return ''
 
 
+def _catch_up(observer, done, longest: float = 60.0):
+    """Spin until the track has reached the field's end (a busy observer lags behind)."""
+    if done is None:
+        return
+    end = time.monotonic() + longest
+    while time.monotonic() < end and (
+            not observer.stamped or observer.stamped[-1][0] < done.sim_time - 0.05):
+        observer.spin(0.05)
+
+
 def mode_name(follow: bool) -> str:
     """Name the stream: indexed by odometry progress (``follow``) or by time."""
     return 'odometry-indexed' if follow else 'time-indexed'
 
 
-def work_field(args, follow: bool, logs: tuple, env: dict) -> FieldRun:
+def work_field(args, follow: bool, logs: tuple, env: dict, recorder=None) -> FieldRun:
     """Start the planner and the simulator, follow the field to its end, stop both."""
     run = FieldRun(mode_name(follow))
     planner_cmd, sim_cmd = commands(args, config_dir(), follow)
     t0 = time.monotonic()
-    observer = _Observer(args.namespace)
+    observer = _Observer(args.namespace, recorder)
     procs = [start(planner_cmd, logs[0], env), start(sim_cmd, logs[1], env)]
     seen = 0
     try:
@@ -538,6 +664,7 @@ def work_field(args, follow: bool, logs: tuple, env: dict) -> FieldRun:
                 run.failure = f'no result within {args.timeout:g} s (see {logs[0]}, {logs[1]})'
         if run.failure is None:
             observer.spin_for(0.3)   # the last poses and paths are still in flight
+            _catch_up(observer, run.done)
     finally:
         codes = []
         for proc in procs:
@@ -549,6 +676,9 @@ def work_field(args, follow: bool, logs: tuple, env: dict) -> FieldRun:
         observer.close()
     run.results = [e for e in observer.events if isinstance(e, interface.SimTurn)]
     run.track = np.array(observer.track).reshape(-1, 2)
+    run.stamped = np.array(observer.stamped).reshape(-1, 4)
+    run.pass_ends = {e.pass_number: e.time for e in observer.events
+                     if isinstance(e, interface.SimPassEnd)}
     run.paths = observer.paths
     run.wall = time.monotonic() - t0
     bad = [(log.name, code) for log, code in zip(logs, run.codes) if code != 0]
@@ -568,6 +698,9 @@ def report(run):
 
 def run(args) -> int:
     """Run the demo; return the exit status."""
+    if args.field is not None or args.headland_angle is not None:
+        from headland_turns.tools.whole_field import run_whole_field
+        return run_whole_field(args)
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     modes = (False, True) if args.compare else (args.follow,)
