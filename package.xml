@@ -27,6 +27,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-shapely</exec_depend>
+  <!-- The whole-field demo: WGS84 fields (pyproj) and its rosbag2 recording (rosbags,
+       which has no rosdep key: requirements.txt pins it). -->
+  <exec_depend>python3-pyproj</exec_depend>
   <!-- Optional at run time: published only when importable. -->
   <exec_depend>ackermann_msgs</exec_depend>
   <exec_depend>launch</exec_depend>

@@ -159,4 +159,3 @@ def polygon_to_geojson(polygon: shapely.Polygon, frame: LocalFrame, name: str = 
         rings.append([[round(float(a), 9), round(float(b), 9)] for a, b in zip(lon, lat)])
     return {'type': 'Feature', 'properties': {'name': name},
             'geometry': {'type': 'Polygon', 'coordinates': rings}}
-

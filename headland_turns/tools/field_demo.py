@@ -54,6 +54,7 @@ import math
 import os
 import pathlib
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -495,6 +496,16 @@ def _mm(metres) -> str:
     return f'{metres * 1e3:.3g} mm' if metres < 1.0 else f'{metres:.3g} m'
 
 
+def _cdr_stamp(data: bytes) -> int | None:
+    """Return the header stamp (ns) of a serialized message that starts with a Header."""
+    # CDR: a 4-byte encapsulation header (its 2nd byte 1: little endian), then
+    # Header.stamp's int32 sec and uint32 nanosec.
+    if len(data) < 12:
+        return None
+    sec, nanosec = struct.unpack_from('<iI' if data[1] == 1 else '>iI', data, 4)
+    return sec * 10**9 + nanosec
+
+
 class _Observer:
     """The runner's node: the simulator's events, its track and the planned turns."""
 
@@ -520,36 +531,34 @@ class _Observer:
             self._record_topics()
 
     def _record_topics(self):
-        """Subscribe to what the bag keeps, each message serialized as it came."""
-        from rclpy.serialization import serialize_message
+        """Subscribe to what the bag keeps, each message as it came (serialized, raw)."""
         from geometry_msgs.msg import PolygonStamped, TwistStamped
         from nav_msgs.msg import Odometry
         from std_msgs.msg import Float64, Float64MultiArray
         latched, events = interface.LATCHED, interface.EVENTS
         stream, odom = interface.RECORDER, interface.TRACK_RECORDER
-        topics = [(PoseStamped, interface.PASS_END, 'geometry_msgs/msg/PoseStamped', stream),
+        # (type, topic, its name in the bag, QoS, whether it starts with a Header)
+        topics = [(PoseStamped, interface.PASS_END, 'geometry_msgs/msg/PoseStamped', stream, 1),
                   (PoseStamped, interface.NEXT_PASS_START, 'geometry_msgs/msg/PoseStamped',
-                   latched),
+                   latched, 1),
                   (PolygonStamped, interface.FIELD_BOUNDARY,
-                   'geometry_msgs/msg/PolygonStamped', latched),
-                  (Path, interface.TURN_PATH, 'nav_msgs/msg/Path', interface.PATH_RECORDER),
-                  (String, interface.TURN_STATUS_TOPIC, 'std_msgs/msg/String', events),
-                  (String, interface.SIM_STATUS_TOPIC, 'std_msgs/msg/String', events),
-                  (TwistStamped, interface.REFERENCE, 'geometry_msgs/msg/TwistStamped', stream),
+                   'geometry_msgs/msg/PolygonStamped', latched, 1),
+                  (Path, interface.TURN_PATH, 'nav_msgs/msg/Path', interface.PATH_RECORDER, 1),
+                  (String, interface.TURN_STATUS_TOPIC, 'std_msgs/msg/String', events, 0),
+                  (String, interface.SIM_STATUS_TOPIC, 'std_msgs/msg/String', events, 0),
+                  (TwistStamped, interface.REFERENCE, 'geometry_msgs/msg/TwistStamped', stream,
+                   1),
                   (Float64MultiArray, interface.COMMANDS, 'std_msgs/msg/Float64MultiArray',
-                   stream),
-                  (Odometry, interface.ODOM, 'nav_msgs/msg/Odometry', odom)]
-        topics += [(Float64, t, 'std_msgs/msg/Float64', stream)
+                   stream, 0),
+                  (Odometry, interface.ODOM, 'nav_msgs/msg/Odometry', odom, 1)]
+        topics += [(Float64, t, 'std_msgs/msg/Float64', stream, 0)
                    for t in interface.WHEEL_TOPICS.values()]
-        for msg_type, topic, name, qos in topics:
+        for msg_type, topic, name, qos, stamped in topics:
             full = self.node.resolve_topic_name(topic)
 
-            def keep(msg, full=full, name=name):
-                header = getattr(msg, 'header', None)
-                stamp = (header.stamp.sec * 10**9 + header.stamp.nanosec
-                         if header is not None else None)
-                self.recorder.record(full, name, serialize_message(msg), stamp)
-            self.node.create_subscription(msg_type, topic, keep, qos)
+            def keep(data, full=full, name=name, stamped=stamped):
+                self.recorder.record(full, name, data, _cdr_stamp(data) if stamped else None)
+            self.node.create_subscription(msg_type, topic, keep, qos, raw=True)
 
     def follow_track(self) -> bool:
         """

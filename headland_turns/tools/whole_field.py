@@ -47,7 +47,7 @@ import shapely
 
 from headland_turns.core.boundary import Boundary, Clearance
 from headland_turns.core.footprint import (
-    Machine, Mounted, pair_pieces, PathSamples, rectangle_corners, Sweep, trailer, Trailed,
+    Machine, Mounted, PathSamples, rectangle_corners, Sweep, trailer, Trailed,
     trailer_run_on)
 from headland_turns.core.frames import Pose2D, wrap_angle
 from headland_turns.core.geodesy import LocalFrame, polygon_to_geojson
@@ -195,7 +195,7 @@ def _local_sweep(sweep: Sweep, pose: Pose2D) -> Sweep:
 
 
 def implement_closing(axle: np.ndarray, track: np.ndarray, t0: float, start: tuple):
-    """Return a trailed axle's (lateral, heading) where it first crosses ``start``'s line after t0."""
+    """Return a trailed axle's (lateral, heading) where it first crosses ``start``'s line."""
     idx = np.nonzero(track[:, 0] >= t0)[0]
     prev = None
     for i in idx:
@@ -220,8 +220,8 @@ def check_turns(plan, machine: Machine, track: np.ndarray, pass_ends: dict, resu
     # The simulator says a control tick's pose again with the grid's: once each.
     track = track[np.concatenate(([True], np.diff(track[:, 0]) > 0.0))] if len(track) else track
     axle = implement_along(track, machine)
-    run_on = trailer_run_on(machine) + 0.5 * (machine.implement.depth
-                                             if machine.implement is not None else 0.0)
+    depth = machine.implement.depth if machine.implement is not None else 0.0
+    run_on = trailer_run_on(machine) + 0.5 * depth
     out = []
     for r in results:
         t0 = pass_ends[r.turn_number]
@@ -412,7 +412,7 @@ def machine_of(args, config: pathlib.Path) -> Machine:
 
 
 def field_file(args, out: pathlib.Path) -> pathlib.Path:
-    """Return the field file to work: ``--field``, or the ``--headland-angle`` field written out."""
+    """Return the field file to work: ``--field``, or the ``--headland-angle`` one written."""
     import json
     if args.field is not None:
         return pathlib.Path(args.field).resolve()
