@@ -128,7 +128,7 @@ def plan_swaths(polygon: shapely.Polygon, width: float, headland: float,
                          f'working width of {width:g} m')
     # Centred: the leftover across the field is split between its two sides.
     first = lo + 0.5 * (hi - lo - count * width) + 0.5 * width
-    swaths = []
+    swaths: list = []
     for k in range(count):
         off = first + k * width
         p0 = np.asarray(a) + n * off + u * along_lo

@@ -62,6 +62,7 @@ one file describes one machine.
 from dataclasses import dataclass
 import math
 import time
+from typing import Any
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -186,7 +187,7 @@ class SimSettings:
     sensor: SensorModel = SensorModel()
     joint_states: bool = True
     joint_names: tuple = ()
-    plan: object = None     # a core.field_plan.FieldPlan with field.file, else None
+    plan: Any = None     # a core.field_plan.FieldPlan with field.file, else None
 
 
 def _period_ns(rate: float) -> int:

@@ -350,7 +350,7 @@ class BagRecorder:
     the connection of each topic is made on its first message.
     """
 
-    def __init__(self, path):
+    def __init__(self, path) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import get_typestore, Stores
         self.path = pathlib.Path(path)
@@ -498,8 +498,8 @@ def run_whole_field(args) -> int:
     checks = check_turns(plan, machine, run.stamped, run.pass_ends, run.results)
     trailed = machine.trailed
     # The follower's own tolerance of a met next pass, as the planner runs it.
-    tol = {f.name: f.default for f in dataclasses.fields(FollowOptions)}
-    miss_lateral, miss_heading = tol['miss_lateral'], tol['miss_heading']
+    tol: dict = {f.name: f.default for f in dataclasses.fields(FollowOptions)}
+    miss_lateral, miss_heading = float(tol['miss_lateral']), float(tol['miss_heading'])
     problems = judge(checks, plan, (miss_lateral, miss_heading), trailed)
     if run.missed:
         problems = (f'turn {run.missed.turn_number} never reached the next pass: '
