@@ -256,3 +256,21 @@ def test_the_ab_line_text_and_the_whole_pipeline_from_a_file(tmp_path):
     plan = plan_field(json.loads(SHIPPED.read_text(encoding='utf-8')), 8.0, 12.0)
     assert len(plan.passes) == len(plan.swaths.swaths) >= 10
     assert len({round(g.stagger, 3) for g in plan.goals}) > 1      # oblique: staggered
+
+
+def test_the_headland_angle_field_has_its_ends_at_that_angle_to_the_passes():
+    from headland_turns.tools.whole_field import oblique_field
+    for angle in (45.0, 60.0, 90.0, 120.0):
+        local = field_from_geojson(oblique_field(angle))
+        xy = np.asarray(shapely.geometry.polygon.orient(local.polygon).exterior.coords)
+        # RFC 7946 order: the south edge (the AB line, east), then the east end.
+        edges = np.diff(xy, axis=0)
+        directions = np.degrees(np.arctan2(edges[:, 1], edges[:, 0]))
+        longest = np.argmax(np.hypot(*edges.T))
+        assert min(directions[longest] % 180.0, 180.0 - directions[longest] % 180.0) < 1e-4
+        # The two other edges, the headland ends (80 / sin(angle) long).
+        ends = np.argsort(np.hypot(*edges.T))[:2]
+        assert all(abs(directions[i] % 180.0 - angle) < 1e-4 for i in ends)
+        assert local.polygon.area == pytest.approx(150.0 * 80.0, rel=1e-6)
+    with pytest.raises(ValueError, match='headland angle'):
+        oblique_field(10.0)
