@@ -52,6 +52,8 @@ def test_colcon_installs_the_planner_script_and_the_ament_index_marker(installed
             / 'headland_turns').is_file()
     assert (pkg / 'share' / 'headland_turns' / 'package.xml').is_file()
     assert (pkg / 'share' / 'headland_turns' / 'config' / 'planner.yaml').is_file()
+    assert (pkg / 'share' / 'headland_turns' / 'config' / 'fields'
+            / 'lublin_oblique.geojson').is_file()
     assert (pkg / 'share' / 'headland_turns' / 'launch' / 'planner.launch.py').is_file()
 
 

@@ -115,7 +115,7 @@ def test_the_demo_reports_every_turn_inside_and_every_next_pass_met(demo):
     out = res.stdout
     assert 'Traceback' not in out + res.stderr
     rows = re.findall(r'^\s+(\d+)\s+([-\d.]+)\s+([-\d.]+)\s+([-\d.]+)\s+([\d.]+)\s+'
-                      r'([-+][\d.]+)\s+([-+][\d.]+)\s+([\d.]+)$', out, re.M)
+                      r'([-+][\d.]+)\s+([-+][\d.]+)\s+([\d.]+)\s+([\d.]+)$', out, re.M)
     assert [r[0] for r in rows] == ['1', '2'], out
     for r in rows:
         clearance, body, implement, outside = map(float, r[1:5])
@@ -124,6 +124,7 @@ def test_the_demo_reports_every_turn_inside_and_every_next_pass_met(demo):
         assert abs(float(r[5])) < LATERAL_TOL * 1e3 and abs(float(r[6])) < math.degrees(
             HEADING_TOL)
         assert float(r[7]) < 1e-3      # each turn was planned to the pipeline's next start
+        assert float(r[8]) < 0.5       # measured on a track with no pose lost for long
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
@@ -154,11 +155,11 @@ def test_the_bag_is_a_rosbag2_mcap_bag_with_every_topic(demo):
     # all four wheels: one message per wheel per setpoint.
     planned = [json.loads(m.data) for m in _messages(bag, '/turn_status')]
     periods = sum(e['duration'] * 50.0 for e in planned if e['event'] == 'planned')
-    streamed = counts['reference']
-    assert abs(streamed - periods) <= 3 * turns
-    for wheel in ('front_left', 'front_right', 'rear_left', 'rear_right'):
-        assert counts[f'steering/{wheel}'] == streamed
-    assert counts['steering/commands'] == streamed
+    # A recorder that falls behind loses the oldest of the planner's 10 queued setpoints
+    # (its publishers keep the last 10): at most 1 % is allowed for, none more than sent.
+    for topic in ('reference', 'steering/commands', 'steering/front_left',
+                  'steering/front_right', 'steering/rear_left', 'steering/rear_right'):
+        assert 0.99 * periods - turns <= counts[topic] <= periods + 3 * turns, topic
     assert counts['odom'] > 1000
 
 

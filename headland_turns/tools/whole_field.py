@@ -151,7 +151,10 @@ class TurnCheck:
     ``heading`` the reference point's closing error (the simulator's),
     ``implement_lateral`` and ``implement_heading`` a trailed implement's
     (None otherwise); ``goal_error`` how far the turn's planned end is from
-    the next pass start the pipeline gave, m.
+    the next pass start the pipeline gave, m; ``gap`` the largest distance
+    between consecutive poses of the track it was measured on, m (sim_pose
+    comes at 50 Hz, 4 cm apart at the turn's speed: more means poses were
+    lost to a busy observer, and the swept area is joined over that chord).
     """
 
     number: int
@@ -166,6 +169,7 @@ class TurnCheck:
     implement_heading: float | None
     goal_error: float
     area: shapely.Geometry
+    gap: float = 0.0
 
 
 def _in_frame(polygon: shapely.Polygon, pose: Pose2D) -> shapely.Polygon:
@@ -253,7 +257,8 @@ def check_turns(plan, machine: Machine, track: np.ndarray, pass_ends: dict, resu
             float(area.difference(field).area), r.lateral_error, r.heading_error,
             None if imp_close is None else imp_close[0],
             None if imp_close is None else imp_close[1],
-            math.hypot(gx - goal.x, gy - goal.y), area))
+            math.hypot(gx - goal.x, gy - goal.y), area,
+            float(np.max(np.hypot(np.diff(seg.x), np.diff(seg.y)), initial=0.0))))
     return out
 
 
@@ -265,8 +270,8 @@ def format_checks(checks, trailed: bool) -> str:
     if trailed:
         head += f' {"impl lat":>9} {"impl head":>9}'
         unit += f' {"[mm]":>9} {"[deg]":>9}'
-    head += f' {"goal":>8}'
-    unit += f' {"[mm]":>8}'
+    head += f' {"goal":>8} {"pose gap":>8}'
+    unit += f' {"[mm]":>8} {"[m]":>8}'
     lines = [head, unit]
     for c in checks:
         imp = '-' if c.implement is None else f'{c.implement:.3f}'
@@ -278,7 +283,7 @@ def format_checks(checks, trailed: bool) -> str:
             else:
                 line += (f' {c.implement_lateral * 1e3:>+9.1f} '
                          f'{math.degrees(c.implement_heading):>+9.3f}')
-        line += f' {c.goal_error * 1e3:>8.3f}'
+        line += f' {c.goal_error * 1e3:>8.3f} {c.gap:>8.3f}'
         lines.append(line)
     return '\n'.join(lines)
 
