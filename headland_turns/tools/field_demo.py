@@ -627,11 +627,10 @@ def progress(event: interface.Event, ready: interface.SimReady | None) -> str:
 
 def _catch_up(observer, done, longest: float = 60.0):
     """Spin until the track has reached the field's end (a busy observer lags behind)."""
-    if done is None:
+    if done is None or not observer.stamped:
         return
     end = time.monotonic() + longest
-    while time.monotonic() < end and (
-            not observer.stamped or observer.stamped[-1][0] < done.sim_time - 0.05):
+    while time.monotonic() < end and observer.stamped[-1][0] < done.sim_time - 0.05:
         observer.spin(0.05)
 
 
