@@ -80,9 +80,10 @@ def ros():
 #: with the most tests first) hands files out in collection order, so starting
 #: these first keeps one worker from running the longest alone at the end
 #: while the other idles (the suite's wall time).
-LONGEST_FIRST = ('test_shutdown.py', 'test_field_sim.py', 'test_follow_closed_loop.py',
-                 'test_closed_loop.py', 'test_auto.py', 'test_follow.py', 'test_auto_exact.py',
-                 'test_headland.py', 'test_follow_untold.py')
+LONGEST_FIRST = ('test_shutdown.py', 'test_field_sim.py', 'test_whole_field.py',
+                 'test_follow_closed_loop.py', 'test_closed_loop.py', 'test_auto.py',
+                 'test_follow.py', 'test_auto_exact.py', 'test_headland.py',
+                 'test_follow_untold.py')
 
 
 def pytest_collection_modifyitems(items):
