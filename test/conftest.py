@@ -83,7 +83,8 @@ def ros():
 LONGEST_FIRST = ('test_shutdown.py', 'test_field_sim.py', 'test_whole_field.py',
                  'test_follow_closed_loop.py', 'test_closed_loop.py', 'test_auto.py',
                  'test_follow.py', 'test_auto_exact.py', 'test_headland.py',
-                 'test_follow_untold.py')
+                 'test_tracking.py', 'test_sweep.py', 'test_follow_untold.py', 'test_mypy.py',
+                 'test_node_subprocess.py')
 
 
 def pytest_collection_modifyitems(items):
