@@ -22,9 +22,14 @@ node (``BareStream``) has the planner's setpoint publishers (a Float64 per
 steered wheel, the commands array, the reference twist and ackermann_cmd when
 ackermann_msgs is there) with the same QoS and one timer, and publishes fresh
 messages of the same types at every tick; what the planner adds is following
-the turn.  Each executor rclpy offers is
-measured, so that the nodes' choice rests on figures.  CPU is user + system
-time from /proc over the window.
+the turn.  Each node has the same consumer, a probe subscribing to every
+topic the planner publishes: a reliable writer with a matched reader in
+another process sends, and takes acknowledgements, in its own process, which
+costs a 100 Hz stream about as much as rclpy's whole executor; a bare node
+publishing to nobody does none of that (``--bare-unheard`` measures it so, as
+this benchmark did before: then the ratio is mostly that delivery).  Each
+executor rclpy offers is measured, so that the nodes' choice rests on
+figures.  CPU is user + system time from /proc over the window.
 
 Run: ``make bench`` (or, with the Makefile's environment,
 ``python bench/bench_cpu.py [--rate HZ] [--window S]``).
@@ -108,13 +113,20 @@ def _start(which, executor, namespace, rate):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def measure(ros, executor, rate, window):
+def measure(ros, executor, rate, window, bare_heard=True):
     """Return (planner CPU share, bare node CPU share) streaming at ``rate`` on ``executor``."""
     ns = f'/cpu_{executor}'
     planner = _start('planner', executor, ns + '/planner', rate)
     bare = _start('bare', executor, ns + '/bare', rate)
     probe = ros.add(Probe(ros.context, namespace=ns + '/planner', name='cpu_probe'))
+    # The bare node's consumer: the same subscriptions, in its namespace.
+    listener = (ros.add(Probe(ros.context, namespace=ns + '/bare', name='cpu_listener'))
+                if bare_heard else None)
     try:
+        if listener is not None:
+            assert listener.wait_for(
+                lambda: listener.count_publishers(f'{ns}/bare/{interface.REFERENCE}') > 0,
+                timeout=30), 'bare node did not start'
         assert probe.wait_for_subscriber(timeout=30), 'planner did not start'
         time.sleep(1.0)
         probe.send_pass_end()
@@ -127,6 +139,8 @@ def measure(ros, executor, rate, window):
         ended = [e for e in probe.events() if e['event'] in ('completed', 'aborted')]
     finally:
         ros.remove(probe)
+        if listener is not None:
+            ros.remove(listener)
         for proc in (planner, bare):
             proc.send_signal(signal.SIGINT)
         for proc in (planner, bare):
@@ -140,14 +154,19 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--rate', type=float, default=100.0, help='control rate, Hz')
     parser.add_argument('--window', type=float, default=10.0, help='measuring window, s')
+    parser.add_argument('--bare-unheard', action='store_true',
+                        help='no subscriber for the bare node (its messages go nowhere)')
     opts = parser.parse_args()
     ros = RosFixture()
     try:
-        results = {ex: measure(ros, ex, opts.rate, opts.window) for ex in EXECUTORS}
+        results = {ex: measure(ros, ex, opts.rate, opts.window, not opts.bare_unheard)
+                   for ex in EXECUTORS}
     finally:
         ros.close()
-    print(f'streaming at {opts.rate:g} Hz, {opts.window:g} s windows, both processes at once '
-          '(CPU is user + system time, % of one core)')
+    heard = ('the bare node publishing to nobody' if opts.bare_unheard
+             else 'each node heard by the same probe')
+    print(f'streaming at {opts.rate:g} Hz, {opts.window:g} s windows, both processes at once, '
+          f'{heard} (CPU is user + system time, % of one core)')
     for ex, (planner, bare) in results.items():
         print(f'  {ex:>6} executor: planner {planner * 100:5.1f} %, bare node '
               f'{bare * 100:5.1f} %, ratio {planner / bare:.2f} (target <= 1.3)')

@@ -34,8 +34,9 @@ import numpy as np
 import rclpy
 import rclpy.time
 from rclpy.clock import ROSClock
-from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.qos import qos_check_compatible, QoSCompatibility
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PolygonStamped, PoseStamped, TwistStamped
@@ -61,6 +62,10 @@ from headland_turns.core.steering import steered_wheel_columns
 from headland_turns.ros.parameters import current_values, declare_all
 
 
+#: The timer's period while no turn streams (diagnostics once a second), s.
+IDLE_PERIOD = 1.0
+
+
 @dataclass
 class _ActiveTurn:
     """A turn being streamed, or its stop held: its number, settings, the core's follower."""
@@ -80,7 +85,7 @@ class PlannerNode(Node):
         self._settings = settings_from(self._values())
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._active = None
-        self._timer = None
+        self._last_second_ns = None  # when the once-a-second work last ran, ns
         self._turns = 0
         self._last_pass_end_ns = None
         self._last_event = 'idle'
@@ -106,19 +111,23 @@ class PlannerNode(Node):
         else:
             self.get_logger().info('ackermann_msgs is not installed: ackermann_cmd is not '
                                    'published (the other topics are)')
-        self.create_subscription(PoseStamped, interface.PASS_END, self._on_pass_end,
-                                 interface.DEFAULT)
+        self._warned = set()      # gids of the publishers said to be incompatible
+        self._subscription(PoseStamped, interface.PASS_END, self._on_pass_end,
+                           interface.DEFAULT)
         self._odom = None
         self._pending_ns = None   # a tick waiting for its instant's odometry, ns
         self._last_step_ns = None  # the instant of the last setpoint, ns
-        self.create_subscription(Odometry, interface.ODOM, self._on_odom, interface.DEFAULT)
+        self._subscription(Odometry, interface.ODOM, self._on_odom, interface.DEFAULT)
         self.create_service(Trigger, interface.RESET, self._on_reset)
-        self.create_subscription(PoseStamped, interface.NEXT_PASS_START,
-                                 self._on_next_pass_start, interface.LATCHED)
+        self._subscription(PoseStamped, interface.NEXT_PASS_START,
+                           self._on_next_pass_start, interface.LATCHED)
         self.create_service(GetPlan, interface.GET_PLAN, self._on_get_plan)
-        self.create_subscription(PolygonStamped, interface.FIELD_BOUNDARY,
-                                 self._on_field_boundary, interface.LATCHED)
-        self.create_timer(1.0, self._publish_diagnostics)
+        self._subscription(PolygonStamped, interface.FIELD_BOUNDARY,
+                           self._on_field_boundary, interface.LATCHED)
+        # One timer does all the periodic work: once a second while idle, at the
+        # control rate while streaming (two timers cost the executor one more
+        # entity at each of its 200 wake-ups a second).
+        self._timer = self.create_timer(IDLE_PERIOD, self._on_timer)
         self.get_logger().info(
             f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
             f'{self._settings.width:g} m at {self._settings.speed:g} m/s, '
@@ -131,6 +140,56 @@ class PlannerNode(Node):
         # fewer entities to walk at every wake-up (3 % of a core at 100 Hz).
         quiet = PublisherEventCallbacks(use_default_callbacks=False)
         return self.create_publisher(msg_type, topic, qos, event_callbacks=quiet)
+
+    def _subscription(self, msg_type, topic, callback, qos):
+        # rclpy's default event handlers (incompatible QoS, incompatible type)
+        # are two waitables per subscription that the executor walks at every
+        # wake-up, 200 times a second while streaming at 100 Hz, for events
+        # that come at discovery.  The same warnings come from
+        # _check_publishers instead, once a second, from the ROS graph.
+        quiet = SubscriptionEventCallbacks(use_default_callbacks=False)
+        return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=quiet)
+
+    def _on_timer(self):
+        """Stream the turn's setpoint if one streams; once a second, diagnostics."""
+        if self._active is not None:
+            self._tick()
+        now_ns = self.get_clock().now().nanoseconds
+        last = self._last_second_ns
+        # A clock that jumped back (a simulation reset) starts the second anew.
+        if (self._active is None or last is None
+                or not 0 <= now_ns - last < IDLE_PERIOD * 1e9):
+            self._last_second_ns = now_ns
+            self._publish_diagnostics()
+            self._check_publishers()
+
+    def _set_period(self, period: float):
+        """Make the timer's next call ``period`` s from now, and every ``period`` after."""
+        self._timer.timer_period_ns = round(period * 1e9)
+        self._timer.reset()
+
+    def _check_publishers(self):
+        """Warn, once per publisher, of those our subscriptions can never hear."""
+        for sub in self.subscriptions:
+            ours = _type_name(sub.msg_type)
+            for info in self.get_publishers_info_by_topic(sub.topic_name):
+                gid = bytes(info.endpoint_gid)
+                if gid in self._warned:
+                    continue
+                if info.topic_type != ours:
+                    self._warned.add(gid)
+                    self.get_logger().warning(
+                        f"Incompatible type on topic '{sub.topic_name}': {info.node_name} "
+                        f'publishes {info.topic_type}, this node takes {ours}; no messages '
+                        'will be received from it')
+                    continue
+                compatibility, reason = qos_check_compatible(info.qos_profile, sub.qos_profile)
+                if compatibility == QoSCompatibility.ERROR:
+                    self._warned.add(gid)
+                    self.get_logger().warning(
+                        f"New publisher discovered on topic '{sub.topic_name}' "
+                        f'({info.node_name}), offering incompatible QoS. No messages will be '
+                        f'received from it. {reason}')
 
     # -- parameters -------------------------------------------------------
 
@@ -321,14 +380,12 @@ class PlannerNode(Node):
         return steered_wheel_columns(s.vehicle, kappa, dkappa_dt)
 
     def _start(self, follower, settings, now_ns):
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
         self._active = _ActiveTurn(settings, self._turns, follower)
         self._pending_ns = None   # a tick of the turn replaced waits no more
         # The first tick, at the pass end's instant, waits too: a lockstep
         # simulator published that instant's odometry before the pass end.
         self._last_step_ns = 0
-        self._timer = self.create_timer(1.0 / settings.control_rate, self._tick)
+        self._set_period(1.0 / settings.control_rate)
         self._event(interface.TurnStarted(
             turn_number=self._turns, start_time=now_ns * 1e-9,
             start_stamp=interface.Stamp(sec=now_ns // 10**9, nanosec=now_ns % 10**9)))
@@ -415,7 +472,7 @@ class PlannerNode(Node):
         self._publish_diagnostics()   # ERROR at once, not at the next second
 
     def _stop_streaming(self):
-        self._timer.cancel()
+        self._set_period(IDLE_PERIOD)
         self._active = None
 
     # -- reset ------------------------------------------------------------
@@ -500,6 +557,11 @@ class PlannerNode(Node):
         if self._released is not None and self._last_event == interface.TurnAborted.EVENT:
             return level, f'idle (turn {self._released} aborted, its stop reset)'
         return level, f'idle (last event: {self._last_event})'
+
+
+def _type_name(msg_type) -> str:
+    """Return a message class's ROS type name, as the graph gives it (pkg/msg/Name)."""
+    return f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
 
 
 def _sim_time_is_active(clock) -> bool:
