@@ -72,7 +72,7 @@ def _cdr_header(header) -> bytes:
                        len(name), name)
 
 
-def path_cdr(turn, pass_end: Pose2D, header, spacing: float) -> bytes:
+def path_cdr(turn, pass_end: Pose2D, header, spacing: float, samples=None) -> bytes:
     """
     Return ``path_message``'s Path already serialized (CDR), for ``publish``.
 
@@ -81,8 +81,10 @@ def path_cdr(turn, pass_end: Pose2D, header, spacing: float) -> bytes:
     numpy record array of the CDR layout instead (doubles 8-aligned from the
     payload's start, so every pose after the first has the same stride).
     ``test_messages`` holds it byte for byte to rclpy's own serialization.
+    ``samples`` is ``turn.sample_spacing(spacing)`` if the caller has it
+    already (the node keeps it with the turn it planned ahead).
     """
-    smp = turn.sample_spacing(spacing)
+    smp = turn.sample_spacing(spacing) if samples is None else samples
     x, y, heading = pass_end.apply(smp.x, smp.y, smp.heading)
     head = pose_head = _cdr_header(header)
     count = struct.pack('<I', x.size)
@@ -110,9 +112,13 @@ def _point(x, y, z=0.0):
     return p
 
 
-def marker_array(turn, pass_end: Pose2D, header, spacing: float) -> MarkerArray:
-    """Build markers: the path coloured by curvature and the labelled characteristic points."""
-    smp = turn.sample_spacing(spacing)
+def marker_array(turn, pass_end: Pose2D, header, spacing: float, samples=None) -> MarkerArray:
+    """
+    Build markers: the path coloured by curvature and the labelled characteristic points.
+
+    ``samples`` is ``turn.sample_spacing(spacing)``, if the caller has it.
+    """
+    smp = turn.sample_spacing(spacing) if samples is None else samples
     x, y, _ = pass_end.apply(smp.x, smp.y, smp.heading)
     kmax = max(float(np.max(np.abs(smp.kappa))), 1e-12)
     line = Marker(header=header, ns='turn_path', id=0, type=Marker.LINE_STRIP,
@@ -151,6 +157,21 @@ def joint_trajectory(joint_names, times, angles, rates, header) -> JointTrajecto
         point.time_from_start = Duration(sec=t_ns // 10**9, nanosec=t_ns % 10**9)
         msg.points.append(point)
     return msg
+
+
+def restamped(cdr: bytes, stamp) -> bytes:
+    """
+    Return a serialized message that starts with a std_msgs/Header, with ``stamp`` in it.
+
+    In CDR the header's stamp (int32 sec, uint32 nanosec) is the first
+    field, right after the 4-byte encapsulation: a message serialized once
+    (a turn's whole JointTrajectory, thousands of Python objects) is
+    published again at a new instant by rewriting those 8 bytes.
+    """
+    if cdr[:4] != _CDR_LE:
+        raise ValueError(f'restamped takes little-endian CDR (starting {_CDR_LE!r}), '
+                         f'got {cdr[:4]!r}')
+    return cdr[:4] + struct.pack('<iI', stamp.sec, stamp.nanosec) + cdr[12:]
 
 
 def float64(value: float) -> Float64:

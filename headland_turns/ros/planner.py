@@ -37,6 +37,7 @@ from rclpy.clock import ROSClock
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import qos_check_compatible, QoSCompatibility
+from rclpy.serialization import serialize_message
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PolygonStamped, PoseStamped, TwistStamped
@@ -67,6 +68,15 @@ IDLE_PERIOD = 1.0
 
 
 @dataclass
+class _Planned:
+    """A turn planned ahead of its pass end, and its path's samples in the turn frame."""
+
+    turn: object
+    samples: object
+    trajectory: bytes | None = None  # serialized at its first pass end
+
+
+@dataclass
 class _ActiveTurn:
     """A turn being streamed, or its stop held: its number, settings, the core's follower."""
 
@@ -83,6 +93,7 @@ class PlannerNode(Node):
         super().__init__(PLANNER_NODE, **kwargs)
         declare_all(self)
         self._settings = settings_from(self._values())
+        self._ahead = (None, {})  # (settings, {side: _Planned}): turns planned ahead
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._active = None
         self._last_second_ns = None  # when the once-a-second work last ran, ns
@@ -128,6 +139,7 @@ class PlannerNode(Node):
         # control rate while streaming (two timers cost the executor one more
         # entity at each of its 200 wake-ups a second).
         self._timer = self.create_timer(IDLE_PERIOD, self._on_timer)
+        self._plan_ahead()
         self.get_logger().info(
             f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
             f'{self._settings.width:g} m at {self._settings.speed:g} m/s, '
@@ -207,6 +219,7 @@ class PlannerNode(Node):
                 reason='vehicle.model cannot change at run time (it sets which steering '
                        'topics exist); restart the node with the new model')
         self._settings = settings
+        self._plan_ahead()
         self.get_logger().info('parameters changed; they apply from the next turn')
         return SetParametersResult(successful=True)
 
@@ -231,7 +244,8 @@ class PlannerNode(Node):
         # markers and the whole-turn trajectory can follow the first setpoint.
         spacing = settings.path_spacing
         # Serialized in one numpy pass: Python Path messages cost milliseconds.
-        self._path_pub.publish(messages.path_cdr(turn, pass_end, header, spacing))
+        self._path_pub.publish(messages.path_cdr(turn, pass_end, header, spacing,
+                                                 self._samples_ahead(turn, settings)))
         self._event_planned(turn, header.frame_id)
         if replaced is not None and replaced.follower.status == ABORTED:
             # That turn ended with its abort: only the stop it held ends now.
@@ -244,7 +258,8 @@ class PlannerNode(Node):
         self._start(follower, settings, now_ns)
         if replaced is not None and replaced.follower.status == ABORTED:
             self._publish_diagnostics()   # OK again at once, not at the next second
-        self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing))
+        self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing,
+                                                       self._samples_ahead(turn, settings)))
         # Stamped with the stream's start, so a joint_trajectory_controller
         # and the streamed setpoints agree on when the turn began.
         start = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg())
@@ -286,12 +301,57 @@ class PlannerNode(Node):
                              or (s.machine is not None and s.machine.trailed)):
             return self._turn_in_field(s, side, pass_end, frame_id)
         if goal is None:
-            return plan_turn(request(s, side))
+            return self._turn_ahead(s, side).turn
         goal_frame, goal_pose = goal
         if goal_frame != frame_id:
             raise ValueError(f'the next pass start is in frame {goal_frame!r} and the pass end '
                              f'in {frame_id!r}; give both in one fixed frame')
         return plan_between(replace(request(s, side), kind='auto'), pass_end, goal_pose)
+
+    def _plan_ahead(self):
+        """
+        Plan the turns the coming pass ends will take, before they come.
+
+        A turn by width is a function of the settings and the side only
+        (the pass end only places it), so it is planned when the settings
+        are set, with its path's samples in the turn frame: a pass end then
+        costs placing it, not planning it (2-3 ms of the auto planner, on
+        the path's latency).  A turn refused here is planned again at the
+        pass end, which says why.
+        """
+        s = self._settings
+        if s.machine is not None and s.machine.trailed:
+            return    # every turn is fitted to its pass end (_turn_in_field)
+        for side in ('left', 'right') if s.side == 'alternate' else (s.side,):
+            try:
+                self._turn_ahead(s, side)
+            except ValueError:
+                pass
+
+    def _turn_ahead(self, s, side) -> '_Planned':
+        """Return the turn by width for settings ``s`` and ``side``, planned once."""
+        settings, planned = self._ahead
+        if settings is not s:
+            planned = {}
+            self._ahead = (s, planned)
+        if side not in planned:
+            turn = plan_turn(request(s, side))
+            planned[side] = _Planned(turn, turn.sample_spacing(s.path_spacing))
+        return planned[side]
+
+    def _ahead_of(self, turn, s) -> '_Planned | None':
+        """Return what was planned ahead with ``turn`` for settings ``s``, or None."""
+        settings, planned = self._ahead
+        if settings is s:
+            for ahead in planned.values():
+                if ahead.turn is turn:
+                    return ahead
+        return None
+
+    def _samples_ahead(self, turn, s):
+        """Return the path samples kept with ``turn`` if it was planned ahead, else None."""
+        ahead = self._ahead_of(turn, s)
+        return None if ahead is None else ahead.samples
 
     def _turn_in_field(self, s, side, pass_end: Pose2D, frame_id: str):
         """
@@ -362,11 +422,23 @@ class PlannerNode(Node):
     # -- publishing -------------------------------------------------------
 
     def _publish_trajectory(self, turn, s, header):
+        ahead = self._ahead_of(turn, s)
+        if ahead is not None:
+            # Its turn was planned ahead: its trajectory is serialized once
+            # (it is in the base frame, the same at every pass end).
+            if ahead.trajectory is None:
+                ahead.trajectory = serialize_message(
+                    self._trajectory(turn, s, Header(frame_id=s.base_frame)))
+            self._traj_pub.publish(messages.restamped(ahead.trajectory, header.stamp))
+            return
+        self._traj_pub.publish(self._trajectory(turn, s, Header(stamp=header.stamp,
+                                                                frame_id=s.base_frame)))
+
+    def _trajectory(self, turn, s, header):
+        """Build the whole turn's wheel angles and rates at the control rate."""
         smp = turn.sample(1.0 / s.control_rate)
         angles, rates = self._wheel_columns(s, smp.kappa, smp.dkappa_ds * turn.speed)
-        traj_header = Header(stamp=header.stamp, frame_id=s.base_frame)
-        self._traj_pub.publish(messages.joint_trajectory(s.joint_names, smp.t, angles, rates,
-                                                         traj_header))
+        return messages.joint_trajectory(s.joint_names, smp.t, angles, rates, header)
 
     def _event_planned(self, turn, frame_id):
         x, y, h = turn.end_pose
