@@ -171,6 +171,38 @@ class Segment:
         return z.real, z.imag
 
 
+def end_displacements(segments, headings) -> list:
+    """
+    Return each segment's ``end_displacement(heading)``, (dx, dy) floats, in one pass.
+
+    The one-panel transitions, as a chain of a turn mostly has, share one set
+    of numpy calls: on 20 nodes a call's fixed cost is most of the price, and
+    the width solves chain inside their root finders.
+    """
+    out = [None] * len(segments)
+    rows, where = [], []
+    for i, (seg, theta0) in enumerate(zip(segments, headings)):
+        k1, k2, length = seg.k1, seg.k2, seg.length
+        if k1 == k2:
+            c = chord(length, k1)
+            mid = theta0 + 0.5 * k1 * length
+            out[i] = (c * math.cos(mid), c * math.sin(mid))
+        elif max(abs(k1), abs(k2)) * length > MAX_PANEL_PHASE:
+            out[i] = seg.end_displacement(theta0)
+        else:
+            rows.append((0.5 * (k1 + k2) * length, -0.5 * (k2 - k1) * length / math.pi, theta0))
+            where.append(i)
+    if rows:
+        # np.dot, and cos and sin of real phases: on arrays this small,
+        # matmul's dispatch and a complex exp cost twice as much.
+        phase = np.dot(np.array(rows), _PHASE_BASIS)
+        cos, sin = np.dot(np.cos(phase), GAUSS_WEIGHTS), np.dot(np.sin(phase), GAUSS_WEIGHTS)
+        for i, c, s in zip(where, cos.tolist(), sin.tolist()):
+            half_length = 0.5 * segments[i].length
+            out[i] = (c * half_length, s * half_length)
+    return out
+
+
 @dataclass(frozen=True)
 class SegmentSamples:
     """

@@ -31,7 +31,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from headland_turns.core.curves import evaluate
+from headland_turns.core.curves import end_displacements, evaluate
 from headland_turns.core.limits import CurvatureBounds
 from headland_turns.core.validation import require_positive
 
@@ -84,14 +84,18 @@ def chain(segments) -> Joints:
     """
     # Plain floats while chaining: numpy element access would cost more than
     # the quadrature itself on chains of a handful of segments, and the width
-    # solves chain inside their root finders.
-    s = heading = x = y = 0.0
-    joints = [(s, heading, x, y)]
+    # solves chain inside their root finders.  The headings where the segments
+    # start are known before any position: every transition's quadrature is
+    # then one set of numpy calls (end_displacements).
+    s, heading = [0.0], [0.0]
     for seg in segments:
-        dx, dy = seg.end_displacement(heading)
-        s, heading, x, y = s + seg.length, heading + seg.heading_change, x + dx, y + dy
-        joints.append((s, heading, x, y))
-    return Joints(*zip(*joints))
+        s.append(s[-1] + seg.length)
+        heading.append(heading[-1] + seg.heading_change)
+    x, y = [0.0], [0.0]
+    for dx, dy in end_displacements(segments, heading):
+        x.append(x[-1] + dx)
+        y.append(y[-1] + dy)
+    return Joints(tuple(s), tuple(heading), tuple(x), tuple(y))
 
 
 #: TurnInfo's numbers that describe the shape, in the order they are published.
@@ -202,12 +206,14 @@ class Turn:
         joints = chain(segments[:n])
         if self.symmetric:
             joints = _reflected(joints)
-        object.__setattr__(self, '_s0', np.array(joints.s))
-        object.__setattr__(self, '_theta0', np.array(joints.heading))
-        object.__setattr__(self, '_xy0', np.column_stack((joints.x, joints.y)))
+        # One array per table (a numpy call costs more than its few numbers).
+        table = np.array((joints.s, joints.heading, joints.x, joints.y))
+        object.__setattr__(self, '_s0', table[0])
+        object.__setattr__(self, '_theta0', table[1])
+        object.__setattr__(self, '_xy0', table[2:].T)
         lengths, k1, k2 = np.array([(seg.length, seg.k1, seg.k2) for seg in segments]).T
         object.__setattr__(self, '_lengths', lengths)
-        object.__setattr__(self, '_starts', tuple(float(v) for v in self._s0))
+        object.__setattr__(self, '_starts', joints.s)
         object.__setattr__(self, '_k1', k1)
         object.__setattr__(self, '_k2', k2)
 

@@ -26,6 +26,7 @@ Working-width solves: the free parameter of each turn for a set width Wset.
   kept to reproduce the paper's numbers and as the baseline of ``bench/``.
 """
 
+import bisect
 from dataclasses import dataclass
 import math
 
@@ -105,15 +106,52 @@ def _omega_width(theta, rmin):
 def _omega_ratio_and_slope(theta):
     """Return W / Rmin at ``theta`` and its derivative, from the same nodes."""
     phase = theta * _PHASE
-    sines = float(np.sin(phase) @ _PHASE_WEIGHTS)
-    slope = float(np.cos(phase) @ _PHASE_SLOPE_WEIGHTS)
+    # np.dot, not @: on 60 nodes matmul's dispatch costs more than the sums.
+    sines = float(np.dot(np.sin(phase), _PHASE_WEIGHTS))
+    slope = float(np.dot(np.cos(phase), _PHASE_SLOPE_WEIGHTS))
     return 2.0 - 4.0 * theta * sines, -4.0 * (sines + theta * slope)
 
 
-#: W / Rmin on a grid of theta (it falls strictly), to start Newton's method
-#: close enough that two or three steps reach machine precision.
-_GUESS_THETA = np.linspace(0.0, OMEGA_THETA_BRACKET, 65)
-_GUESS_RATIO = np.array([_omega_width(th, 1.0) for th in _GUESS_THETA])
+def _omega_table(thetas):
+    """Return W / Rmin and dW/dtheta / Rmin at every one of ``thetas`` (one numpy pass)."""
+    phase = thetas[:, None] * _PHASE
+    sines = np.sin(phase) @ _PHASE_WEIGHTS
+    slope = np.cos(phase) @ _PHASE_SLOPE_WEIGHTS
+    return 2.0 - 4.0 * thetas * sines, -4.0 * (sines + thetas * slope)
+
+
+#: W / Rmin and its slope on a grid of theta (W falls strictly), to start
+#: Newton's method so close that its first step is below _NEWTON_XTOL.
+_GUESS_THETA = np.linspace(0.0, OMEGA_THETA_BRACKET, 4097)
+_GUESS_RATIO, _GUESS_SLOPE = _omega_table(_GUESS_THETA)
+#: The same table as plain floats, by -ratio rising (theta rising), for the
+#: cubic guess: (-W / Rmin, theta, dtheta / dW * Rmin) where the slope is finite.
+_GUESS = (tuple((-_GUESS_RATIO[1:]).tolist()), tuple(_GUESS_THETA[1:].tolist()),
+          tuple((1.0 / _GUESS_SLOPE[1:]).tolist()))
+
+
+def _theta_guess(ratio):
+    """
+    Return theta near W / Rmin = ``ratio``, by cubic Hermite interpolation of the table.
+
+    theta(W) has the slope 1 / (dW/dtheta) at each node, so the cubic through
+    two neighbours of this fine table is within about 1e-16 rad, where a
+    line through a coarse one was within 1e-6: Newton's method then mostly
+    stops at its first step, not its third or fourth.  Near theta = 0
+    (W -> 2 Rmin), where dW/dtheta -> 0, the line does.
+    """
+    keys, thetas, slopes = _GUESS
+    i = bisect.bisect_right(keys, -ratio) - 1
+    if i < 0 or i >= len(keys) - 1:
+        return float(np.interp(-ratio, -_GUESS_RATIO, _GUESS_THETA))
+    x0, x1 = keys[i], keys[i + 1]
+    h = x1 - x0
+    t = (-ratio - x0) / h
+    # Hermite basis on [0, 1]; the slopes are d theta / d(-ratio).
+    h00, h10 = (1.0 + 2.0 * t) * (1.0 - t) ** 2, t * (1.0 - t) ** 2
+    h01, h11 = t * t * (3.0 - 2.0 * t), t * t * (t - 1.0)
+    return (h00 * thetas[i] + h01 * thetas[i + 1]
+            - h * (h10 * slopes[i] + h11 * slopes[i + 1]))
 
 
 def omega_theta(width: float, rmin: float) -> float:
@@ -132,7 +170,7 @@ def omega_theta(width: float, rmin: float) -> float:
             f'{2 * rmin:.6g} m at Rmin = {rmin:.6g} m, got {width:.6g} m; '
             f'use the U-turn from {3.67195 * rmin:.6g} m or the auto planner')
     ratio = width / rmin
-    theta = float(np.interp(-ratio, -_GUESS_RATIO, _GUESS_THETA))
+    theta = _theta_guess(ratio)
     for _ in range(_NEWTON_STEPS):
         value, slope = _omega_ratio_and_slope(theta)
         step = (value - ratio) / slope
