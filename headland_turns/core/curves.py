@@ -71,6 +71,12 @@ class Segment:
     k2: float = 0.0
 
     def __post_init__(self):
+        length, k1, k2 = self.length, self.k1, self.k2
+        # The common case in one test (a turn builds a dozen segments); a sum
+        # is finite only if all three are (or, overflowing, goes the long way).
+        if (type(length) is float and type(k1) is float and type(k2) is float
+                and math.isfinite(length + k1 + k2) and length >= 0.0):
+            return
         require_finite('segment length', self.length)
         if self.length < 0.0:
             raise ValueError(f'segment length must be >= 0 m, got {self.length!r}')
@@ -190,16 +196,18 @@ def end_displacements(segments, headings) -> list:
         elif max(abs(k1), abs(k2)) * length > MAX_PANEL_PHASE:
             out[i] = seg.end_displacement(theta0)
         else:
-            rows.append((0.5 * (k1 + k2) * length, -0.5 * (k2 - k1) * length / math.pi, theta0))
+            mean_turn, wave = 0.5 * (k1 + k2) * length, -0.5 * (k2 - k1) * length / math.pi
+            # cos(phase) as sin(phase + pi/2): one sine over both rows.
+            rows.append((mean_turn, wave, theta0 + 0.5 * math.pi))
+            rows.append((mean_turn, wave, theta0))
             where.append(i)
     if rows:
-        # np.dot, and cos and sin of real phases: on arrays this small,
-        # matmul's dispatch and a complex exp cost twice as much.
-        phase = np.dot(np.array(rows), _PHASE_BASIS)
-        cos, sin = np.dot(np.cos(phase), GAUSS_WEIGHTS), np.dot(np.sin(phase), GAUSS_WEIGHTS)
-        for i, c, s in zip(where, cos.tolist(), sin.tolist()):
+        # np.dot and a real sine: on arrays this small, matmul's dispatch and
+        # a complex exp cost twice as much.
+        dx_dy = np.dot(np.sin(np.dot(np.array(rows), _PHASE_BASIS)), GAUSS_WEIGHTS).tolist()
+        for j, i in enumerate(where):
             half_length = 0.5 * segments[i].length
-            out[i] = (c * half_length, s * half_length)
+            out[i] = (dx_dy[2 * j] * half_length, dx_dy[2 * j + 1] * half_length)
     return out
 
 

@@ -206,16 +206,18 @@ class Turn:
         joints = chain(segments[:n])
         if self.symmetric:
             joints = _reflected(joints)
-        # One array per table (a numpy call costs more than its few numbers).
-        table = np.array((joints.s, joints.heading, joints.x, joints.y))
+        # One array for the joints and the segments (a numpy call costs more
+        # than its few numbers); the segments' rows are one shorter, padded.
+        lengths, k1, k2 = zip(*((seg.length, seg.k1, seg.k2) for seg in segments))
+        table = np.array((joints.s, joints.heading, joints.x, joints.y,
+                          lengths + (0.0,), k1 + (0.0,), k2 + (0.0,)))
         object.__setattr__(self, '_s0', table[0])
         object.__setattr__(self, '_theta0', table[1])
-        object.__setattr__(self, '_xy0', table[2:].T)
-        lengths, k1, k2 = np.array([(seg.length, seg.k1, seg.k2) for seg in segments]).T
-        object.__setattr__(self, '_lengths', lengths)
+        object.__setattr__(self, '_xy0', table[2:4].T)
+        object.__setattr__(self, '_lengths', table[4, :-1])
         object.__setattr__(self, '_starts', joints.s)
-        object.__setattr__(self, '_k1', k1)
-        object.__setattr__(self, '_k2', k2)
+        object.__setattr__(self, '_k1', table[5, :-1])
+        object.__setattr__(self, '_k2', table[6, :-1])
 
     @property
     def length(self) -> float:
