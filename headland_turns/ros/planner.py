@@ -164,9 +164,9 @@ class PlannerNode(Node):
 
     def _on_timer(self):
         """Stream the turn's setpoint if one streams; once a second, diagnostics."""
-        if self._active is not None:
-            self._tick()
         now_ns = self.get_clock().now().nanoseconds
+        if self._active is not None:
+            self._tick(now_ns)
         last = self._last_second_ns
         # A clock that jumped back (a simulation reset) starts the second anew.
         if (self._active is None or last is None
@@ -463,12 +463,13 @@ class PlannerNode(Node):
             start_stamp=interface.Stamp(sec=now_ns // 10**9, nanosec=now_ns % 10**9)))
         self._tick()
 
-    def _tick(self):
+    def _tick(self, now_ns=None):
         """Stream the follower's setpoint for now, or wait for this instant's odometry."""
         active = self._active
         if active is None:
             return
-        now_ns = self.get_clock().now().nanoseconds
+        if now_ns is None:
+            now_ns = self.get_clock().now().nanoseconds
         if self._waits_for_odometry(active, now_ns):
             self._pending_ns = now_ns
             return
