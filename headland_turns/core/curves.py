@@ -185,7 +185,7 @@ def end_displacements(segments, headings) -> list:
     of numpy calls: on 20 nodes a call's fixed cost is most of the price, and
     the width solves chain inside their root finders.
     """
-    out = [None] * len(segments)
+    out: list = [None] * len(segments)
     rows, where = [], []
     for i, (seg, theta0) in enumerate(zip(segments, headings)):
         k1, k2, length = seg.k1, seg.k2, seg.length
