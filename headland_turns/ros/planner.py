@@ -34,8 +34,10 @@ import numpy as np
 import rclpy
 import rclpy.time
 from rclpy.clock import ROSClock
-from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.qos import qos_check_compatible, QoSCompatibility
+from rclpy.serialization import serialize_message
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PolygonStamped, PoseStamped, TwistStamped
@@ -61,6 +63,19 @@ from headland_turns.core.steering import steered_wheel_columns
 from headland_turns.ros.parameters import current_values, declare_all
 
 
+#: The timer's period while no turn streams (diagnostics once a second), s.
+IDLE_PERIOD = 1.0
+
+
+@dataclass
+class _Planned:
+    """A turn planned ahead of its pass end, and its path's samples in the turn frame."""
+
+    turn: object
+    samples: object
+    trajectory: bytes | None = None  # serialized at its first pass end
+
+
 @dataclass
 class _ActiveTurn:
     """A turn being streamed, or its stop held: its number, settings, the core's follower."""
@@ -78,9 +93,10 @@ class PlannerNode(Node):
         super().__init__(PLANNER_NODE, **kwargs)
         declare_all(self)
         self._settings = settings_from(self._values())
+        self._ahead = (None, {})  # (settings, {side: _Planned}): turns planned ahead
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._active = None
-        self._timer = None
+        self._last_second_ns = None  # when the once-a-second work last ran, ns
         self._turns = 0
         self._last_pass_end_ns = None
         self._last_event = 'idle'
@@ -106,19 +122,24 @@ class PlannerNode(Node):
         else:
             self.get_logger().info('ackermann_msgs is not installed: ackermann_cmd is not '
                                    'published (the other topics are)')
-        self.create_subscription(PoseStamped, interface.PASS_END, self._on_pass_end,
-                                 interface.DEFAULT)
+        self._warned = set()      # gids of the publishers said to be incompatible
+        self._subscription(PoseStamped, interface.PASS_END, self._on_pass_end,
+                           interface.DEFAULT)
         self._odom = None
         self._pending_ns = None   # a tick waiting for its instant's odometry, ns
         self._last_step_ns = None  # the instant of the last setpoint, ns
-        self.create_subscription(Odometry, interface.ODOM, self._on_odom, interface.DEFAULT)
+        self._subscription(Odometry, interface.ODOM, self._on_odom, interface.DEFAULT)
         self.create_service(Trigger, interface.RESET, self._on_reset)
-        self.create_subscription(PoseStamped, interface.NEXT_PASS_START,
-                                 self._on_next_pass_start, interface.LATCHED)
+        self._subscription(PoseStamped, interface.NEXT_PASS_START,
+                           self._on_next_pass_start, interface.LATCHED)
         self.create_service(GetPlan, interface.GET_PLAN, self._on_get_plan)
-        self.create_subscription(PolygonStamped, interface.FIELD_BOUNDARY,
-                                 self._on_field_boundary, interface.LATCHED)
-        self.create_timer(1.0, self._publish_diagnostics)
+        self._subscription(PolygonStamped, interface.FIELD_BOUNDARY,
+                           self._on_field_boundary, interface.LATCHED)
+        # One timer does all the periodic work: once a second while idle, at the
+        # control rate while streaming (two timers cost the executor one more
+        # entity at each of its 200 wake-ups a second).
+        self._timer = self.create_timer(IDLE_PERIOD, self._on_timer)
+        self._plan_ahead()
         self.get_logger().info(
             f'ready: model {self._settings.vehicle.model}, {self._settings.kind} turns of '
             f'{self._settings.width:g} m at {self._settings.speed:g} m/s, '
@@ -131,6 +152,56 @@ class PlannerNode(Node):
         # fewer entities to walk at every wake-up (3 % of a core at 100 Hz).
         quiet = PublisherEventCallbacks(use_default_callbacks=False)
         return self.create_publisher(msg_type, topic, qos, event_callbacks=quiet)
+
+    def _subscription(self, msg_type, topic, callback, qos):
+        # rclpy's default event handlers (incompatible QoS, incompatible type)
+        # are two waitables per subscription that the executor walks at every
+        # wake-up, 200 times a second while streaming at 100 Hz, for events
+        # that come at discovery.  The same warnings come from
+        # _check_publishers instead, once a second, from the ROS graph.
+        quiet = SubscriptionEventCallbacks(use_default_callbacks=False)
+        return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=quiet)
+
+    def _on_timer(self):
+        """Stream the turn's setpoint if one streams; once a second, diagnostics."""
+        now_ns = self.get_clock().now().nanoseconds
+        if self._active is not None:
+            self._tick(now_ns)
+        last = self._last_second_ns
+        # A clock that jumped back (a simulation reset) starts the second anew.
+        if (self._active is None or last is None
+                or not 0 <= now_ns - last < IDLE_PERIOD * 1e9):
+            self._last_second_ns = now_ns
+            self._publish_diagnostics()
+            self._check_publishers()
+
+    def _set_period(self, period: float):
+        """Make the timer's next call ``period`` s from now, and every ``period`` after."""
+        self._timer.timer_period_ns = round(period * 1e9)
+        self._timer.reset()
+
+    def _check_publishers(self):
+        """Warn, once per publisher, of those our subscriptions can never hear."""
+        for sub in self.subscriptions:
+            ours = _type_name(sub.msg_type)
+            for info in self.get_publishers_info_by_topic(sub.topic_name):
+                gid = bytes(info.endpoint_gid)
+                if gid in self._warned:
+                    continue
+                if info.topic_type != ours:
+                    self._warned.add(gid)
+                    self.get_logger().warning(
+                        f"Incompatible type on topic '{sub.topic_name}': {info.node_name} "
+                        f'publishes {info.topic_type}, this node takes {ours}; no messages '
+                        'will be received from it')
+                    continue
+                compatibility, reason = qos_check_compatible(info.qos_profile, sub.qos_profile)
+                if compatibility == QoSCompatibility.ERROR:
+                    self._warned.add(gid)
+                    self.get_logger().warning(
+                        f"New publisher discovered on topic '{sub.topic_name}' "
+                        f'({info.node_name}), offering incompatible QoS. No messages will be '
+                        f'received from it. {reason}')
 
     # -- parameters -------------------------------------------------------
 
@@ -148,6 +219,7 @@ class PlannerNode(Node):
                 reason='vehicle.model cannot change at run time (it sets which steering '
                        'topics exist); restart the node with the new model')
         self._settings = settings
+        self._plan_ahead()
         self.get_logger().info('parameters changed; they apply from the next turn')
         return SetParametersResult(successful=True)
 
@@ -172,7 +244,8 @@ class PlannerNode(Node):
         # markers and the whole-turn trajectory can follow the first setpoint.
         spacing = settings.path_spacing
         # Serialized in one numpy pass: Python Path messages cost milliseconds.
-        self._path_pub.publish(messages.path_cdr(turn, pass_end, header, spacing))
+        self._path_pub.publish(messages.path_cdr(turn, pass_end, header, spacing,
+                                                 self._samples_ahead(turn, settings)))
         self._event_planned(turn, header.frame_id)
         if replaced is not None and replaced.follower.status == ABORTED:
             # That turn ended with its abort: only the stop it held ends now.
@@ -185,7 +258,8 @@ class PlannerNode(Node):
         self._start(follower, settings, now_ns)
         if replaced is not None and replaced.follower.status == ABORTED:
             self._publish_diagnostics()   # OK again at once, not at the next second
-        self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing))
+        self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing,
+                                                       self._samples_ahead(turn, settings)))
         # Stamped with the stream's start, so a joint_trajectory_controller
         # and the streamed setpoints agree on when the turn began.
         start = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg())
@@ -227,12 +301,57 @@ class PlannerNode(Node):
                              or (s.machine is not None and s.machine.trailed)):
             return self._turn_in_field(s, side, pass_end, frame_id)
         if goal is None:
-            return plan_turn(request(s, side))
+            return self._turn_ahead(s, side).turn
         goal_frame, goal_pose = goal
         if goal_frame != frame_id:
             raise ValueError(f'the next pass start is in frame {goal_frame!r} and the pass end '
                              f'in {frame_id!r}; give both in one fixed frame')
         return plan_between(replace(request(s, side), kind='auto'), pass_end, goal_pose)
+
+    def _plan_ahead(self):
+        """
+        Plan the turns the coming pass ends will take, before they come.
+
+        A turn by width is a function of the settings and the side only
+        (the pass end only places it), so it is planned when the settings
+        are set, with its path's samples in the turn frame: a pass end then
+        costs placing it, not planning it (2-3 ms of the auto planner, on
+        the path's latency).  A turn refused here is planned again at the
+        pass end, which says why.
+        """
+        s = self._settings
+        if s.machine is not None and s.machine.trailed:
+            return    # every turn is fitted to its pass end (_turn_in_field)
+        for side in ('left', 'right') if s.side == 'alternate' else (s.side,):
+            try:
+                self._turn_ahead(s, side)
+            except ValueError:
+                pass
+
+    def _turn_ahead(self, s, side) -> '_Planned':
+        """Return the turn by width for settings ``s`` and ``side``, planned once."""
+        settings, planned = self._ahead
+        if settings is not s:
+            planned = {}
+            self._ahead = (s, planned)
+        if side not in planned:
+            turn = plan_turn(request(s, side))
+            planned[side] = _Planned(turn, turn.sample_spacing(s.path_spacing))
+        return planned[side]
+
+    def _ahead_of(self, turn, s) -> '_Planned | None':
+        """Return what was planned ahead with ``turn`` for settings ``s``, or None."""
+        settings, planned = self._ahead
+        if settings is s:
+            for ahead in planned.values():
+                if ahead.turn is turn:
+                    return ahead
+        return None
+
+    def _samples_ahead(self, turn, s):
+        """Return the path samples kept with ``turn`` if it was planned ahead, else None."""
+        ahead = self._ahead_of(turn, s)
+        return None if ahead is None else ahead.samples
 
     def _turn_in_field(self, s, side, pass_end: Pose2D, frame_id: str):
         """
@@ -303,11 +422,23 @@ class PlannerNode(Node):
     # -- publishing -------------------------------------------------------
 
     def _publish_trajectory(self, turn, s, header):
+        ahead = self._ahead_of(turn, s)
+        if ahead is not None:
+            # Its turn was planned ahead: its trajectory is serialized once
+            # (it is in the base frame, the same at every pass end).
+            if ahead.trajectory is None:
+                ahead.trajectory = serialize_message(
+                    self._trajectory(turn, s, Header(frame_id=s.base_frame)))
+            self._traj_pub.publish(messages.restamped(ahead.trajectory, header.stamp))
+            return
+        self._traj_pub.publish(self._trajectory(turn, s, Header(stamp=header.stamp,
+                                                                frame_id=s.base_frame)))
+
+    def _trajectory(self, turn, s, header):
+        """Build the whole turn's wheel angles and rates at the control rate."""
         smp = turn.sample(1.0 / s.control_rate)
         angles, rates = self._wheel_columns(s, smp.kappa, smp.dkappa_ds * turn.speed)
-        traj_header = Header(stamp=header.stamp, frame_id=s.base_frame)
-        self._traj_pub.publish(messages.joint_trajectory(s.joint_names, smp.t, angles, rates,
-                                                         traj_header))
+        return messages.joint_trajectory(s.joint_names, smp.t, angles, rates, header)
 
     def _event_planned(self, turn, frame_id):
         x, y, h = turn.end_pose
@@ -321,25 +452,24 @@ class PlannerNode(Node):
         return steered_wheel_columns(s.vehicle, kappa, dkappa_dt)
 
     def _start(self, follower, settings, now_ns):
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
         self._active = _ActiveTurn(settings, self._turns, follower)
         self._pending_ns = None   # a tick of the turn replaced waits no more
         # The first tick, at the pass end's instant, waits too: a lockstep
         # simulator published that instant's odometry before the pass end.
         self._last_step_ns = 0
-        self._timer = self.create_timer(1.0 / settings.control_rate, self._tick)
+        self._set_period(1.0 / settings.control_rate)
         self._event(interface.TurnStarted(
             turn_number=self._turns, start_time=now_ns * 1e-9,
             start_stamp=interface.Stamp(sec=now_ns // 10**9, nanosec=now_ns % 10**9)))
         self._tick()
 
-    def _tick(self):
+    def _tick(self, now_ns=None):
         """Stream the follower's setpoint for now, or wait for this instant's odometry."""
         active = self._active
         if active is None:
             return
-        now_ns = self.get_clock().now().nanoseconds
+        if now_ns is None:
+            now_ns = self.get_clock().now().nanoseconds
         if self._waits_for_odometry(active, now_ns):
             self._pending_ns = now_ns
             return
@@ -415,7 +545,7 @@ class PlannerNode(Node):
         self._publish_diagnostics()   # ERROR at once, not at the next second
 
     def _stop_streaming(self):
-        self._timer.cancel()
+        self._set_period(IDLE_PERIOD)
         self._active = None
 
     # -- reset ------------------------------------------------------------
@@ -500,6 +630,11 @@ class PlannerNode(Node):
         if self._released is not None and self._last_event == interface.TurnAborted.EVENT:
             return level, f'idle (turn {self._released} aborted, its stop reset)'
         return level, f'idle (last event: {self._last_event})'
+
+
+def _type_name(msg_type) -> str:
+    """Return a message class's ROS type name, as the graph gives it (pkg/msg/Name)."""
+    return f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
 
 
 def _sim_time_is_active(clock) -> bool:
