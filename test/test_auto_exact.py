@@ -230,6 +230,9 @@ def test_request_refuses_bad_auto_options(kwargs, message):
 @settings(max_examples=40, deadline=None)
 @given(rmin=RMINS, speed=SPEEDS, vehicle=VEHICLES, limits=RATE_LIMITS, fraction=FRACTIONS,
        log_w=LOG_WIDTH, slack=st.floats(1.001, 1.5), by_depth=st.booleans())
+# A slow turn under a fast limit: its gentlest is 1100 times below its sharpest.
+@example(rmin=4.0, speed=0.25, vehicle=Vehicle('I', 1.0, 0.0, 1.0, 1.0),
+         limits=SteeringLimits(None, 3.0), fraction=1.0, log_w=1.0, slack=1.5, by_depth=False)
 def test_gentlest_is_the_lowest_peak_rate_within_the_budget(
         rmin, speed, vehicle, limits, fraction, log_w, slack, by_depth):
     r = _request(log_w, rmin, speed, vehicle, limits, fraction)

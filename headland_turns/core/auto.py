@@ -88,6 +88,11 @@ _SEARCH_ORDER = ('u-arc', 'dip', 'omega-lobe', 'semicircle')
 _GENTLE_RTOL = 1e-9
 _STEP = math.log(2.0)
 _SCAN_STEPS = 10
+#: Halvings of sigma that bracket the budget from the sharpest turn down.  A
+#: budget always breaks on the way (each transition grows as 1/sigma), but
+#: far below the sharpest: a slow turn under a fast steering limit may plan
+#: 1000 times gentler than its limit allows (0.25 m/s at 3 rad/s: 2^10).
+_BRACKET_STEPS = 80
 
 
 @dataclass(frozen=True)
@@ -400,7 +405,7 @@ def _gentlest_of(name: str, m: _Machine, request, sharpest, seeds=(),
             return None
         hi = first
     lo = hi
-    for _ in range(_SCAN_STEPS):
+    for _ in range(_BRACKET_STEPS):
         lo -= _STEP
         if fit(lo) is None:
             break
