@@ -15,7 +15,9 @@
 """
 The follower against a machine the planner is told nothing about (issue 12).
 
-Run: ``.venv/bin/python bench/bench_follow_matrix.py``.  Pure closed loop in
+Run: ``.venv/bin/python bench/bench_follow_matrix.py [--jobs N] [--only LABEL]``
+(N processes drive the cases, 1 by default; LABEL picks the extra cases of
+that label, ``matrix`` the plain matrix).  Pure closed loop in
 lockstep sim time (``test/tractor_driver.drive_turn``: the core's kinematic
 tractor at 200 Hz, the follower at 50 Hz), the paper's machine (Rmin 3.25 m,
 v = 2 pi / 3 m/s, limits 0.6 rad and 1 rad/s, the actuators rate-limited to
@@ -29,8 +31,11 @@ within 25 mm and 0.3 deg, and
 odometry-indexed never worse than time-indexed.
 """
 
+import argparse
+import functools
 import itertools
 import math
+import multiprocessing
 import pathlib
 import sys
 import time
@@ -82,15 +87,27 @@ def follow(model, odometry, wheel_limit=True):
     return follow_options(model, SPEED, RATE, RMIN, LIMITS, max_rate=LIMITS.max_rate, **extra)
 
 
+@functools.lru_cache(maxsize=None)
+def _turn(width, model):
+    return plan_turn(TurnRequest('auto', width, RMIN, SPEED, 'left', vehicle=Vehicle(model),
+                                 limits=LIMITS))
+
+
+@functools.lru_cache(maxsize=None)
+def _timed(width, model, machine):
+    # The time-indexed stream reads no sensor: one drive serves every sensor.
+    return drive_turn(_turn(width, model), follow(model, False), machine)
+
+
 def row(label, width, model, machine, sensor):
     """Drive one case both ways; return its printed line and (ok, lateral, heading)."""
-    turn = plan_turn(TurnRequest('auto', width, RMIN, SPEED, 'left', vehicle=Vehicle(model),
-                                 limits=LIMITS))
+    turn = _turn(width, model)
     line = (f'{label:<10} lag {machine.lag:.1f} x{machine.speed_scale:.1f} W {width:4.0f} '
             f'{model:<2}')
     out = []
     for odometry in (False, True):
-        d = drive_turn(turn, follow(model, odometry), machine, sensor)
+        d = drive_turn(turn, follow(model, True), machine, sensor) if odometry else \
+            _timed(width, model, machine)
         lat, head = abs(d.error.lateral), abs(d.error.heading)
         out.append((lat, head, d))
         line += (f' | {lat * 1e3:8.1f} mm {math.degrees(head):6.3f} deg '
@@ -108,27 +125,55 @@ def row(label, width, model, machine, sensor):
     return line, (ok, lo, ho, lt, ht)
 
 
-def main(select=None):
-    """Print the matrix (or the cases ``select`` accepts) and the worst case."""
+def _row(case):
+    return row(*case)
+
+
+def main(select=None, jobs=1):
+    """Print the matrix (or the cases ``select`` accepts) and the worst case, ``jobs`` at once."""
     t0 = time.perf_counter()
     print(__doc__.strip().splitlines()[0])
     print('case       lag   speed W   model | time-indexed: lateral, heading, peak rate '
           '| odometry-indexed: the same | goal')
+    chosen = [case for case in cases() if select is None or select(*case)]
     results = []
-    for case in cases():
-        if select is not None and not select(*case):
-            continue
-        line, r = row(*case)
-        print(line, flush=True)
-        results.append((r, line))
+    with multiprocessing.Pool(jobs) if jobs > 1 else _Serial() as pool:
+        for line, r in pool.imap(_row, chosen):
+            print(line, flush=True)
+            results.append((r, line))
     oks = sum(r[0] for r, _ in results)
     worst_lat = max(results, key=lambda x: x[0][1])
     worst_head = max(results, key=lambda x: x[0][2])
     print(f'\n{oks} of {len(results)} cases within {GOAL_LATERAL * 1e3:.0f} mm and '
           f'{math.degrees(GOAL_HEADING):.1f} deg')
     print(f'worst lateral: {worst_lat[1]}\nworst heading: {worst_head[1]}')
-    print(f'total {time.perf_counter() - t0:.1f} s for {2 * len(results)} closed-loop turns')
+    print(f'total {time.perf_counter() - t0:.1f} s wall for {len(results)} cases')
+
+
+class _Serial:
+    """The one-process stand-in for a multiprocessing.Pool: imap in order."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    @staticmethod
+    def imap(function, items):
+        return map(function, items)
+
+
+def _arguments(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--jobs', type=int, default=1, help='processes driving cases')
+    parser.add_argument('--only', help="a case label ('rtk', 'slip rtk', ...) or 'matrix'")
+    return parser.parse_args(argv)
 
 
 if __name__ == '__main__':
-    main()
+    args = _arguments()
+    only = args.only
+    main(None if only is None else
+         (lambda label, *_: label == '') if only == 'matrix' else
+         (lambda label, *_: label.startswith(only)), max(1, args.jobs))

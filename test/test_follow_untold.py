@@ -135,7 +135,9 @@ def test_the_predictive_step_solves_its_bounded_least_squares_exactly():
     rng = np.random.default_rng(7)
     for _ in range(50):
         b = rng.standard_normal(A.shape[0]) * rng.uniform(0.01, 0.3)
-        ours = _box_least_squares(H, A.T @ b, 0.01)
+        ours, faces = _box_least_squares(H, A.T @ b, 0.01)
+        # Warm-started from its own answer it stays there.
+        assert _box_least_squares(H, A.T @ b, 0.01, faces)[0] == pytest.approx(ours, abs=1e-12)
         theirs = lsq_linear(A, b, bounds=(-0.01, 0.01), method='bvls', tol=1e-12).x
         assert np.max(np.abs(ours)) <= 0.01
         assert ours == pytest.approx(theirs, abs=1e-7)

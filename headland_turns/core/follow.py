@@ -53,7 +53,7 @@ from headland_turns.core.steering import (
     max_rate_per_curvature_rate, steered_wheel_columns, steered_wheels_at, Vehicle)
 from headland_turns.core.tracking import (
     commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
-    predict_miss, PredictedMiss, predictive_curvature, project, Progress,
+    PathTable, predict_miss, PredictedMiss, predictive_curvature, project, Progress,
     rate_limited, update_grip, wheel_curvature_of_angles)
 from headland_turns.core.turn import Turn
 from headland_turns.core.validation import require_non_negative, require_positive
@@ -242,6 +242,8 @@ class Follower:
     ``ended_ns`` when its progress reached the end (it streams on until the
     wheels are straight within the rate limit, for at most ANTICIPATION s);
     ``estimate`` is its smoothed pose (turn frame) at the last fix's instant.
+    ``table`` is the turn's ``PathTable`` (odometry-indexed), ``faces`` the
+    predictive step's last moves at the rate limit (its next warm start).
     """
 
     turn: Turn
@@ -261,6 +263,13 @@ class Follower:
     predicted_miss: PredictedMiss | None = None
     ended_ns: int | None = None
     estimate: tuple | None = None
+    table: PathTable | None = field(default=None, repr=False, compare=False)
+    faces: tuple | None = None
+
+    @property
+    def path(self) -> PathTable:
+        """Return the turn's ``PathTable`` (built by ``start``; here if it was not)."""
+        return self.table if self.table is not None else PathTable.of(self.turn)
 
     def at_time(self, now_ns: int) -> tuple:
         """Return (the next follower, the setpoint) at clock time ``now_ns``, ns."""
@@ -382,7 +391,7 @@ class Follower:
         # acts: the odometry's age and half a control period (the setpoint is
         # held until the next one).  The actuator's lag is inverted at the wheels.
         lead = age + 0.5 / o.control_rate
-        kappa_ff, dkappa_ff = feedforward(self.turn, prog.s, v * lead)
+        kappa_ff, dkappa_ff = feedforward(self.path, prog.s, v * lead)
         # A machine with grip g drives g times the wheels' curvature: steer
         # the wheels to kappa / g, which their own limit caps at g * kappa_max.
         grip = self.grip.value
@@ -403,7 +412,7 @@ class Follower:
         # wheels the identified lag says the machine has had since.
         lx, ly, lh = predicted_pose(ident, o.vehicle, estimate[0], estimate[1], estimate[2], v,
                                     stamp, now_ns)
-        prog = project(self.turn, lx, ly, lh, self.s, SEARCH_WINDOW)
+        prog = project(self.path, lx, ly, lh, self.s, SEARCH_WINDOW)
         if prog.distance > o.max_offset:
             return self.abort(f'the machine is {prog.distance:.3f} m from the path, '
                               f'over follow.max_offset {o.max_offset:g} m')
@@ -450,7 +459,7 @@ class Follower:
         # extra rate but, on transitions as short as the lag, missed by up to
         # 5 deg where this misses by 2.4 (measured over the bench's matrix).
         lead = 0.5 / o.control_rate
-        kappa_ff, dkappa_ff = feedforward(self.turn, prog.s, v * lead)
+        kappa_ff, dkappa_ff = feedforward(self.path, prog.s, v * lead)
         kappa = commanded_curvature(prog, o.gains, o.kappa_max * grip, kappa_ff)
         sp = setpoint(o, kappa, dkappa_ff * v, o.speed, grip, lag=lag)
         follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip)
@@ -459,7 +468,7 @@ class Follower:
         else:
             follower, sp = follower._within_rate(now_ns, sp, prog.s + v * lead, v,
                                                  kappa - kappa_ff, grip, lag)
-        miss = predict_miss(self.turn, prog, o.gains, o.kappa_max * grip,
+        miss = predict_miss(self.path, prog, o.gains, o.kappa_max * grip,
                             (o.miss_lateral, o.miss_heading))
         follower = replace(follower, identified=ident.commanded(now_ns, follower.commands),
                            predicted_miss=miss)
@@ -491,23 +500,22 @@ class Follower:
         k_last = float(wheel_curvature_of_angles(vehicle, previous[:-1]))
         reach = max(np.max(np.abs(plain)), abs(k_now), abs(k_last))
         slope = max_rate_per_curvature_rate(vehicle, min(reach, 0.99 * vehicle.max_curvature()))
-        k = predictive_curvature(k_now, k_last, plain, lag, period,
-                                 o.max_rate * period / slope)
+        k, faces = predictive_curvature(k_now, k_last, plain, lag, period,
+                                        o.max_rate * period / slope, self.faces)
         commands, _ = steered_wheel_columns(vehicle, [k], [0.0])
         wanted = np.append(commands[0], math.atan(vehicle.ltf * k))
         if o.max_angle is not None:
             wanted = np.clip(wanted, -o.max_angle, o.max_angle)
         limited = tuple(float(c) for c in rate_limited(wanted, previous, period, o.max_rate))
-        return (replace(self, commands=limited, tick_ns=now_ns),
+        return (replace(self, commands=limited, tick_ns=now_ns, faces=faces),
                 replace(sp, commands=limited[:-1], steer=limited[-1]))
 
     def _wanted_curvature(self, s: float, v: float, correction: float, grip: float):
         """Return the wheels' curvature wanted over ANTICIPATION s from ``s`` on, 1/m."""
         o = self.options
         n = max(2, round(ANTICIPATION * o.control_rate))
-        ahead = self.turn.at_s(np.minimum(s + v / o.control_rate * np.arange(n),
-                                          self.turn.length))
-        return np.clip(ahead.kappa + correction, -o.kappa_max * grip, o.kappa_max * grip) / grip
+        kappa, _ = self.path.curvatures(s + v / o.control_rate * np.arange(n))
+        return np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip) / grip
 
     def _wanted_ahead(self, s: float, v: float, correction: float, grip: float, lag: float):
         """
@@ -519,9 +527,9 @@ class Follower:
         o = self.options
         n = max(2, round(ANTICIPATION * o.control_rate))
         period = 1.0 / o.control_rate
-        ahead = self.turn.at_s(np.minimum(s + v * period * np.arange(n), self.turn.length))
-        kappa = np.clip(ahead.kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
-        kw, dkw = kappa / grip, ahead.dkappa_ds * v / grip
+        kappa, dkappa_ds = self.path.curvatures(s + v * period * np.arange(n))
+        kappa = np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
+        kw, dkw = kappa / grip, dkappa_ds * v / grip
         angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
         a = o.vehicle.ltf
         steer = np.arctan(a * kw)
@@ -534,7 +542,7 @@ class Follower:
     def progress(self, x: float, y: float, yaw: float) -> Progress:
         """Return where a machine at (x, y, yaw) in the fixed frame is on the turn."""
         lx, ly, lh = self.pass_end.to_local(x, y, yaw)
-        return project(self.turn, float(lx), float(ly), float(lh), self.s, SEARCH_WINDOW)
+        return project(self.path, float(lx), float(ly), float(lh), self.s, SEARCH_WINDOW)
 
 
 def predicted_pose(ident: Identification, vehicle: Vehicle, x: float, y: float, yaw: float,
@@ -548,9 +556,10 @@ def predicted_pose(ident: Identification, vehicle: Vehicle, x: float, y: float, 
     if to_ns <= from_ns:
         return x, y, yaw
     cuts = [from_ns] + [t for t, _, _ in ident.history if from_ns < t < to_ns] + [to_ns]
-    for t0, t1 in zip(cuts[:-1], cuts[1:]):
-        kappa = ident.curvature_between(vehicle, t0, t1)
-        x, y, yaw = arc(x, y, yaw, kappa, speed * (t1 - t0) * 1e-9)
+    kappas = ident.curvatures_at(vehicle, cuts).tolist()
+    for t0, t1, k0, k1 in zip(cuts[:-1], cuts[1:], kappas[:-1], kappas[1:]):
+        # The mean of the curvatures at the period's ends (curvature_between).
+        x, y, yaw = arc(x, y, yaw, 0.5 * (k0 + k1), speed * (t1 - t0) * 1e-9)
     return x, y, yaw
 
 
@@ -588,7 +597,8 @@ def start(turn: Turn, pass_end: Pose2D, frame_id: str, now_ns: int, options: Fol
     start.  Indexed by time it is not looked at.
     """
     follower = Follower(turn, pass_end, frame_id, now_ns, options,
-                        grip=GripEstimate(options.grip_distance))
+                        grip=GripEstimate(options.grip_distance),
+                        table=PathTable.of(turn) if options.odometry else None)
     if options.odometry:
         x, y, yaw, _, _ = read_odometry(odometry, now_ns, frame_id, options)
         at = follower.progress(x, y, yaw)

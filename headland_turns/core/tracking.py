@@ -45,6 +45,7 @@ the measured speed: d delta/dt = d delta/d kappa * v_measured * dkappa/ds.
   centimetres, whether the stream is indexed by time or by odometry.
 """
 
+import bisect
 from dataclasses import dataclass, replace
 import functools
 import math
@@ -84,34 +85,151 @@ class Progress:
         return abs(self.lateral_error)
 
 
+#: The path table's stored points are at most this far apart, m.
+TABLE_SPACING = SEARCH_RESOLUTION
+#: Gauss-Legendre nodes and weights on [0, 1] that integrate a position
+#: between two table points (4 points: exact to 1e-15 m over 5 cm).
+_GL_NODES = tuple(float(0.5 * (u + 1.0)) for u in np.polynomial.legendre.leggauss(4)[0])
+_GL_WEIGHTS = tuple(float(0.5 * w) for w in np.polynomial.legendre.leggauss(4)[1])
+#: A point this close before a joint belongs to the next segment (as Turn.at_s).
+_JOINT_EPS = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class PathTable:
+    """
+    A turn evaluated once, for the follower's every tick: its points and plain-float queries.
+
+    ``Turn.at_s`` integrates each transition from its start by composite
+    Gauss-Legendre, a numpy pass worth a millisecond even for one point; the
+    follower asks for a few points at every tick.  The table stores the
+    turn's points ``TABLE_SPACING`` apart and at every joint (``s``, ``x``,
+    ``y``, from one ``Turn.at_s``), and evaluates a point between two by
+    integrating eq. (4) from the stored one before it with 4-point
+    Gauss-Legendre over the exact heading of eq. (3): the same pose to
+    1e-12 m, in plain floats.  Curvatures need no positions: eq. (3) and its
+    derivative, vectorised.
+    """
+
+    turn: object
+    s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    starts: tuple
+    segments: tuple
+
+    @classmethod
+    def of(cls, turn) -> 'PathTable':
+        """Return the table of ``turn`` (a ``turn.Turn``)."""
+        joints = np.asarray(turn.segment_starts, dtype=float)
+        n = max(2, math.ceil(turn.length / TABLE_SPACING) + 1)
+        grid = np.unique(np.concatenate([np.linspace(0.0, turn.length, n), joints]))
+        smp = turn.at_s(grid)
+        segments = []
+        for start, theta0, seg in zip(joints[:-1], turn.at_s(joints[:-1]).heading,
+                                      turn.segments):
+            mean, half = 0.5 * (seg.k1 + seg.k2), 0.5 * (seg.k2 - seg.k1)
+            segments.append((float(start), float(theta0), mean, half, math.pi / seg.length))
+        return cls(turn, grid, smp.x, smp.y, tuple(float(v) for v in joints[:-1]),
+                   tuple(segments))
+
+    @property
+    def length(self) -> float:
+        """Return the turn's length, m."""
+        return float(self.s[-1])
+
+    def _segment(self, s: float) -> tuple:
+        i = bisect.bisect_right(self.starts, s + _JOINT_EPS) - 1
+        return self.segments[min(max(i, 0), len(self.segments) - 1)]
+
+    def heading_at(self, s: float) -> float:
+        """Return the path's heading at arc length ``s`` (eq. 3 integrated), rad."""
+        start, theta0, mean, half, w = self._segment(s)
+        u = s - start
+        return theta0 + mean * u - half / w * math.sin(w * u)
+
+    def curvature_at(self, s: float) -> tuple:
+        """Return (kappa, dkappa/ds) at arc length ``s`` (clipped to the turn), as floats."""
+        s = min(max(float(s), 0.0), self.length)
+        start, _, mean, half, w = self._segment(s)
+        u = s - start
+        return mean - half * math.cos(w * u), half * w * math.sin(w * u)
+
+    def pose_at(self, s: float) -> tuple:
+        """Return (x, y, heading, kappa, dkappa/ds) at arc length ``s`` (clipped), floats."""
+        s = min(max(float(s), 0.0), self.length)
+        j = min(max(bisect.bisect_right(self._grid, s) - 1, 0), len(self._grid) - 1)
+        s0, d = self._grid[j], s - self._grid[j]
+        x, y = float(self.x[j]), float(self.y[j])
+        if d > 0.0:
+            cx = cy = 0.0
+            for u, w in zip(_GL_NODES, _GL_WEIGHTS):
+                h = self.heading_at(s0 + u * d)
+                cx += w * math.cos(h)
+                cy += w * math.sin(h)
+            x, y = x + d * cx, y + d * cy
+        kappa, dkappa = self.curvature_at(s)
+        return x, y, self.heading_at(s), kappa, dkappa
+
+    def curvatures(self, s) -> tuple:
+        """Return (kappa, dkappa/ds) arrays at arc lengths ``s`` (clipped), vectorised."""
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        i = np.clip(np.searchsorted(self._starts, s + _JOINT_EPS, side='right') - 1, 0,
+                    len(self.segments) - 1)
+        start, _, mean, half, w = self._columns
+        u = s - start[i]
+        return mean[i] - half[i] * np.cos(w[i] * u), half[i] * w[i] * np.sin(w[i] * u)
+
+    @functools.cached_property
+    def _grid(self) -> list:
+        return [float(v) for v in self.s]
+
+    @functools.cached_property
+    def _starts(self) -> np.ndarray:
+        return np.array(self.starts)
+
+    @functools.cached_property
+    def _columns(self) -> tuple:
+        return tuple(np.array(c) for c in zip(*self.segments))
+
+
+def path_table(turn) -> PathTable:
+    """Return ``turn`` as a ``PathTable`` (a table is returned as it is)."""
+    return turn if isinstance(turn, PathTable) else PathTable.of(turn)
+
+
 def project(turn, x: float, y: float, heading: float, s_prev: float,
             max_advance: float) -> Progress:
     """
     Project the machine's pose (turn frame) onto ``turn`` near ``s_prev``.
 
-    Only [s_prev, s_prev + max_advance] is searched: progress never goes back
+    ``turn`` is a ``turn.Turn`` or, at every tick, its ``PathTable``.  Only
+    [s_prev, s_prev + max_advance] is searched: progress never goes back
     and never skips more than ``max_advance`` metres ahead, so that a loop
     passing close to an earlier part of the turn cannot capture it.  The
-    nearest point is found on a grid and refined by Newton steps within the
-    grid cell around it.
+    nearest point is found among the table's points in the window (and its
+    two ends) and refined by Newton steps within the cell around it.
     """
     for name, value in (('x', x), ('y', y), ('heading', heading), ('s_prev', s_prev)):
         require_finite(f'machine {name}', value)
     require_non_negative('max_advance', max_advance)
-    lo = min(max(s_prev, 0.0), turn.length)
-    hi = min(lo + max_advance, turn.length)
-    n = max(3, math.ceil((hi - lo) / SEARCH_RESOLUTION) + 1)
-    grid = np.linspace(lo, hi, n)
-    smp = turn.at_s(grid)
-    i = int(np.argmin((smp.x - x) ** 2 + (smp.y - y) ** 2))
-    a, b = grid[max(i - 1, 0)], grid[min(i + 1, n - 1)]
-    s = float(grid[i])
+    table = path_table(turn)
+    lo = min(max(s_prev, 0.0), table.length)
+    hi = min(lo + max_advance, table.length)
+    j0 = bisect.bisect_right(table._grid, lo)
+    j1 = bisect.bisect_left(table._grid, hi, lo=j0)
+    ends = [table.pose_at(lo), table.pose_at(hi)]
+    grid = [lo] + table._grid[j0:j1] + [hi]
+    gx = np.concatenate(([ends[0][0]], table.x[j0:j1], [ends[1][0]]))
+    gy = np.concatenate(([ends[0][1]], table.y[j0:j1], [ends[1][1]]))
+    i = int(np.argmin((gx - x) ** 2 + (gy - y) ** 2))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    s = grid[i]
     # Newton on the along-track offset: the nearest point is where the
     # machine is abeam, d/ds |p(s) - m|^2 = 0, whose slope is 1 - kappa e.
     for _ in range(NEWTON_STEPS):
-        p = turn.at_s(np.array([s]))
-        h, k = float(p.heading[0]), float(p.kappa[0])
-        dx, dy = x - float(p.x[0]), y - float(p.y[0])
+        px, py, h, k, _ = table.pose_at(s)
+        dx, dy = x - px, y - py
         along = dx * math.cos(h) + dy * math.sin(h)
         lateral = -dx * math.sin(h) + dy * math.cos(h)
         slope = 1.0 - k * lateral
@@ -120,11 +238,10 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
         if abs(s_new - s) < 1e-10:
             break
         s = s_new
-    p = turn.at_s(np.array([s]))
-    px, py, ph = float(p.x[0]), float(p.y[0]), float(p.heading[0])
+    px, py, ph, kappa, dkappa = table.pose_at(s)
     lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
     heading_error = wrap_angle(float(heading) - ph)
-    return Progress(s, lateral, heading_error, float(p.kappa[0]), float(p.dkappa_ds[0]))
+    return Progress(s, lateral, heading_error, kappa, dkappa)
 
 
 @dataclass(frozen=True)
@@ -158,8 +275,7 @@ def feedforward(turn, s: float, preview: float) -> tuple:
     the distance driven meanwhile cancels that delay.
     """
     require_non_negative('preview distance', preview)
-    p = turn.at_s(np.array([min(s + preview, turn.length)]))
-    return float(p.kappa[0]), float(p.dkappa_ds[0])
+    return turn.curvature_at(min(s + preview, turn.length))
 
 
 def commanded_curvature(progress: Progress, gains: FeedbackGains, kappa_max: float,
@@ -318,15 +434,21 @@ class Identification:
         if self.lag < 0.0:
             object.__setattr__(self, 'lag', self.prior_lag)
 
-    def filtered_at(self, t_ns: int) -> np.ndarray | None:
-        """Return each candidate's wheel angles at ``t_ns``, shape (lags, wheels)."""
+    def filtered_at(self, t_ns: int, rows: slice = slice(None)) -> np.ndarray | None:
+        """Return each candidate's (or ``rows``') wheel angles at ``t_ns``, (lags, wheels)."""
         if not self.history:
             return None
         for t0, y0, u0 in reversed(self.history):
             if t0 <= t_ns:
-                return _lagged(y0, u0, (t_ns - t0) * 1e-9)
+                return _lagged(y0[rows], u0, (t_ns - t0) * 1e-9, LAG_CANDIDATES[rows])
         t0, y0, _ = self.history[0]
-        return y0
+        return y0[rows]
+
+    def _between(self) -> tuple:
+        """Return (j, f): the identified lag is candidate j's, f of the way to j + 1's."""
+        i = float(np.interp(self.lag, LAG_CANDIDATES, np.arange(len(LAG_CANDIDATES))))
+        j = min(int(i), len(LAG_CANDIDATES) - 2)
+        return j, i - j
 
     def commanded(self, t_ns: int, commands) -> 'Identification':
         """Return the estimate once ``commands`` (rad) are held from ``t_ns`` on."""
@@ -368,28 +490,49 @@ class Identification:
 
     def curvature_between(self, vehicle, t0_ns: int, t1_ns: int) -> float:
         """Return the mean curvature the machine drives from t0 to t1 by this estimate, 1/m."""
-        y0, y1 = self.filtered_at(t0_ns), self.filtered_at(t1_ns)
-        if y0 is None:
-            return 0.0
-        i = float(np.interp(self.lag, LAG_CANDIDATES, np.arange(len(LAG_CANDIDATES))))
-        ks = [float(np.interp(i, np.arange(len(LAG_CANDIDATES)),
-                              wheel_curvature_of_angles(vehicle, y))) for y in (y0, y1)]
-        return self.grip * 0.5 * (ks[0] + ks[1])
+        k0, k1 = self.curvatures_at(vehicle, [t0_ns, t1_ns])
+        return 0.5 * float(k0 + k1)
+
+    def curvatures_at(self, vehicle, times_ns) -> np.ndarray:
+        """
+        Return the curvature the machine drives at each of ``times_ns`` by this estimate, 1/m.
+
+        The grip times the curvature of the wheels lagging by the identified
+        lag (the two candidates about it, interpolated); 0 before any command.
+        """
+        times = np.asarray(times_ns, dtype=np.int64)
+        if not self.history:
+            return np.zeros(times.shape)
+        j, f = self._between()
+        stamps = np.array([t for t, _, _ in self.history], dtype=np.int64)
+        k = np.searchsorted(stamps, times, side='right') - 1
+        before = k < 0
+        k = np.maximum(k, 0)
+        y0 = np.stack([self.history[i][1][j:j + 2] for i in k])     # (n, 2, wheels)
+        u0 = np.stack([self.history[i][2] for i in k])[:, None, :]  # (n, 1, wheels)
+        dt = np.where(before, 0.0, (times - stamps[k]) * 1e-9)
+        tau = LAG_CANDIDATES[j:j + 2]
+        with np.errstate(divide='ignore'):
+            keep = np.where(tau > 0.0, np.exp(-dt[:, None] / np.where(tau > 0.0, tau, 1.0)),
+                            0.0)
+        # Before the first command the wheels are where it found them.
+        keep = np.where(before[:, None], 1.0, keep)
+        y = u0 + (y0 - u0) * keep[:, :, None]
+        kw = wheel_curvature_of_angles(vehicle, y)
+        return self.grip * ((1.0 - f) * kw[:, 0] + f * kw[:, 1])
 
     def wheel_angles_now(self, t_ns: int) -> np.ndarray | None:
         """Return the wheel angles this estimate expects at ``t_ns``, rad (steered wheels)."""
-        y = self.filtered_at(t_ns)
+        j, f = self._between()
+        y = self.filtered_at(t_ns, slice(j, j + 2))
         if y is None:
             return None
-        i = float(np.interp(self.lag, LAG_CANDIDATES, np.arange(len(LAG_CANDIDATES))))
-        j = min(int(i), len(LAG_CANDIDATES) - 2)
-        f = i - j
-        return (1.0 - f) * y[j] + f * y[j + 1]
+        return (1.0 - f) * y[0] + f * y[1]
 
 
-def _lagged(y0, u0, t):
-    """First-order lags of every candidate, ``t`` s after y0 with command u0 held."""
-    tau = LAG_CANDIDATES[:, None]
+def _lagged(y0, u0, t, lags=LAG_CANDIDATES):
+    """First-order lags of every candidate (``lags``), ``t`` s after y0 with u0 held."""
+    tau = lags[:, None]
     with np.errstate(divide='ignore'):
         keep = np.where(tau > 0.0, np.exp(-t / np.where(tau > 0.0, tau, 1.0)), 0.0)
     return u0 + (y0 - u0) * keep
@@ -478,7 +621,7 @@ def predict_miss(turn, progress: Progress, gains: FeedbackGains, kappa_limit: fl
     if remaining > 0.0:
         n = max(2, math.ceil(remaining / 0.1) + 1)
         s = np.linspace(progress.s, turn.length, n)
-        k = turn.at_s(s).kappa
+        k = turn.curvatures(s)[0] if isinstance(turn, PathTable) else turn.at_s(s).kappa
         deficit = np.abs(k) - kappa_limit
         d = np.where(deficit > 0.0, np.sign(k) * deficit, 0.0)
         if np.any(d):
@@ -526,7 +669,7 @@ def _predictive_matrix(lag: float, period: float, n: int) -> tuple:
     return A, A.T @ A + 1e-9 * np.eye(A.shape[1])
 
 
-def _box_least_squares(H, g, bound: float, iterations: int = 100) -> np.ndarray:
+def _box_least_squares(H, g, bound: float, faces=None, iterations: int = 100) -> tuple:
     """
     Minimise x'Hx/2 - g'x over |x_i| <= bound: a primal active-set method.
 
@@ -534,22 +677,24 @@ def _box_least_squares(H, g, bound: float, iterations: int = 100) -> np.ndarray:
     fixed ones at their faces and moves towards that solution as far as the
     box allows, fixing the variable that stops it; at a solution, the fixed
     variable whose gradient points most into the box is released, until the
-    Karush-Kuhn-Tucker conditions hold.
+    Karush-Kuhn-Tucker conditions hold.  ``faces`` (-1, 0, +1 per variable:
+    at the lower face, free, at the upper) is the start, the last tick's
+    answer: the next one is usually a step or two away.  Returns (x, faces).
     """
     n = len(g)
-    x = np.zeros(n)
-    fixed = np.zeros(n, bool)
+    signs = np.zeros(n) if faces is None else np.asarray(faces, dtype=float)
+    fixed = signs != 0.0
+    x = signs * bound
     for _ in range(iterations):
         free = ~fixed
         target = x.copy()
         if free.any():
-            rhs = g[free] - H[np.ix_(free, fixed)] @ x[fixed]
-            target[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+            rows = H[free]
+            target[free] = np.linalg.solve(rows[:, free], g[free] - rows[:, fixed] @ x[fixed])
         move = target - x
         with np.errstate(divide='ignore', invalid='ignore'):
-            room = np.where(move > 0.0, (bound - x) / move,
-                            np.where(move < 0.0, (-bound - x) / move, np.inf))
-        room[fixed] = np.inf
+            room = (np.copysign(bound, move) - x) / move
+        room[fixed | (move == 0.0)] = np.inf
         i = int(np.argmin(room))
         if room[i] < 1.0:
             x = np.clip(x + room[i] * move, -bound, bound)
@@ -559,18 +704,20 @@ def _box_least_squares(H, g, bound: float, iterations: int = 100) -> np.ndarray:
         x = target
         grad = H @ x - g
         # At the upper face the gradient must point out (negative), at the lower in.
-        pull = np.where(fixed, np.where(x > 0.0, grad, -grad), 0.0)
+        pull = np.where(x > 0.0, grad, -grad)
+        pull[free] = 0.0
         j = int(np.argmax(pull))
         if pull[j] <= 1e-15:
             break
         fixed[j] = False
-    return np.clip(x, -bound, bound)
+    x = np.clip(x, -bound, bound)
+    return x, tuple(int(f) for f in np.where(fixed, np.sign(x), 0.0))
 
 
 def predictive_curvature(kappa_now: float, kappa_last: float, wanted, lag: float,
-                         period: float, max_dkappa: float) -> float:
+                         period: float, max_dkappa: float, faces=None) -> tuple:
     """
-    Return the wheels' curvature to command now, from a small model-predictive step, 1/m.
+    Return (the wheels' curvature to command now, 1/m; the step's active faces).
 
     ``kappa_now`` is the curvature the wheels have now (as the identified lag
     has them), ``kappa_last`` the one commanded last, ``wanted`` that the plan
@@ -582,7 +729,8 @@ def predictive_curvature(kappa_now: float, kappa_last: float, wanted, lag: float
     HEADING_HORIZON (what it costs in heading): a transition that the lag
     inversion would need more rate for is steered early and late instead.
     Box-bounded linear least squares (``_box_least_squares``) over the rate
-    held in MOVE_BLOCKS; only the first period's command is returned.
+    held in MOVE_BLOCKS; only the first period's command is returned, with
+    the moves at the rate limit (``faces``: pass them back at the next tick).
     """
     wanted = np.asarray(wanted, dtype=float)
     n = len(wanted)
@@ -598,4 +746,5 @@ def predictive_curvature(kappa_now: float, kappa_last: float, wanted, lag: float
     free = alpha * (decay * kappa_now + (1.0 - decay) * kappa_last) + (1.0 - alpha) * kappa_last
     error = wanted - free
     b = np.concatenate([error, np.cumsum(error) * (period / HEADING_HORIZON)])
-    return kappa_last + float(_box_least_squares(H, A.T @ b, max_dkappa)[0])
+    moves, faces = _box_least_squares(H, A.T @ b, max_dkappa, faces)
+    return kappa_last + float(moves[0]), faces
