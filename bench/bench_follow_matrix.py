@@ -22,7 +22,9 @@ lockstep sim time (``test/tractor_driver.drive_turn``: the core's kinematic
 tractor at 200 Hz, the follower at 50 Hz), the paper's machine (Rmin 3.25 m,
 v = 2 pi / 3 m/s, limits 0.6 rad and 1 rad/s, the actuators rate-limited to
 1 rad/s too).  The planner and the follower are told nothing: no
-vehicle.steering_lag, no curvature margin.  Each case is driven time-indexed
+vehicle.steering_lag, no curvature margin; the turns are planned as the node
+plans them, to turn.design_rate_fraction (0.8) of the rate limit, so that
+the follower's corrections and lag inversion have the rest.  Each case is driven time-indexed
 (the plan's stream, open loop) and odometry-indexed (the robust follower).
 Printed per case: the closing error at the next pass (lateral mm, heading
 deg), the peak streamed wheel-command rate against the 1 rad/s limit, and
@@ -43,6 +45,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / 'test')]
 
+from headland_turns.core import config  # noqa: E402
 from headland_turns.core.limits import angle_curvature_limit, SteeringLimits  # noqa: E402
 from headland_turns.core.plan import plan_turn, TurnRequest  # noqa: E402
 from headland_turns.core.sensors import SensorModel  # noqa: E402
@@ -52,6 +55,8 @@ from tractor_driver import drive_turn, follow_options, Machine  # noqa: E402
 RMIN, SPEED, RATE = 3.25, 2.0 * math.pi / 3.0, 50.0
 LIMITS = SteeringLimits(max_angle=0.6, max_rate=1.0)
 GOAL_LATERAL, GOAL_HEADING = 0.025, math.radians(0.3)
+#: The share of the rate limit turns are planned to: the node's default.
+DESIGN_RATE_FRACTION = config.DEFAULTS['turn.design_rate_fraction']
 #: The follower smooths its fixes over this long, s (the same in every case).
 FIX_SMOOTHING = 0.3
 LAGS, SCALES, WIDTHS, MODELS = (0.0, 0.1, 0.2, 0.3), (0.7, 1.0, 1.3), (16.0, 8.0, 2.0), ('I', 'II')
@@ -89,8 +94,10 @@ def follow(model, odometry, wheel_limit=True):
 
 @functools.lru_cache(maxsize=None)
 def _turn(width, model):
+    # Planned as the node plans: to turn.design_rate_fraction of the rate
+    # limit, the rest kept for the follower's corrections and lag inversion.
     return plan_turn(TurnRequest('auto', width, RMIN, SPEED, 'left', vehicle=Vehicle(model),
-                                 limits=LIMITS))
+                                 limits=LIMITS, design_rate_fraction=DESIGN_RATE_FRACTION))
 
 
 @functools.lru_cache(maxsize=None)

@@ -17,7 +17,9 @@ Closed loop with a machine that does not drive the plan: time- vs odometry-index
 
 The simulated tractor drives at 70 % or 130 % of the planned speed, and every
 steering actuator lags the command by 0.2 s; both planners are told the lag
-(vehicle.steering_lag), so that what differs is the indexing alone.  The
+(vehicle.steering_lag) and identify nothing (follow.identify off), so that
+what differs is the indexing alone (test_follow_untold and
+bench/bench_follow_matrix.py drive the follower that is told nothing).  The
 time-indexed stream then turns the heading by 0.7 or 1.3 times what the turn
 needs and misses the next pass by metres (or never reaches its start line);
 the odometry-indexed stream (follow.odometry) reaches it within 10 cm and
@@ -41,7 +43,7 @@ def _miss(ros, kind, width, model, scale, follow):
     """Return (|lateral| m, |heading| rad) where the turn meets or gives up on the next pass."""
     planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
                'follow.odometry': follow, 'vehicle.steering_lag': LAG,
-               'follow.max_offset': 3.0}
+               'follow.max_offset': 3.0, 'follow.identify': False}
     if model == 'I':
         planner['vehicle.joint_names'] = ['front_left_steering_joint',
                                           'front_right_steering_joint']
@@ -85,7 +87,7 @@ def _closing(ros, kind, width, model, planner, sim):
     """Return (|lateral| m, |heading| rad, the planner's events) of one turn in sim time."""
     planner = {'turn.type': kind, 'turn.width': width, 'vehicle.model': model,
                'follow.odometry': True, 'vehicle.steering_lag': LAG,
-               'follow.max_offset': 3.0, **planner}
+               'follow.max_offset': 3.0, 'follow.identify': False, **planner}
     sim = {'actuator.time_constant': LAG, 'field.passes': 2, **sim}
     events, nodes = drive_field(
         ros, planner=planner, sim=sim,

@@ -25,13 +25,15 @@ within the steering-rate limit.  bench/bench_follow_matrix.py prints the
 whole matrix.
 """
 
+from dataclasses import replace
 import math
 
 import numpy as np
 import pytest
 from scipy.optimize import lsq_linear
 
-from headland_turns.core.follow import COMPLETED
+from headland_turns.core.follow import ABORTED, COMPLETED, OdometrySample, start, STREAMING
+from headland_turns.core.frames import Pose2D
 from headland_turns.core.limits import angle_curvature_limit, SteeringLimits
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.sensors import Receiver, SensorModel
@@ -195,3 +197,58 @@ def test_a_follower_that_cannot_make_the_next_pass_says_so_before_the_end():
           f'{math.degrees(miss.heading):.3f} deg')
     assert abs(d.error.lateral) > GOAL_LATERAL
     assert miss.lateral == pytest.approx(d.error.lateral, rel=0.5)
+
+
+# -- an identifying follower in the node's conditions (follow.identify on) --------------
+
+def _on_path(turn, pass_end, s, offset=0.0):
+    p = turn.at_s(np.array([s]))
+    h = float(p.heading[0])
+    lx, ly = float(p.x[0]) - offset * math.sin(h), float(p.y[0]) + offset * math.cos(h)
+    x, y, yaw = pass_end.apply(lx, ly, h)
+    return float(x), float(y), float(yaw)
+
+
+def _identifying_drive(ticks, yaw_rate=None, offset_at=None):
+    """Feed odometry on the plan (the node tests' kind) to an identifying follower."""
+    turn = plan_turn(TurnRequest('u', 16.0, RMIN, SPEED, 'left', limits=LIMITS))
+    pass_end = Pose2D(10.0, -3.0, 0.6)
+    options = replace(_options('II', kappa_max=1.0 / RMIN), max_offset=0.5)
+    t = 10**9
+    f = start(turn, pass_end, 'map', t, options,
+              OdometrySample.level(*_on_path(turn, pass_end, 0.0), SPEED, 0.0, 'map', t, t))
+    out = []
+    for k in range(1, ticks + 1):
+        t += round(1e9 / RATE)
+        s = SPEED * k / RATE
+        kappa = float(turn.at_s(np.array([s])).kappa[0])
+        rate = SPEED * kappa if yaw_rate is None else yaw_rate
+        off = 1.0 if offset_at is not None and k >= offset_at else 0.0
+        sample = OdometrySample.level(*_on_path(turn, pass_end, s, off), SPEED, rate, 'map',
+                                      t, t)
+        f, sp = f.at_odometry(t, sample)
+        out.append(sp)
+        if f.status != STREAMING:
+            break
+    return f, out
+
+
+def test_odometry_without_a_yaw_rate_is_identified_from_the_fix_track():
+    # An unset twist (yaw rate exactly 0) is not a machine driving straight:
+    # the heading change between fixes says what it drives.  The feed puts
+    # the machine on the plan where the last command (previewed half a
+    # period) sends it: no lag and full grip is the right answer.
+    f, _ = _identifying_drive(300, yaw_rate=0.0)
+    assert f.identified.lag < 0.01
+    assert f.identified.grip == pytest.approx(1.0, abs=0.01)
+
+
+def test_an_identifying_follower_aborts_off_the_path_at_once_and_holds_its_last_commands():
+    # The fix smoothing (0.3 s) must not delay the abort: the first fix 1 m
+    # off the path stops the turn, and the stop holds the commands last
+    # streamed (no step the rate limit forbids).
+    f, sps = _identifying_drive(60, offset_at=41)
+    assert f.status == ABORTED and len(sps) == 41 and 'follow.max_offset' in f.reason
+    assert sps[-1].speed == 0.0
+    assert sps[-1].commands == sps[-2].commands and abs(sps[-2].commands[0]) > 0.05
+    assert f.step(0)[1] == sps[-1]

@@ -117,7 +117,7 @@ PARAMETERS = tuple(Parameter(*p) for p in (
      'speed) and steer the wheels by it: for tyres that slip', None),
     ('follow.grip_distance', 5.0, 'distance over which the grip estimate forgets, m',
      (0.5, 1000.0)),
-    ('follow.identify', False,
+    ('follow.identify', True,
      'with follow.odometry: identify the steering lag and the grip online from odom\'s yaw '
      'rate over speed, carry late fixes on to now and invert the identified lag (a machine '
      'the planner is not told about; vehicle.steering_lag is then the first guess)', None),
@@ -335,7 +335,7 @@ class Settings:
     design_rate_fraction: float = 1.0
     objective: str = 'shortest'
     max_length: float | None = None
-    identify: bool = False
+    identify: bool = True
     fix_smoothing: float = 0.0
     machine: 'Machine | None' = None
     boundary_margin: float = 0.0

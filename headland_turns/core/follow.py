@@ -66,6 +66,8 @@ SEARCH_WINDOW = 2.0
 END_TOLERANCE = 1e-3
 #: Below this measured speed, m/s, yaw rate / speed says nothing about the grip.
 MIN_GRIP_SPEED = 0.1
+#: The fix track's curvature needs fixes at least this far apart, m.
+MIN_TRACK_DISTANCE = 0.02
 #: How far ahead the rate limit looks at the commands the plan will want, s.
 ANTICIPATION = 1.0
 
@@ -243,7 +245,8 @@ class Follower:
     wheels are straight within the rate limit, for at most ANTICIPATION s);
     ``estimate`` is its smoothed pose (turn frame) at the last fix's instant.
     ``table`` is the turn's ``PathTable`` (odometry-indexed), ``faces`` the
-    predictive step's last moves at the rate limit (its next warm start).
+    predictive step's last moves at the rate limit (its next warm start),
+    ``fix`` the last fix (turn frame, its stamp last).
     """
 
     turn: Turn
@@ -265,6 +268,7 @@ class Follower:
     estimate: tuple | None = None
     table: PathTable | None = field(default=None, repr=False, compare=False)
     faces: tuple | None = None
+    fix: tuple | None = None
 
     @property
     def path(self) -> PathTable:
@@ -329,8 +333,14 @@ class Follower:
         """
         if self.status != ABORTED:
             raise ValueError(f'only an aborted turn holds a stop; this one is {self.status}')
-        return setpoint(self.options, self.kappa, 0.0, 0.0, self.grip.value, ABORTED,
-                        self.reason)
+        sp = setpoint(self.options, self.kappa, 0.0, 0.0, self.grip.value, ABORTED,
+                      self.reason)
+        if self.identified is not None and self.commands:
+            # The identifying follower's commands lead its identified lag and
+            # are rate limited: its wheels are heading for the last ones
+            # streamed, so those are held (no step the rate limit forbids).
+            sp = replace(sp, commands=self.commands[:-1], steer=self.commands[-1])
+        return sp
 
     def _complete(self):
         return (replace(self, status=COMPLETED),
@@ -404,19 +414,26 @@ class Follower:
         x, y, yaw, v, yaw_rate = read_odometry(sample, now_ns, self.frame_id, o)
         stamp = sample.stamp_ns or sample.received_ns
         ident = self.identified or Identification(o.steering_lag)
+        fix = tuple(float(c) for c in self.pass_end.to_local(x, y, yaw)) + (stamp,)
         if v > MIN_GRIP_SPEED:
-            ident = ident.observed(o.vehicle, stamp, yaw_rate / v, self.s)
+            ident = self._observed(ident, fix, v, yaw_rate)
         v = max(v, 0.0)
-        estimate = self._estimate(ident, x, y, yaw, v, stamp)
+        estimate = self._estimate(ident, fix, v)
         # The fix is as old as its latency: drive it on to now through the
         # wheels the identified lag says the machine has had since.
         lx, ly, lh = predicted_pose(ident, o.vehicle, estimate[0], estimate[1], estimate[2], v,
                                     stamp, now_ns)
         prog = project(self.path, lx, ly, lh, self.s, SEARCH_WINDOW)
-        if prog.distance > o.max_offset:
-            return self.abort(f'the machine is {prog.distance:.3f} m from the path, '
+        # Off the path is judged by the fix itself, not by the smoothed
+        # estimate, which would take follow.fix_smoothing to believe it.
+        off = prog if estimate[:3] == fix[:3] else project(
+            self.path, *predicted_pose(ident, o.vehicle, fix[0], fix[1], fix[2], v, stamp,
+                                       now_ns), self.s, SEARCH_WINDOW)
+        if max(prog.distance, off.distance) > o.max_offset:
+            distance = max(prog.distance, off.distance)
+            return self.abort(f'the machine is {distance:.3f} m from the path, '
                               f'over follow.max_offset {o.max_offset:g} m')
-        moved = replace(self, s=prog.s, identified=ident, estimate=estimate)
+        moved = replace(self, s=prog.s, identified=ident, estimate=estimate, fix=fix)
         if prog.s >= self.turn.length - END_TOLERANCE:
             # The straight-ahead setpoint must be within the rate limit of the
             # last: on along the next pass until the wheels are straight.
@@ -428,7 +445,27 @@ class Follower:
             moved = replace(moved, ended_ns=ended)
         return moved._steer_identified(prog, v, now_ns)
 
-    def _estimate(self, ident, x, y, yaw, v, stamp) -> tuple:
+    def _observed(self, ident, fix, v, yaw_rate):
+        """
+        Return ``ident`` after the fix ``fix`` (turn frame, its stamp last) at speed ``v``.
+
+        The measured curvature is the yaw rate over the speed; odometry that
+        fills no yaw rate (exactly 0, as an unset twist) gives the fix
+        track's instead: the heading change since the last fix over the
+        distance between them, at the instant midway.
+        """
+        if yaw_rate != 0.0:
+            return ident.observed(self.options.vehicle, fix[3], yaw_rate / v, self.s)
+        last = self.fix
+        if last is None or fix[3] <= last[3]:
+            return ident
+        ds = math.hypot(fix[0] - last[0], fix[1] - last[1])
+        if ds < MIN_TRACK_DISTANCE:
+            return ident
+        kappa = wrap_angle(fix[2] - last[2]) / ds
+        return ident.observed(self.options.vehicle, (fix[3] + last[3]) // 2, kappa, self.s)
+
+    def _estimate(self, ident, fix, v) -> tuple:
         """
         Return the pose (turn frame) at the fix's instant: the fix, smoothed.
 
@@ -437,7 +474,7 @@ class Follower:
         towards it: a noisy fix weighs little, and a fix repeated (none new
         has come) changes nothing.
         """
-        lx, ly, lh = (float(c) for c in self.pass_end.to_local(x, y, yaw))
+        lx, ly, lh, stamp = fix
         last = self.estimate
         T = self.options.fix_smoothing
         if last is None or T == 0.0:
