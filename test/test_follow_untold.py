@@ -32,6 +32,7 @@ import numpy as np
 import pytest
 from scipy.optimize import lsq_linear
 
+from headland_turns.core import config
 from headland_turns.core.follow import ABORTED, COMPLETED, OdometrySample, start, STREAMING
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.limits import angle_curvature_limit, SteeringLimits
@@ -46,6 +47,7 @@ from tractor_driver import drive_turn, follow_options, Machine
 RMIN, SPEED, RATE = 3.25, 2.0 * math.pi / 3.0, 50.0
 LIMITS = SteeringLimits(0.6, 1.0)
 GOAL_LATERAL, GOAL_HEADING = 0.025, math.radians(0.3)
+DESIGN_RATE_FRACTION = config.DEFAULTS['turn.design_rate_fraction']
 
 
 # -- the sensor ---------------------------------------------------------------------
@@ -155,8 +157,10 @@ def _options(model, kappa_max=None):
 
 
 def _drive(model, machine, sensor, kappa_max=None):
+    # Planned as the node plans (turn.design_rate_fraction): the rest of the
+    # rate limit is the follower's.
     turn = plan_turn(TurnRequest('auto', 8.0, RMIN, SPEED, 'left', vehicle=Vehicle(model),
-                                 limits=LIMITS))
+                                 limits=LIMITS, design_rate_fraction=DESIGN_RATE_FRACTION))
     return turn, drive_turn(turn, _options(model, kappa_max), machine, sensor)
 
 
@@ -175,8 +179,9 @@ def test_a_machine_the_planner_is_not_told_about_meets_the_next_pass(model, name
     assert d.crossed and d.follower.status == COMPLETED
     assert lat <= GOAL_LATERAL
     # The goal, 0.3 deg, is not met with slip and noise together: measured
-    # 0.295 deg (I) and 0.302 deg (II) at this seed, 0.02 deg without the
-    # noise; the heading noise of the fixes is what is left (a known gap).
+    # 0.294 deg (I) and 0.320 deg (II) at this seed, 0.09 deg without the
+    # noise (the bench); the heading noise of the fixes is what is left (a
+    # known gap).
     assert head <= (math.radians(0.35) if machine.slip else GOAL_HEADING)
     assert d.peak_rate <= LIMITS.max_rate * (1.0 + 1e-9)
     assert max(abs(c) for sp in d.setpoints for c in sp.commands) <= 0.6

@@ -119,8 +119,9 @@ PARAMETERS = tuple(Parameter(*p) for p in (
      (0.5, 1000.0)),
     ('follow.identify', True,
      'with follow.odometry: identify the steering lag and the grip online from odom\'s yaw '
-     'rate over speed, carry late fixes on to now and invert the identified lag (a machine '
-     'the planner is not told about; vehicle.steering_lag is then the first guess)', None),
+     'rate over speed (the fix track\'s heading change if odom has no yaw rate), carry late '
+     'fixes on to now and invert the identified lag (a machine the planner is not told '
+     'about; vehicle.steering_lag is then the first guess; off: the told follower)', None),
     ('follow.fix_smoothing', 0.3,
      'with follow.identify: time constant blending each new odom fix with the predicted '
      'pose, s (0: none; GNSS noise)', (0.0, 5.0)),
