@@ -179,7 +179,7 @@ def test_a_machine_the_planner_is_not_told_about_meets_the_next_pass(model, name
     assert d.crossed and d.follower.status == COMPLETED
     assert lat <= GOAL_LATERAL
     # The goal, 0.3 deg, is not met with slip and noise together: measured
-    # 0.294 deg (I) and 0.320 deg (II) at this seed, 0.09 deg without the
+    # 0.279 deg (I) and 0.309 deg (II) at this seed, 0.09 deg without the
     # noise (the bench); the heading noise of the fixes is what is left (a
     # known gap).
     assert head <= (math.radians(0.35) if machine.slip else GOAL_HEADING)

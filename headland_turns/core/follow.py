@@ -66,6 +66,12 @@ SEARCH_WINDOW = 2.0
 END_TOLERANCE = 1e-3
 #: Below this measured speed, m/s, yaw rate / speed says nothing about the grip.
 MIN_GRIP_SPEED = 0.1
+#: The heading of a fix is smoothed over this fraction of follow.fix_smoothing:
+#: the model's heading drifts with any error in the identified grip, so the
+#: fix's own (RTK: 0.2 deg) is trusted sooner.  Measured over the bench's
+#: noisy cases: 0.5 lowers the worst closing heading from 0.320 to 0.267 deg
+#: (rtk s2, 8 m, II), 1 (as the position) and 3 do worse.
+HEADING_SMOOTHING = 0.5
 #: The fix track's curvature needs fixes at least this far apart, m.
 MIN_TRACK_DISTANCE = 0.02
 #: How far ahead the rate limit looks at the commands the plan will want, s.
@@ -471,8 +477,9 @@ class Follower:
 
         A new fix moves the last estimate, driven on to its instant by the
         identified model, by 1 - exp(-dt / follow.fix_smoothing) of the way
-        towards it: a noisy fix weighs little, and a fix repeated (none new
-        has come) changes nothing.
+        towards it (its heading over HEADING_SMOOTHING of that time): a noisy
+        fix weighs little, and a fix repeated (none new has come) changes
+        nothing.
         """
         lx, ly, lh, stamp = fix
         last = self.estimate
@@ -483,8 +490,10 @@ class Follower:
             return last
         px, py, ph = predicted_pose(ident, self.options.vehicle, last[0], last[1], last[2], v,
                                     last[3], stamp)
-        k = 1.0 - math.exp(-(stamp - last[3]) * 1e-9 / T)
-        return (px + k * (lx - px), py + k * (ly - py), ph + k * wrap_angle(lh - ph), stamp)
+        dt = (stamp - last[3]) * 1e-9
+        k = 1.0 - math.exp(-dt / T)
+        kh = 1.0 - math.exp(-dt / (HEADING_SMOOTHING * T))
+        return (px + k * (lx - px), py + k * (ly - py), ph + kh * wrap_angle(lh - ph), stamp)
 
     def _steer_identified(self, prog: Progress, v: float, now_ns: int):
         o = self.options
