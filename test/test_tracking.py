@@ -24,7 +24,7 @@ from headland_turns.core.kinematic_model import Actuator, arc
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.tracking import (commanded_curvature, FeedbackGains, feedforward,
                                           GripEstimate, lag_compensated, MAX_GRIP, MIN_GRIP,
-                                          project, update_grip)
+                                          PathTable, project, update_grip)
 
 KINDS = st.sampled_from([('u', 16.0), ('omega', 2.0), ('auto', 8.0), ('auto', 0.5)])
 
@@ -174,3 +174,20 @@ def test_the_grip_estimate_waits_for_curvature_forgets_and_stays_bounded():
             update_grip(GripEstimate(5.0), *bad)
     with pytest.raises(ValueError, match='distance'):
         GripEstimate(0.0)
+
+
+def test_a_path_table_projects_as_the_turn_itself():
+    # The follower's table (every tick) and the turn (its window sampled)
+    # must find the same progress and errors (to the Newton steps' 1e-10 m).
+    turn = plan_turn(TurnRequest('omega', 2.0, 3.25, 2.0, 'left'))
+    table = PathTable.of(turn)
+    rng = np.random.default_rng(3)
+    for s in rng.uniform(0.0, turn.length, 40):
+        p = turn.at_s(np.array([s]))
+        x, y = float(p.x[0]) + rng.normal(0, 0.2), float(p.y[0]) + rng.normal(0, 0.2)
+        h = float(p.heading[0]) + rng.normal(0, 0.05)
+        a = project(turn, x, y, h, max(0.0, s - 0.7), 2.0)
+        b = project(table, x, y, h, max(0.0, s - 0.7), 2.0)
+        assert b.s == pytest.approx(a.s, abs=1e-9)
+        assert b.lateral_error == pytest.approx(a.lateral_error, abs=1e-9)
+        assert b.heading_error == pytest.approx(a.heading_error, abs=1e-9)

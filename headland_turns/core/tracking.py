@@ -193,17 +193,13 @@ class PathTable:
         return tuple(np.array(c) for c in zip(*self.segments))
 
 
-def path_table(turn) -> PathTable:
-    """Return ``turn`` as a ``PathTable`` (a table is returned as it is)."""
-    return turn if isinstance(turn, PathTable) else PathTable.of(turn)
-
-
 def project(turn, x: float, y: float, heading: float, s_prev: float,
             max_advance: float) -> Progress:
     """
     Project the machine's pose (turn frame) onto ``turn`` near ``s_prev``.
 
-    ``turn`` is a ``turn.Turn`` or, at every tick, its ``PathTable``.  Only
+    ``turn`` is a ``turn.Turn`` (its window sampled) or, at every tick, its
+    ``PathTable`` (the table's points; the same answer, faster).  Only
     [s_prev, s_prev + max_advance] is searched: progress never goes back
     and never skips more than ``max_advance`` metres ahead, so that a loop
     passing close to an earlier part of the turn cannot capture it.  The
@@ -213,7 +209,9 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
     for name, value in (('x', x), ('y', y), ('heading', heading), ('s_prev', s_prev)):
         require_finite(f'machine {name}', value)
     require_non_negative('max_advance', max_advance)
-    table = path_table(turn)
+    if not isinstance(turn, PathTable):
+        return _project_turn(turn, x, y, heading, s_prev, max_advance)
+    table = turn
     lo = min(max(s_prev, 0.0), table.length)
     hi = min(lo + max_advance, table.length)
     j0 = bisect.bisect_right(table._grid, lo)
@@ -242,6 +240,35 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
     lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
     heading_error = wrap_angle(float(heading) - ph)
     return Progress(s, lateral, heading_error, kappa, dkappa)
+
+
+def _project_turn(turn, x, y, heading, s_prev, max_advance) -> Progress:
+    """``project`` on a ``turn.Turn`` itself: its window sampled, Newton by ``Turn.at_s``."""
+    lo = min(max(s_prev, 0.0), turn.length)
+    hi = min(lo + max_advance, turn.length)
+    n = max(3, math.ceil((hi - lo) / SEARCH_RESOLUTION) + 1)
+    grid = np.linspace(lo, hi, n)
+    smp = turn.at_s(grid)
+    i = int(np.argmin((smp.x - x) ** 2 + (smp.y - y) ** 2))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, n - 1)]
+    s = float(grid[i])
+    for _ in range(NEWTON_STEPS):
+        p = turn.at_s(np.array([s]))
+        h, k = float(p.heading[0]), float(p.kappa[0])
+        dx, dy = x - float(p.x[0]), y - float(p.y[0])
+        along = dx * math.cos(h) + dy * math.sin(h)
+        lateral = -dx * math.sin(h) + dy * math.cos(h)
+        slope = 1.0 - k * lateral
+        step = along / slope if slope > 0.1 else along
+        s_new = min(max(s + step, a), b)
+        if abs(s_new - s) < 1e-10:
+            break
+        s = s_new
+    p = turn.at_s(np.array([s]))
+    px, py, ph = float(p.x[0]), float(p.y[0]), float(p.heading[0])
+    lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
+    heading_error = wrap_angle(float(heading) - ph)
+    return Progress(s, lateral, heading_error, float(p.kappa[0]), float(p.dkappa_ds[0]))
 
 
 @dataclass(frozen=True)
