@@ -117,7 +117,7 @@ PARAMETERS = tuple(Parameter(*p) for p in (
      'speed) and steer the wheels by it: for tyres that slip', None),
     ('follow.grip_distance', 5.0, 'distance over which the grip estimate forgets, m',
      (0.5, 1000.0)),
-    ('follow.identify', True,
+    ('follow.identify', False,
      'with follow.odometry: identify the steering lag and the grip online from odom\'s yaw '
      'rate over speed (the fix track\'s heading change if odom has no yaw rate), carry late '
      'fixes on to now and invert the identified lag (a machine the planner is not told '
