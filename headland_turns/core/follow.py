@@ -53,7 +53,7 @@ from headland_turns.core.steering import (
     max_rate_per_curvature_rate, steered_wheel_columns, steered_wheels_at, Vehicle)
 from headland_turns.core.tracking import (
     commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
-    predict_miss, PredictedMiss, predictive_curvature, project, Progress,
+    PathTable, predict_miss, PredictedMiss, predictive_curvature, project, Progress,
     rate_limited, update_grip, wheel_curvature_of_angles)
 from headland_turns.core.turn import Turn
 from headland_turns.core.validation import require_non_negative, require_positive
@@ -66,6 +66,14 @@ SEARCH_WINDOW = 2.0
 END_TOLERANCE = 1e-3
 #: Below this measured speed, m/s, yaw rate / speed says nothing about the grip.
 MIN_GRIP_SPEED = 0.1
+#: The heading of a fix is smoothed over this fraction of follow.fix_smoothing:
+#: the model's heading drifts with any error in the identified grip, so the
+#: fix's own (RTK: 0.2 deg) is trusted sooner.  Measured over the bench's
+#: noisy cases: 0.5 lowers the worst closing heading from 0.320 to 0.267 deg
+#: (rtk s2, 8 m, II), 1 (as the position) and 3 do worse.
+HEADING_SMOOTHING = 0.5
+#: The fix track's curvature needs fixes at least this far apart, m.
+MIN_TRACK_DISTANCE = 0.02
 #: How far ahead the rate limit looks at the commands the plan will want, s.
 ANTICIPATION = 1.0
 
@@ -242,6 +250,9 @@ class Follower:
     ``ended_ns`` when its progress reached the end (it streams on until the
     wheels are straight within the rate limit, for at most ANTICIPATION s);
     ``estimate`` is its smoothed pose (turn frame) at the last fix's instant.
+    ``table`` is the turn's ``PathTable`` (odometry-indexed), ``faces`` the
+    predictive step's last moves at the rate limit (its next warm start),
+    ``fix`` the last fix (turn frame, its stamp last).
     """
 
     turn: Turn
@@ -261,6 +272,14 @@ class Follower:
     predicted_miss: PredictedMiss | None = None
     ended_ns: int | None = None
     estimate: tuple | None = None
+    table: PathTable | None = field(default=None, repr=False, compare=False)
+    faces: tuple | None = None
+    fix: tuple | None = None
+
+    @property
+    def path(self) -> PathTable:
+        """Return the turn's ``PathTable`` (built by ``start``; here if it was not)."""
+        return self.table if self.table is not None else PathTable.of(self.turn)
 
     def at_time(self, now_ns: int) -> tuple:
         """Return (the next follower, the setpoint) at clock time ``now_ns``, ns."""
@@ -320,8 +339,14 @@ class Follower:
         """
         if self.status != ABORTED:
             raise ValueError(f'only an aborted turn holds a stop; this one is {self.status}')
-        return setpoint(self.options, self.kappa, 0.0, 0.0, self.grip.value, ABORTED,
-                        self.reason)
+        sp = setpoint(self.options, self.kappa, 0.0, 0.0, self.grip.value, ABORTED,
+                      self.reason)
+        if self.identified is not None and self.commands:
+            # The identifying follower's commands lead its identified lag and
+            # are rate limited: its wheels are heading for the last ones
+            # streamed, so those are held (no step the rate limit forbids).
+            sp = replace(sp, commands=self.commands[:-1], steer=self.commands[-1])
+        return sp
 
     def _complete(self):
         return (replace(self, status=COMPLETED),
@@ -382,7 +407,7 @@ class Follower:
         # acts: the odometry's age and half a control period (the setpoint is
         # held until the next one).  The actuator's lag is inverted at the wheels.
         lead = age + 0.5 / o.control_rate
-        kappa_ff, dkappa_ff = feedforward(self.turn, prog.s, v * lead)
+        kappa_ff, dkappa_ff = feedforward(self.path, prog.s, v * lead)
         # A machine with grip g drives g times the wheels' curvature: steer
         # the wheels to kappa / g, which their own limit caps at g * kappa_max.
         grip = self.grip.value
@@ -395,19 +420,26 @@ class Follower:
         x, y, yaw, v, yaw_rate = read_odometry(sample, now_ns, self.frame_id, o)
         stamp = sample.stamp_ns or sample.received_ns
         ident = self.identified or Identification(o.steering_lag)
+        fix = tuple(float(c) for c in self.pass_end.to_local(x, y, yaw)) + (stamp,)
         if v > MIN_GRIP_SPEED:
-            ident = ident.observed(o.vehicle, stamp, yaw_rate / v, self.s)
+            ident = self._observed(ident, fix, v, yaw_rate)
         v = max(v, 0.0)
-        estimate = self._estimate(ident, x, y, yaw, v, stamp)
+        estimate = self._estimate(ident, fix, v)
         # The fix is as old as its latency: drive it on to now through the
         # wheels the identified lag says the machine has had since.
         lx, ly, lh = predicted_pose(ident, o.vehicle, estimate[0], estimate[1], estimate[2], v,
                                     stamp, now_ns)
-        prog = project(self.turn, lx, ly, lh, self.s, SEARCH_WINDOW)
-        if prog.distance > o.max_offset:
-            return self.abort(f'the machine is {prog.distance:.3f} m from the path, '
+        prog = project(self.path, lx, ly, lh, self.s, SEARCH_WINDOW)
+        # Off the path is judged by the fix itself, not by the smoothed
+        # estimate, which would take follow.fix_smoothing to believe it.
+        off = prog if estimate[:3] == fix[:3] else project(
+            self.path, *predicted_pose(ident, o.vehicle, fix[0], fix[1], fix[2], v, stamp,
+                                       now_ns), self.s, SEARCH_WINDOW)
+        if max(prog.distance, off.distance) > o.max_offset:
+            distance = max(prog.distance, off.distance)
+            return self.abort(f'the machine is {distance:.3f} m from the path, '
                               f'over follow.max_offset {o.max_offset:g} m')
-        moved = replace(self, s=prog.s, identified=ident, estimate=estimate)
+        moved = replace(self, s=prog.s, identified=ident, estimate=estimate, fix=fix)
         if prog.s >= self.turn.length - END_TOLERANCE:
             # The straight-ahead setpoint must be within the rate limit of the
             # last: on along the next pass until the wheels are straight.
@@ -419,16 +451,37 @@ class Follower:
             moved = replace(moved, ended_ns=ended)
         return moved._steer_identified(prog, v, now_ns)
 
-    def _estimate(self, ident, x, y, yaw, v, stamp) -> tuple:
+    def _observed(self, ident, fix, v, yaw_rate):
+        """
+        Return ``ident`` after the fix ``fix`` (turn frame, its stamp last) at speed ``v``.
+
+        The measured curvature is the yaw rate over the speed; odometry that
+        fills no yaw rate (exactly 0, as an unset twist) gives the fix
+        track's instead: the heading change since the last fix over the
+        distance between them, at the instant midway.
+        """
+        if yaw_rate != 0.0:
+            return ident.observed(self.options.vehicle, fix[3], yaw_rate / v, self.s)
+        last = self.fix
+        if last is None or fix[3] <= last[3]:
+            return ident
+        ds = math.hypot(fix[0] - last[0], fix[1] - last[1])
+        if ds < MIN_TRACK_DISTANCE:
+            return ident
+        kappa = wrap_angle(fix[2] - last[2]) / ds
+        return ident.observed(self.options.vehicle, (fix[3] + last[3]) // 2, kappa, self.s)
+
+    def _estimate(self, ident, fix, v) -> tuple:
         """
         Return the pose (turn frame) at the fix's instant: the fix, smoothed.
 
         A new fix moves the last estimate, driven on to its instant by the
         identified model, by 1 - exp(-dt / follow.fix_smoothing) of the way
-        towards it: a noisy fix weighs little, and a fix repeated (none new
-        has come) changes nothing.
+        towards it (its heading over HEADING_SMOOTHING of that time): a noisy
+        fix weighs little, and a fix repeated (none new has come) changes
+        nothing.
         """
-        lx, ly, lh = (float(c) for c in self.pass_end.to_local(x, y, yaw))
+        lx, ly, lh, stamp = fix
         last = self.estimate
         T = self.options.fix_smoothing
         if last is None or T == 0.0:
@@ -437,8 +490,10 @@ class Follower:
             return last
         px, py, ph = predicted_pose(ident, self.options.vehicle, last[0], last[1], last[2], v,
                                     last[3], stamp)
-        k = 1.0 - math.exp(-(stamp - last[3]) * 1e-9 / T)
-        return (px + k * (lx - px), py + k * (ly - py), ph + k * wrap_angle(lh - ph), stamp)
+        dt = (stamp - last[3]) * 1e-9
+        k = 1.0 - math.exp(-dt / T)
+        kh = 1.0 - math.exp(-dt / (HEADING_SMOOTHING * T))
+        return (px + k * (lx - px), py + k * (ly - py), ph + kh * wrap_angle(lh - ph), stamp)
 
     def _steer_identified(self, prog: Progress, v: float, now_ns: int):
         o = self.options
@@ -450,7 +505,7 @@ class Follower:
         # extra rate but, on transitions as short as the lag, missed by up to
         # 5 deg where this misses by 2.4 (measured over the bench's matrix).
         lead = 0.5 / o.control_rate
-        kappa_ff, dkappa_ff = feedforward(self.turn, prog.s, v * lead)
+        kappa_ff, dkappa_ff = feedforward(self.path, prog.s, v * lead)
         kappa = commanded_curvature(prog, o.gains, o.kappa_max * grip, kappa_ff)
         sp = setpoint(o, kappa, dkappa_ff * v, o.speed, grip, lag=lag)
         follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip)
@@ -459,7 +514,7 @@ class Follower:
         else:
             follower, sp = follower._within_rate(now_ns, sp, prog.s + v * lead, v,
                                                  kappa - kappa_ff, grip, lag)
-        miss = predict_miss(self.turn, prog, o.gains, o.kappa_max * grip,
+        miss = predict_miss(self.path, prog, o.gains, o.kappa_max * grip,
                             (o.miss_lateral, o.miss_heading))
         follower = replace(follower, identified=ident.commanded(now_ns, follower.commands),
                            predicted_miss=miss)
@@ -491,23 +546,22 @@ class Follower:
         k_last = float(wheel_curvature_of_angles(vehicle, previous[:-1]))
         reach = max(np.max(np.abs(plain)), abs(k_now), abs(k_last))
         slope = max_rate_per_curvature_rate(vehicle, min(reach, 0.99 * vehicle.max_curvature()))
-        k = predictive_curvature(k_now, k_last, plain, lag, period,
-                                 o.max_rate * period / slope)
+        k, faces = predictive_curvature(k_now, k_last, plain, lag, period,
+                                        o.max_rate * period / slope, self.faces)
         commands, _ = steered_wheel_columns(vehicle, [k], [0.0])
         wanted = np.append(commands[0], math.atan(vehicle.ltf * k))
         if o.max_angle is not None:
             wanted = np.clip(wanted, -o.max_angle, o.max_angle)
         limited = tuple(float(c) for c in rate_limited(wanted, previous, period, o.max_rate))
-        return (replace(self, commands=limited, tick_ns=now_ns),
+        return (replace(self, commands=limited, tick_ns=now_ns, faces=faces),
                 replace(sp, commands=limited[:-1], steer=limited[-1]))
 
     def _wanted_curvature(self, s: float, v: float, correction: float, grip: float):
         """Return the wheels' curvature wanted over ANTICIPATION s from ``s`` on, 1/m."""
         o = self.options
         n = max(2, round(ANTICIPATION * o.control_rate))
-        ahead = self.turn.at_s(np.minimum(s + v / o.control_rate * np.arange(n),
-                                          self.turn.length))
-        return np.clip(ahead.kappa + correction, -o.kappa_max * grip, o.kappa_max * grip) / grip
+        kappa, _ = self.path.curvatures(s + v / o.control_rate * np.arange(n))
+        return np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip) / grip
 
     def _wanted_ahead(self, s: float, v: float, correction: float, grip: float, lag: float):
         """
@@ -519,9 +573,9 @@ class Follower:
         o = self.options
         n = max(2, round(ANTICIPATION * o.control_rate))
         period = 1.0 / o.control_rate
-        ahead = self.turn.at_s(np.minimum(s + v * period * np.arange(n), self.turn.length))
-        kappa = np.clip(ahead.kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
-        kw, dkw = kappa / grip, ahead.dkappa_ds * v / grip
+        kappa, dkappa_ds = self.path.curvatures(s + v * period * np.arange(n))
+        kappa = np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
+        kw, dkw = kappa / grip, dkappa_ds * v / grip
         angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
         a = o.vehicle.ltf
         steer = np.arctan(a * kw)
@@ -534,7 +588,7 @@ class Follower:
     def progress(self, x: float, y: float, yaw: float) -> Progress:
         """Return where a machine at (x, y, yaw) in the fixed frame is on the turn."""
         lx, ly, lh = self.pass_end.to_local(x, y, yaw)
-        return project(self.turn, float(lx), float(ly), float(lh), self.s, SEARCH_WINDOW)
+        return project(self.path, float(lx), float(ly), float(lh), self.s, SEARCH_WINDOW)
 
 
 def predicted_pose(ident: Identification, vehicle: Vehicle, x: float, y: float, yaw: float,
@@ -548,9 +602,10 @@ def predicted_pose(ident: Identification, vehicle: Vehicle, x: float, y: float, 
     if to_ns <= from_ns:
         return x, y, yaw
     cuts = [from_ns] + [t for t, _, _ in ident.history if from_ns < t < to_ns] + [to_ns]
-    for t0, t1 in zip(cuts[:-1], cuts[1:]):
-        kappa = ident.curvature_between(vehicle, t0, t1)
-        x, y, yaw = arc(x, y, yaw, kappa, speed * (t1 - t0) * 1e-9)
+    kappas = ident.curvatures_at(vehicle, cuts).tolist()
+    for t0, t1, k0, k1 in zip(cuts[:-1], cuts[1:], kappas[:-1], kappas[1:]):
+        # The mean of the curvatures at the period's ends (curvature_between).
+        x, y, yaw = arc(x, y, yaw, 0.5 * (k0 + k1), speed * (t1 - t0) * 1e-9)
     return x, y, yaw
 
 
@@ -588,7 +643,8 @@ def start(turn: Turn, pass_end: Pose2D, frame_id: str, now_ns: int, options: Fol
     start.  Indexed by time it is not looked at.
     """
     follower = Follower(turn, pass_end, frame_id, now_ns, options,
-                        grip=GripEstimate(options.grip_distance))
+                        grip=GripEstimate(options.grip_distance),
+                        table=PathTable.of(turn) if options.odometry else None)
     if options.odometry:
         x, y, yaw, _, _ = read_odometry(odometry, now_ns, frame_id, options)
         at = follower.progress(x, y, yaw)
