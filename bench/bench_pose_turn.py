@@ -15,7 +15,9 @@
 """
 Benchmark of the pose-to-pose planner (issue 13): length against Dubins, rates, loops, time.
 
-Run: ``.venv/bin/python bench/bench_pose_turn.py``.  The paper's data (Rmin
+Run: ``.venv/bin/python bench/bench_pose_turn.py [--grid | --timing]`` (both
+by default; ``--grid`` is the table of issue 13's note, ``--timing`` the
+planning times side by side with the aligned auto turn).  The paper's data (Rmin
 3.25 m, v = 2 pi / 3 m/s, Vehicle(): model II, LTF 0.65, LTR 0.8, BTF 1.65,
 BTR 0.8), with the limits of config/planner.yaml (0.6 rad, 1 rad/s) and with
 none (the paper's transition sharpness).  A grid of next-pass poses in the
@@ -29,6 +31,7 @@ the planning time per goal (timeit, median over the grid).  Figures are
 measured in one run on this machine and printed, never asserted in tests.
 """
 
+import argparse
 import math
 import os
 import pathlib
@@ -53,7 +56,10 @@ RMIN, SPEED = 3.25, 2.0 * math.pi / 3.0
 LIMITS = SteeringLimits(max_angle=0.6, max_rate=1.0)
 STAGGERS = np.array([-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0]) * RMIN
 ANGLES_DEG = np.array([-45.0, -22.5, 0.0, 22.5, 45.0])
-WIDTHS = np.array([0.5, 2.0, 4.0, 6.5, 8.0, 10.0, 12.0, 16.0, 25.0, 40.0])
+WIDTHS = np.array([0.5, 2.0, 4.0, 6.5, 7.0, 8.0, 9.0, 10.0, 12.0, 16.0, 25.0, 40.0])
+#: A refusal of a goal whose pass heads out of the crop is no planner's failure.
+OUT_OF_CROP = 'start out of the crop'
+
 TIMED_REPEAT = 5
 
 
@@ -106,6 +112,8 @@ def table(request, name, limit):
 def verdict(rows, name, limit):
     """Print the summary figures of one table."""
     ok = [r for r in rows if 'error' not in r]
+    bad_goal = sum(1 for r in rows if OUT_OF_CROP in r.get('error', ''))
+    unplanned = [r for r in rows if 'error' in r and OUT_OF_CROP not in r['error']]
     ratios = np.array([r['ratio'] for r in ok])
     worst = max(ok, key=lambda r: r['ratio'])
     print(f'\n{name}: {len(ok)} of {len(rows)} goals planned, {len(rows) - len(ok)} refused; '
@@ -113,6 +121,7 @@ def verdict(rows, name, limit):
           f'(W {worst["width"]} m, x {worst["stagger"] / RMIN:+.2f} Rmin, '
           f'{worst["angle"]:+.1f} deg, {worst["word"]}); '
           f'{int(np.sum(ratios > 1.2))} over 1.20; '
+          f'refused: {bad_goal} heading out of the crop, {len(unplanned)} with no turn found; '
           f'peak rate / {limit:g} rad/s: max {max(r["rate"] for r in ok) / limit:.4f}; '
           f'loops {sum(r["loop"] for r in ok)}; '
           f'limit violations {sum(bool(r["violations"]) for r in ok)}; '
@@ -121,7 +130,13 @@ def verdict(rows, name, limit):
         sub = [r['ratio'] for r in ok if r['width'] == w]
         if sub:
             print(f'  W {w:5.1f} m: median {np.median(sub):.4f}, worst {max(sub):.4f}, '
-                  f'{sum(1 for r in rows if r["width"] == w and "error" in r)} refused')
+                  f'{sum(1 for r in unplanned if r["width"] == w)} with no turn found')
+    for r in unplanned:
+        print(f'  no turn: W {r["width"]} m, x {r["stagger"] / RMIN:+.2f} Rmin, '
+              f'{r["angle"]:+.1f} deg')
+    for r in sorted(ok, key=lambda r: -r['ratio'])[:5]:
+        print(f'  longest: W {r["width"]} m, x {r["stagger"] / RMIN:+.2f} Rmin, '
+              f'{r["angle"]:+.1f} deg: {r["word"]} {r["ratio"]:.4f} (Dubins {r["dubins_word"]})')
 
 
 def timing(request, name):
@@ -147,17 +162,28 @@ def timing(request, name):
 
 def main():
     """Print the tables, the verdicts and the timings."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--grid', action='store_true', help='the table only')
+    parser.add_argument('--timing', action='store_true', help='the timings only')
+    args = parser.parse_args()
     limited = TurnRequest('auto', 16.0, RMIN, SPEED, vehicle=Vehicle(), limits=LIMITS)
     free = TurnRequest('auto', 16.0, RMIN, SPEED)
+    if not args.timing:
+        grid(limited, free)
+    if not args.grid:
+        print(f'\ntiming: load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores '
+              '(shared machine)')
+        timing(limited, 'paper limits')
+        timing(free, 'no limits')
+
+
+def grid(limited, free):
+    """Print both tables and their verdicts."""
     rows_l = table(limited, 'paper limits 0.6 rad, 1 rad/s (rate column: / 1 rad/s)', 1.0)
     rows_f = table(free, 'no limits, paper sharpness 1/Rmin^2 (rate column: / 1 rad/s)', 1.0)
     print()
     verdict(rows_l, 'paper limits', 1.0)
     verdict(rows_f, 'no limits', 1.0)
-    print(f'\ntiming: load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores '
-          '(shared machine)')
-    timing(limited, 'paper limits')
-    timing(free, 'no limits')
 
 
 if __name__ == '__main__':

@@ -139,3 +139,17 @@ def test_a_span_over_50_rmin_is_refused():
     for width, skip in ((50.0 * RMIN * 1.001, 1), (2000.0, 500), (100.0, 2)):
         with pytest.raises(ValueError, match='50 Rmin'):
             TurnRequest('u', width, RMIN, SPEED, skip=skip)
+
+
+def test_the_dubins_length_of_any_pose_agrees_with_the_tests_own():
+    # core's copy (for the sweep) against test/dubins_support, and the aligned case.
+    from dubins_support import dubins_length as reference
+    from headland_turns.core.analysis import dubins_length, dubins_pose_length
+    rng = np.random.default_rng(7)
+    for x, y, a in zip(rng.uniform(-8, 8, 200), rng.uniform(-40, 40, 200),
+                       rng.uniform(-0.8, 0.8, 200)):
+        got, want = dubins_pose_length(x, y, math.pi + a, 3.25), reference(x, y, math.pi + a, 3.25)
+        assert got[1] == want[1] and got[0] == pytest.approx(want[0], rel=1e-12)
+    for w in (0.5, 2.0, 6.5, 16.0):
+        assert dubins_pose_length(0.0, w, math.pi, 3.25)[0] == pytest.approx(
+            dubins_length(w, 3.25), rel=1e-9)

@@ -106,21 +106,33 @@ def test_random_goals_without_limits(stagger, width, angle, side):
         check_turn(turn, goal, FREE)
 
 
-@settings(max_examples=40, deadline=None)
-@given(st.floats(-1.0 * RMIN, 1.0 * RMIN), st.floats(11.0, 40.0), st.floats(-0.5, 0.5),
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-1.0 * RMIN, 1.0 * RMIN), st.floats(7.0, 40.0), st.floats(-0.5, 0.5),
        SIDES)
 def test_ordinary_headlands_are_always_planned(stagger, width, angle, side):
     # A headland edge at most ~25 deg off the pass normal, next pass heading
-    # into the crop, W >= 11 m: a turn always exists and must be found.  Known
-    # gap: from 7 to 10 m, with the next pass staggered behind and angled
-    # towards the pass end, the words refuse about 1 % of such goals (26 of 2916
-    # on a grid; e.g. (0, 7, pi - 0.375) with the paper's limits).
+    # into the crop, W >= 7 m: a turn always exists and must be found (from 7
+    # to 10 m the sharp words alone refused about 1 % of such goals; the
+    # gentle LSR/RSL, the dip whenever LSL needs a negative straight and the
+    # free three-turn solve close that).
     goal = (stagger, side * width, math.pi + angle)
     if edge_through(goal[0], goal[1]).side(
             goal[0] + math.cos(goal[2]), goal[1] + math.sin(goal[2])) > 0.0:
         return  # the pass heads out of the crop: refused, and rightly
     for request in (LIMITED, FREE):
         check_turn(plan_pose_turn(request, *goal), goal, request)
+
+
+@pytest.mark.parametrize('goal', [(-0.8125, 7.0, math.pi - 0.375), (0.0, 7.0, math.pi - 0.375),
+                                  (6.5, 4.0, math.pi - math.radians(22.5)),
+                                  (-3.25, 4.0, math.pi + math.pi / 4)])
+def test_the_goals_the_sharp_words_refused_are_planned_near_dubins(goal):
+    # Where LSR/RSL's straight would be negative or the shortest three-turn
+    # word has a slight turn at one end: refused, or 1.3 to 3 times Dubins, before.
+    shortest, _ = dubins_length(*goal, RMIN)
+    turn = plan_pose_turn(LIMITED, *goal)
+    check_turn(turn, goal, LIMITED)
+    assert not loops(turn) and turn.length <= 1.25 * shortest
 
 
 @pytest.mark.parametrize('width', [0.5, 2.0, 6.5, 7.0, 10.0, 12.0, 16.0, 40.0])
@@ -142,7 +154,9 @@ def test_working_widths_of_7_to_12_m_never_loop_into_the_field(width):
         for request in (LIMITED, FREE):
             turn = plan_pose_turn(request, *goal)
             check_turn(turn, goal, request)
-        assert turn.family in ('pose-LSL', 'pose-LDL', 'u-arc', 'dip')
+            # Loop-free (an L r L, a slight right between two lefts, is no loop).
+            smp = turn.sample_spacing(0.01)
+            assert not self_intersects(smp.x, smp.y) and not loops(turn)
 
 
 def test_the_length_is_close_to_dubins_and_never_below():
@@ -166,9 +180,12 @@ def test_a_goal_near_the_aligned_one_is_continuous_with_it():
     aligned = plan_pose_turn(LIMITED, 0.0, 16.0, math.pi)
     near = plan_pose_turn(LIMITED, 1e-7, 16.0, math.pi)
     assert aligned.length <= near.length <= aligned.length * 1.01
+    # Without limits the free three-turn solve finds an L r L (a slight right
+    # of 0.18 rad between two lefts) 3.9 mm shorter than the aligned u-arc
+    # (24.4826 against 24.4865 m): the aligned goal keeps plan_turn's turn.
     aligned = plan_pose_turn(FREE, 0.0, 16.0, math.pi)
     near = plan_pose_turn(FREE, 1e-7, 16.0, math.pi)
-    assert near.length == pytest.approx(aligned.length, abs=1e-5)
+    assert aligned.length - 5e-3 <= near.length <= aligned.length + 1e-5
 
 
 @pytest.mark.parametrize('goal, reason', [

@@ -203,3 +203,60 @@ def test_cli_sweep_without_limits_warns_of_what_the_default_machine_cannot_drive
     assert '20 of the classic-u turns need more than the default machine limit of 57.3 ' \
            'deg/s: an infinite steering rate (the curvature jumps)' in err
     assert 'of the u turns' not in err
+
+
+def test_a_pose_sweep_carries_length_dubins_ratio_and_rate_fraction():
+    from dubins_support import dubins_length
+    from headland_turns.core.plan import plan_turn, TurnRequest
+    from headland_turns.tools.sweep import pose_sweep, summarise_poses
+    staggers, angles = np.array([-RMIN, 0.0, RMIN]), np.radians([-45.0, 0.0, 30.0])
+    rows = pose_sweep([7.0, 16.0], staggers, angles, SETTINGS)
+    assert len(rows) == 2 * 3 * 3 and all(not r.error for r in rows)
+    for r in rows:
+        want, _ = dubins_length(r.stagger, r.width, math.pi + r.angle, RMIN)
+        assert r.dubins == pytest.approx(want, rel=1e-12)
+        assert r.ratio == pytest.approx(r.length / r.dubins, rel=1e-15) and r.ratio >= 1.0
+        assert 0.0 < r.rate_fraction <= 1.0 + 1e-9
+        assert r.rate_fraction == pytest.approx(r.peak_rate / LIMITS.max_rate, rel=1e-15)
+        assert not r.loop and r.violations == ()
+    # The aligned pose is the width turn, unchanged.
+    aligned = [r for r in rows if r.stagger == 0.0 and r.angle == 0.0]
+    for r in aligned:
+        turn = plan_turn(TurnRequest('auto', r.width, RMIN, SPEED, vehicle=VEHICLE_II,
+                                     limits=LIMITS))
+        assert r.length == turn.length and r.family == turn.family
+    verdict = summarise_poses(rows)
+    assert verdict['poses'] == 18 and verdict['refused'] == 0
+    assert verdict['worst_ratio'] == max(r.ratio for r in rows)
+
+
+def test_cli_sweeps_a_stagger_and_an_angle(capsys, tmp_path):
+    out = tmp_path / 'poses.csv'
+    assert main(['sweep', '--widths', '8:12:4', '--stagger', '-3', '3', '3', '--angle-deg',
+                 '-20', '20', '2', '--max-angle', '0.6', '--max-rate', '1', '--json',
+                 '--csv', str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    rows = data['rows']
+    assert len(rows) == 2 * 3 * 2
+    assert sorted({r['stagger'] for r in rows}) == [-3.0, 0.0, 3.0]
+    assert sorted({round(math.degrees(r['angle']), 9) for r in rows}) == [-20.0, 20.0]
+    for r in rows:
+        assert r['ratio'] == pytest.approx(r['length'] / r['dubins'])
+        assert 0.0 < r['rate_fraction'] <= 1.0 and r['family'].startswith('pose-')
+    assert data['summary']['refused'] == 0
+    table = np.genfromtxt(out, delimiter=',', names=True, dtype=None, encoding='utf-8')
+    assert len(table) == 12 and np.allclose(table['ratio'], [r['ratio'] for r in rows])
+    assert main(['sweep', '--widths', '16:16:1', '--angle-deg', '0', '10', '3']) == 0
+    text = capsys.readouterr().out
+    assert 'L/Dubins' in text and text.count('| 16.00 |') == 3
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['--stagger', '0', '1', '0'], '1 <= N'),
+    (['--stagger', '0', 'x', '2'], 'A B N'),
+    (['--angle-deg', '0', '5', '1'], 'N = 1 needs A == B'),
+    (['--angle-deg', '0', '0', '1', '--plot', 'x.png'], '--plot'),
+])
+def test_cli_refuses_a_bad_pose_sweep(capsys, argv, message):
+    assert main(['sweep', '--widths', '16:16:1'] + argv) == 2
+    assert message in capsys.readouterr().err

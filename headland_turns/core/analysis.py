@@ -230,3 +230,76 @@ def absurdities(turn: Turn, span: float, rmin: float) -> tuple:
     if turn.headland_depth > ABSURD_DEPTH_RMIN * rmin:
         out.append(f'{turn.headland_depth:.6g} m deep, {turn.headland_depth / rmin:.3g} Rmin')
     return tuple(out)
+
+
+def _dubins_words(d, a, b):
+    """Yield (word, t, p, q) of the six Dubins words in units of R (Shkel and Lumelsky 2001)."""
+    two_pi = 2.0 * math.pi
+    sa, sb, ca, cb, cab = math.sin(a), math.sin(b), math.cos(a), math.cos(b), math.cos(a - b)
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sa - sb)
+    if p2 >= 0:
+        tmp = math.atan2(cb - ca, d + sa - sb)
+        yield 'LSL', (-a + tmp) % two_pi, math.sqrt(p2), (b - tmp) % two_pi
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sb - sa)
+    if p2 >= 0:
+        tmp = math.atan2(ca - cb, d - sa + sb)
+        yield 'RSR', (a - tmp) % two_pi, math.sqrt(p2), (-b + tmp) % two_pi
+    p2 = -2 + d * d + 2 * cab + 2 * d * (sa + sb)
+    if p2 >= 0:
+        p = math.sqrt(p2)
+        tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+        yield 'LSR', (-a + tmp) % two_pi, p, (-(b % two_pi) + tmp) % two_pi
+    p2 = d * d - 2 + 2 * cab - 2 * d * (sa + sb)
+    if p2 >= 0:
+        p = math.sqrt(p2)
+        tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+        yield 'RSL', (a - tmp) % two_pi, p, (b - tmp) % two_pi
+    for word, sgn in (('RLR', 1.0), ('LRL', -1.0)):
+        c = (6 - d * d + 2 * cab + 2 * d * sgn * (sa - sb)) / 8
+        if abs(c) <= 1:
+            p = (two_pi - math.acos(c)) % two_pi
+            if word == 'RLR':
+                t = (a - math.atan2(ca - cb, d - sa + sb) + p / 2) % two_pi
+                yield word, t, p, (a - b - t + p) % two_pi
+            else:
+                t = (-a - math.atan2(ca - cb, d + sa - sb) + p / 2) % two_pi
+                yield word, t, p, ((b % two_pi) - a - t + p) % two_pi
+
+
+def _drive_word(word, pieces, r):
+    """Drive a Dubins word's pieces (m) exactly from the origin at heading 0."""
+    x = y = h = 0.0
+    for letter, length in zip(word, pieces):
+        if letter == 'S':
+            x, y = x + length * math.cos(h), y + length * math.sin(h)
+            continue
+        k = (1.0 if letter == 'L' else -1.0) / r
+        h1 = h + k * length
+        x, y = x + (math.sin(h1) - math.sin(h)) / k, y - (math.cos(h1) - math.cos(h)) / k
+        h = h1
+    return x, y, h
+
+
+def dubins_pose_length(x: float, y: float, yaw: float, rmin: float) -> tuple:
+    """
+    Return (length m, word) of the shortest forward path to the pose (x, y, yaw).
+
+    From the pass end (origin, heading 0) with |kappa| <= 1/Rmin (Dubins
+    1957), the six words in closed form; a word counts only if driving its
+    pieces really ends on the pose (1e-6 Rmin, 1e-6 rad), so a formula's
+    branch that misses is never taken.  ``dubins_length`` is the aligned
+    case (0, +-span, pi).
+    """
+    rmin = require_positive('Rmin', rmin)
+    d = math.hypot(x, y) / rmin
+    th = math.atan2(y, x) if d > 0 else 0.0
+    a, b = (-th) % (2.0 * math.pi), (yaw - th) % (2.0 * math.pi)
+    best = (math.inf, '')
+    for word, t, p, q in _dubins_words(d, a, b):
+        pieces = (t * rmin, p * rmin, q * rmin)
+        ex, ey, eh = _drive_word(word, pieces, rmin)
+        if (math.hypot(ex - x, ey - y) > 1e-6 * max(1.0, rmin)
+                or abs(math.remainder(eh - yaw, 2.0 * math.pi)) > 1e-6):
+            continue
+        best = min(best, (sum(pieces), word))
+    return best

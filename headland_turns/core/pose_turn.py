@@ -51,6 +51,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from headland_turns.core.auto import design_limits
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
 from headland_turns.core.limits import curvature_bounds, CurvatureBounds, peak_curvature
@@ -91,6 +92,11 @@ _SHAPE_A = np.linspace(0.0, 4.0 * math.pi, 2049)
 _UNIT_SHAPE = np.exp(1j * 0.5 * _SHAPE_A[:, None] * _G) @ GAUSS_WEIGHTS
 #: Grid of the outer deflections of the CCC words.
 _CCC_GRID = 49
+#: Grid of the deflections of the free three-turn solve (rad), and its seeds per word.
+#: Small deflections are seeded more finely: a slight turn at one end is the
+#: case this solve is for.
+_FREE_T = np.concatenate(([0.01, 0.03, 0.08, 0.16], np.linspace(0.0, _TWO_PI, 25)[2:-1]))
+_FREE_SEEDS = 6
 
 
 @dataclass(frozen=True)
@@ -181,6 +187,42 @@ class Elementary:
                      z1 + rot * np.conj(z1))
         return np.where(d >= 0.0, z, np.conj(z))
 
+    def gentle_end(self, d: float, p: float) -> complex:
+        """
+        Return the end of the turn of deflection d whose peak is at most p (< kappa_max).
+
+        Rise 0 -> p, arc of p, fall p -> 0, as the sharpness allows; a
+        deflection too small for an arc of p peaks lower, as ``end``.  Its start
+        and end lie on a circle about omega(p), as the sharp turn's on omega.
+        """
+        a = abs(d)
+        if p >= self.peak(a):
+            return self.end(d)
+        lt = p * math.pi / (2.0 * self.sigma)
+        theta = 0.5 * p * lt
+        rise = complex((np.exp(1j * theta * _G) @ GAUSS_WEIGHTS) * (0.5 * lt))
+        om = rise + complex(-math.sin(theta), math.cos(theta)) / p
+        z = om + complex(math.cos(a), math.sin(a)) * om.conjugate()
+        return z if d > 0.0 else z.conjugate()
+
+    def gentle_length(self, d: float, p: float) -> float:
+        """Return the arc length of ``gentle_end``'s turn, m."""
+        a = abs(d)
+        if p >= self.peak(a):
+            return float(self.length(float(d)))
+        lt = p * math.pi / (2.0 * self.sigma)
+        return 2.0 * lt + (a - p * lt) / p
+
+    def gentle_segments(self, d: float, p: float) -> tuple:
+        """Return the segments of ``gentle_end``'s turn."""
+        a = abs(d)
+        if p >= self.peak(a):
+            return self.segments(d)
+        sign = math.copysign(1.0, d)
+        lt = p * math.pi / (2.0 * self.sigma)
+        return (Segment(lt, 0.0, sign * p), arc((a - p * lt) / p, sign * p),
+                Segment(lt, sign * p, 0.0))
+
     def segments(self, d: float) -> tuple:
         """Return the segments of the turn of deflection d (rad, any sign)."""
         if d == 0.0:
@@ -196,11 +238,18 @@ class Elementary:
 
 @dataclass(frozen=True)
 class PosePath:
-    """One solved word: its deflections (rad) and straight (m) in driving order."""
+    """
+    One solved word: its deflections (rad) and straight (m) in driving order.
+
+    ``peaks`` caps the outer turns' curvature (1/m) where a turn-straight-turn
+    word of opposite turns had to be gentler than kappa_max to exist
+    (``solve_gentle``); empty for sharp turns.
+    """
 
     word: str
     pieces: tuple
     length: float
+    peaks: tuple = ()
 
 
 def _wrap(angle, sign):
@@ -255,7 +304,9 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
         # A sign change counts only where neither deflection wraps round, and
         # a straight well below zero at both ends of a bracket is no path.
         ok = (np.abs(np.diff(d[i1])) < math.pi) & (np.abs(np.diff(d[i2])) < math.pi)
-        ok &= np.maximum(v.real[:-1], v.real[1:]) > -_NEGATIVE_STRAIGHT
+        # Opposite turns keep theirs: a gentler turn may close the gap (solve_gentle).
+        if s1 == s2:
+            ok &= np.maximum(v.real[:-1], v.real[1:]) > -_NEGATIVE_STRAIGHT
         total = lengths[i1] + np.maximum(v.real, 0.0) + lengths[i2]
         for i in np.flatnonzero(ok & (np.sign(r[:-1]) != np.sign(r[1:]))):
             out.append(Bracket(float(min(total[i], total[i + 1])), word, float(phi[i]),
@@ -281,9 +332,161 @@ def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary) -> PosePa
     a, b = _wrap1(p, s1), _wrap1(psi - p, s2)
     length = gap(p).real
     if length < -1e-12:
-        return None
+        # Opposite turns too close for a straight between them: a gentler turn
+        # moves its centre outwards, so that they meet with none.
+        return solve_gentle(br.word, p, goal, psi, el) if s1 != s2 else None
     length = max(0.0, length)
     return PosePath(br.word, (a, length, b), float(el.length(a) + length + el.length(b)))
+
+
+def _gentle_gap(word: str, which: int, phi: float, p: float, goal: complex, psi: float,
+                el: Elementary) -> complex:
+    """Return the gap left by the word with no straight, turn ``which`` (0, 1) capped at p."""
+    s1, _, s2 = WORDS[word]
+    a, b = _wrap1(phi, s1), _wrap1(psi - phi, s2)
+    e1 = el.gentle_end(a, p) if which == 0 else el.end(a)
+    e2 = el.gentle_end(b, p) if which == 1 else el.end(b)
+    return goal - e1 - complex(math.cos(phi), math.sin(phi)) * e2
+
+
+def solve_gentle(word: str, phi: float, goal: complex, psi: float,
+                 el: Elementary) -> PosePath | None:
+    """
+    Solve LSR or RSL with no straight, one turn's peak p below kappa_max; None if neither.
+
+    Where the sharp word's straight would be negative (its two circles closer
+    than their inner tangent allows), the word with a straight of zero and
+    one turn capped at p is the shortest of its kind: the unknowns are the
+    heading phi at the inflection and p, the equations the two components of
+    the gap, refined by Newton's method (finite-difference Jacobian) from the
+    sharp root ``phi``.  Both turns are tried as the gentle one; the shorter
+    solution that converges to 1e-12 m wins.
+    """
+    s1, _, s2 = WORDS[word]
+    best = None
+    for which in (0, 1):
+        x = _newton_gentle(word, which, phi, goal, psi, el)
+        if x is None:
+            continue
+        q, p = x
+        a, b = _wrap1(q, s1), _wrap1(psi - q, s2)
+        len1 = el.gentle_length(a, p) if which == 0 else float(el.length(a))
+        len2 = el.gentle_length(b, p) if which == 1 else float(el.length(b))
+        peaks = (p, el.kmax) if which == 0 else (el.kmax, p)
+        path = PosePath(word, (a, 0.0, b), len1 + len2, peaks)
+        if best is None or path.length < best.length:
+            best = path
+    return best
+
+
+def _newton_gentle(word, which, phi, goal, psi, el):
+    """Refine (phi, p) of ``solve_gentle``; None unless it converges with 0 < p < kappa_max."""
+    x = np.array([phi, 0.9 * el.kmax])
+    h = np.array([1e-7, 1e-7 * el.kmax])
+    gap = _gentle_gap(word, which, x[0], x[1], goal, psi, el)
+    for _ in range(30):
+        if abs(gap) < 1e-12:
+            return (float(x[0]), float(x[1])) if 0.0 < x[1] < el.kmax else None
+        cols = [(_gentle_gap(word, which, x[0] + h[0], x[1], goal, psi, el) - gap) / h[0],
+                (_gentle_gap(word, which, x[0], x[1] + h[1], goal, psi, el) - gap) / h[1]]
+        jac = np.array([[cols[0].real, cols[1].real], [cols[0].imag, cols[1].imag]])
+        try:
+            dx = -np.linalg.solve(jac, np.array([gap.real, gap.imag]))
+        except np.linalg.LinAlgError:
+            return None
+        for _ in range(8):
+            trial = x + dx
+            if 0.2 * el.kmax < trial[1] < el.kmax:
+                new_gap = _gentle_gap(word, which, trial[0], trial[1], goal, psi, el)
+                if abs(new_gap) < abs(gap) or abs(new_gap) < 1e-12:
+                    break
+            dx = 0.5 * dx
+        else:
+            return None
+        x, gap = trial, new_gap
+    return None
+
+
+def solve_ccc_free(goal: complex, psi: float, el: Elementary) -> list:
+    """
+    Return LRL and RLR solutions whose turns may be of any size, small ones included.
+
+    ``ccc_brackets`` finds the middle turn's centre from both ends, which
+    needs a middle turn with an arc (deflection >= d_lim) and outer turns on
+    its grid; where the shortest turn is an inflection with a small turn at
+    one end (r L R: a slight right, the left turn, then a right) or a small
+    middle turn, it misses it.  Here the unknowns are the first two
+    deflections (the third is the rest of the goal's heading), seeded from a
+    grid of the gap (tabulated ends, ``Elementary.ends``) at its local
+    minima and refined by Newton's method on the exact ends and slopes
+    (``Elementary.end_and_slope``) to 1e-13 m.
+    """
+    out: list = []
+    for word in ('LRL', 'RLR'):
+        for d1, d2 in _free_seeds(word, goal, psi, el):
+            x = _newton_free(word, d1, d2, goal, psi, el)
+            if x is not None:
+                path = PosePath(word, x, float(sum(el.length(float(d)) for d in x)))
+                if not any(_same(q, path) for q in out):
+                    out.append(path)
+    return out
+
+
+def _free_seeds(word, goal, psi, el):
+    """
+    Yield seeds (d1, d2) of ``solve_ccc_free``: local minima of the gap on grids.
+
+    Each of the three deflections in turn is the one left to the goal's
+    heading, so that a small one is seeded as finely as the grid allows.
+    """
+    signs = _CCC_SIGNS[word]
+    u, v = np.meshgrid(_FREE_T, _FREE_T, indexing='ij')
+    for free in range(3):
+        given = [i for i in range(3) if i != free]
+        d = [None, None, None]
+        d[given[0]], d[given[1]] = signs[given[0]] * u, signs[given[1]] * v
+        d[free] = _wrap(psi - d[given[0]] - d[given[1]], signs[free])
+        e = el.ends(np.concatenate([x.ravel() for x in d])).reshape(3, *u.shape)
+        gap = np.abs(e[0] + np.exp(1j * d[0]) * e[1] + np.exp(1j * (d[0] + d[1])) * e[2]
+                     - goal)
+        # Local minima of the gap (over the 8 neighbours), smallest first.
+        pad = np.pad(gap, 1, constant_values=np.inf)
+        near = np.min([pad[1 + i:pad.shape[0] - 1 + i, 1 + j:pad.shape[1] - 1 + j]
+                       for i in (-1, 0, 1) for j in (-1, 0, 1) if i or j], axis=0)
+        idx = np.flatnonzero((gap <= near).ravel())
+        for i in idx[np.argsort(gap.ravel()[idx])][:_FREE_SEEDS]:
+            yield float(d[0].ravel()[i]), float(d[1].ravel()[i])
+
+
+def _newton_free(word, d1, d2, goal, psi, el):
+    """
+    Refine (d1, d2) of ``solve_ccc_free``; None unless it converges inside the word.
+
+    The third deflection keeps the seed's turn count (no wrap inside the
+    iteration, so that a last turn near zero is not thrown a circle away);
+    all three must have the word's signs at the end.
+    """
+    s1, s2, s3 = _CCC_SIGNS[word]
+    offset = _wrap1(psi - d1 - d2, s3) - (psi - d1 - d2)
+    for _ in range(25):
+        d3 = psi - d1 - d2 + offset
+        e1, de1 = el.end_and_slope(d1)
+        e2, de2 = el.end_and_slope(d2)
+        e3, de3 = el.end_and_slope(d3)
+        r1 = complex(math.cos(d1), math.sin(d1))
+        r12 = complex(math.cos(d1 + d2), math.sin(d1 + d2))
+        gap = e1 + r1 * e2 + r12 * e3 - goal
+        if abs(gap) < 1e-13:
+            inside = all(0.0 <= s * d < _TWO_PI for s, d in ((s1, d1), (s2, d2), (s3, d3)))
+            return (d1, d2, d3) if inside else None
+        j2 = r1 * de2 + 1j * r12 * e3 - r12 * de3
+        j1 = de1 + 1j * r1 * e2 + j2 - r1 * de2
+        det = j1.real * j2.imag - j1.imag * j2.real
+        if det == 0.0 or abs(d1) > 2.0 * _TWO_PI or abs(d2) > 2.0 * _TWO_PI:
+            return None
+        d1 -= (gap.real * j2.imag - gap.imag * j2.real) / det
+        d2 -= (j1.real * gap.imag - j1.imag * gap.real) / det
+    return None
 
 
 def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
@@ -500,7 +703,8 @@ def candidates(goal: complex, psi: float, el: Elementary):
     refined before the shortest solution so far is handed out, so the order
     is exact up to the grid.  The dip word of the goal's side (LDL to the
     left) is solved when the same-side word with a straight (LSL) has no
-    solution (refined first): it is where that straight would be negative.
+    solution (refined first) that turns by less than a full circle more than
+    the goal's heading: it is where that straight would be negative.
     """
     brackets = sorted(csc_brackets(goal, psi, el) + ccc_brackets(goal, psi, el),
                       key=lambda b: b.approx)
@@ -508,8 +712,14 @@ def candidates(goal: complex, psi: float, el: Elementary):
     solved = [p for p in (refine_csc(b, goal, psi, el) for b in brackets if b.word == same)
               if p is not None]
     brackets = [b for b in brackets if b.word != same]
-    if not solved:
-        solved = solve_dip('LDL' if goal.imag > 0.0 else 'RDR', goal, psi, el)
+    # The dip fills in where the same-side word's straight would be negative:
+    # then LSL has no solution but ones that turn a full circle more.
+    total = abs(float(_wrap(psi, 1 if goal.imag > 0.0 else -1)))
+    if not any(abs(abs(q.pieces[0]) + abs(q.pieces[2]) - total) < 1e-9 for q in solved):
+        solved += solve_dip('LDL' if goal.imag > 0.0 else 'RDR', goal, psi, el)
+    for path in solve_ccc_free(goal, psi, el):
+        if not any(_same(q, path) for q in solved):
+            solved.append(path)
     solved.sort(key=lambda q: q.length)
     seen: list = []
     while brackets or solved:
@@ -519,15 +729,17 @@ def candidates(goal: complex, psi: float, el: Elementary):
             refine = refine_csc if WORDS[br.word][1] is None else refine_ccc
             path = refine(br, goal, psi, el)
             # Two brackets may refine to one solution; keep it once.
-            if path is not None and not any(
-                    q.word == path.word and max(abs(u - v) for u, v in
-                                                zip(q.pieces, path.pieces)) < 1e-9
-                    for q in seen + solved):
+            if path is not None and not any(_same(q, path) for q in seen + solved):
                 solved.append(path)
                 solved.sort(key=lambda q: q.length)
         if solved:
             seen.append(solved.pop(0))
             yield seen[-1]
+
+
+def _same(p: PosePath, q: PosePath) -> bool:
+    """Tell whether two solved words are one path (their pieces within 1e-9)."""
+    return p.word == q.word and max(abs(u - v) for u, v in zip(p.pieces, q.pieces)) < 1e-9
 
 
 def solve_words(goal: complex, psi: float, el: Elementary) -> list:
@@ -543,6 +755,9 @@ def path_segments(path: PosePath, el: Elementary) -> tuple:
         assert segs is not None
         return segs
     middle = (straight(mid),) if WORDS[path.word][1] is None else el.segments(mid)
+    if path.peaks:
+        return (el.gentle_segments(a, path.peaks[0]) + middle
+                + el.gentle_segments(b, path.peaks[1]))
     return el.segments(a) + middle + el.segments(b)
 
 
@@ -715,7 +930,9 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     if edge.side(x + math.cos(psi), y + math.sin(psi)) >= edge.side(x, y):
         raise ValueError(f'the next pass at ({x:.6g}, {y:.6g}) heading {yaw:.6g} rad would '
                          'start out of the crop, into the headland')
-    bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
+    # Within the design rate (turn.design_rate_fraction of the machine's), as auto.
+    limits = None if request.limits is None else design_limits(request)
+    bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, limits)
     el = Elementary.of(bounds)
     reasons: list = []
     tried: list = []

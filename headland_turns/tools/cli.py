@@ -187,6 +187,12 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument('--json', action='store_true', help='print rows as JSON')
     swp.add_argument('--csv', metavar='FILE', help='write the rows as CSV')
     swp.add_argument('--plot', metavar='FILE.png', help='write the sweep figure')
+    swp.add_argument('--stagger', nargs=3, metavar=('A', 'B', 'N'),
+                     help='sweep the next pass\'s pose: N staggers from A to B m along the '
+                          'pass (auto only, issue 13; default 0)')
+    swp.add_argument('--angle-deg', nargs=3, metavar=('A', 'B', 'N'),
+                     help='sweep the next pass\'s pose: N headings from pi + A to pi + B '
+                          'deg (auto only; default 0)')
 
     alg = sub.add_parser('algorithm1', help="the paper's Algorithm 1 for theta")
     alg.add_argument('--theta-init', type=float, default=9.0, help='deg')
@@ -522,6 +528,8 @@ def run_sweep(args) -> int:
     settings = sw.SweepSettings(req.rmin, req.speed, vehicle, limits, req.side, req.skip,
                                 req.max_depth, req.design_rate_fraction, req.objective,
                                 req.max_length)
+    if args.stagger is not None or args.angle_deg is not None:
+        return _run_pose_sweep(args, widths, settings)
     rows = sw.sweep(widths, settings, kinds)
     verdict = sw.summarise(rows) if 'auto' in kinds else {}
     changes = sw.family_changes(rows, settings) if 'auto' in kinds else []
@@ -554,6 +562,34 @@ def run_sweep(args) -> int:
     return 0
 
 
+def _run_pose_sweep(args, widths, settings) -> int:
+    """Run ``sweep --stagger`` / ``--angle-deg``: the auto turn to every next-pass pose."""
+    staggers = (sw.parse_range(args.stagger, '--stagger', 'm') if args.stagger is not None
+                else np.zeros(1))
+    angles = (np.radians(sw.parse_range(args.angle_deg, '--angle-deg', 'deg'))
+              if args.angle_deg is not None else np.zeros(1))
+    if args.plot:
+        raise ValueError('--plot draws a width sweep; a pose sweep writes --csv or --json')
+    rows = sw.pose_sweep(widths, staggers, angles, settings)
+    verdict = sw.summarise_poses(rows)
+    if args.json:
+        print(json.dumps({'rows': [_row_dict(r) for r in rows],
+                          'summary': {k: (finite_or_none(v) if isinstance(v, float) else v)
+                                      for k, v in verdict.items()}}, indent=2))
+    else:
+        print(sw.format_pose_table(rows))
+        print('\nauto to a pose: ' + ', '.join(f'{k} {v}' for k, v in verdict.items()))
+    if args.csv:
+        fields = tuple(sw.PoseRow.__dataclass_fields__)
+        with open(args.csv, 'w', newline='', encoding='utf-8') as f:
+            out = csv.writer(f)
+            out.writerow(fields)
+            for r in rows:
+                out.writerow([('; '.join(r.violations) if k == 'violations'
+                               else getattr(r, k)) for k in fields])
+    return 0
+
+
 def _sweep_warnings(rows, limits) -> list:
     """Return, per turn type, the absurd turns and (no limits) those beyond the default's."""
     max_rate = DEFAULT_MAX_RATE
@@ -583,7 +619,9 @@ def _opt(value, unit):
 
 def _row_dict(row) -> dict:
     d = {k: getattr(row, k) for k in row.__dataclass_fields__}
-    d['violations'], d['absurd'] = list(row.violations), list(row.absurd)
+    d['violations'] = list(row.violations)
+    if 'absurd' in d:
+        d['absurd'] = list(row.absurd)
     return {k: (None if isinstance(val, float) and not math.isfinite(val) else val)
             for k, val in d.items()}
 

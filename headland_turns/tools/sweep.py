@@ -25,6 +25,12 @@ over 3 times the Dubins length or deeper than 10 Rmin).  ``family_changes``
 locates every width where the auto planner switches family and measures the
 step in length and depth there.
 
+``pose_sweep`` sweeps the next pass's pose instead (issue 13): a stagger
+along the pass, a relative heading off pi and the working width, planned by
+``core.pose_turn``, each row with its length against the Dubins length (the
+shortest forward path within Rmin, a lower bound of any turn) and its peak
+wheel steering rate as a fraction of the limit.
+
 The figure needs matplotlib, imported only by ``plot_sweep``.
 """
 
@@ -34,11 +40,12 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from headland_turns.core.analysis import absurdities
+from headland_turns.core.analysis import absurdities, dubins_pose_length
 from headland_turns.core.frames import wrap_angle
 from headland_turns.core.limits import (
     limit_violations, peak_wheel_angle, peak_wheel_rate, SteeringLimits)
 from headland_turns.core.plan import plan_turn, TurnRequest
+from headland_turns.core.pose_turn import plan_pose_turn
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.validation import require_positive
 
@@ -210,6 +217,117 @@ def sweep(widths, settings: SweepSettings, kinds=SWEEP_KINDS) -> tuple:
             continue
         rows.append(SweepRow(w, kind, **check_turn(turn, request.span, settings)))
     return tuple(rows)
+
+
+@dataclass(frozen=True)
+class PoseRow:
+    """
+    One pose-to-pose turn of a sweep, or why there is none (``error``).
+
+    The next pass starts at (``stagger``, +-``width``) heading pi +
+    ``angle`` (m, m, rad) in the pass-end frame.  ``length`` and ``dubins``
+    (the shortest forward path within Rmin) in m and their ``ratio``;
+    ``peak_rate`` the peak wheel steering rate, rad/s, and ``rate_fraction``
+    that over the steering-rate limit (NaN without limits); ``loop`` whether
+    the path crosses itself, ``violations`` the broken limits.
+    """
+
+    width: float
+    stagger: float
+    angle: float
+    family: str = ''
+    length: float = math.nan
+    dubins: float = math.nan
+    ratio: float = math.nan
+    peak_rate: float = math.nan
+    rate_fraction: float = math.nan
+    loop: bool = False
+    violations: tuple = ()
+    error: str = ''
+
+
+def parse_range(text, name: str, unit: str) -> np.ndarray:
+    """Return N values from A to B inclusive, from the strings (A, B, N) of a CLI option."""
+    try:
+        a, b, n = float(text[0]), float(text[1]), int(text[2])
+    except (ValueError, IndexError):
+        raise ValueError(f'{name} takes A B N ({unit}, {unit}, a count), got {text!r}') from None
+    if not (math.isfinite(a) and math.isfinite(b)) or n < 1 or n > MAX_WIDTHS:
+        raise ValueError(f'{name} needs finite A and B and 1 <= N <= {MAX_WIDTHS:,}, '
+                         f'got {text!r}')
+    if n == 1 and a != b:
+        raise ValueError(f'{name} with N = 1 needs A == B, got {text!r}')
+    return np.linspace(a, b, n)
+
+
+def pose_sweep(widths, staggers, angles, settings: SweepSettings) -> tuple:
+    """
+    Plan the turn to every next-pass pose of the grid widths x staggers x angles.
+
+    Widths in m (the side is ``settings.side``), staggers in m along the
+    pass, angles in rad off pi; the auto request of ``settings`` plans each
+    (``plan_pose_turn``), and a refusal is a row with its reason.
+    """
+    sign = 1.0 if settings.side == 'left' else -1.0
+    vehicle = settings.vehicle
+    assert vehicle is not None, "__post_init__ stands the paper's machine in for None"
+    limit = settings.limits.max_rate if settings.limits else None
+    rows = []
+    for w in widths:
+        request = settings.request('auto', float(w))
+        for x in staggers:
+            for a in angles:
+                goal = (float(x), sign * float(w), math.pi + float(a))
+                try:
+                    turn = plan_pose_turn(request, *goal)
+                except ValueError as exc:
+                    rows.append(PoseRow(float(w), float(x), float(a), error=str(exc)))
+                    continue
+                shortest = dubins_pose_length(*goal, settings.rmin)[0]
+                rate = peak_wheel_rate(turn, vehicle)[0]
+                smp = turn.sample_spacing(CHECK_SPACING)
+                rows.append(PoseRow(
+                    float(w), float(x), float(a), turn.family, turn.length, shortest,
+                    turn.length / shortest, rate, rate / limit if limit else math.nan,
+                    self_intersects(smp.x, smp.y),
+                    limit_violations(turn, settings.rmin, vehicle, settings.limits)))
+    return tuple(rows)
+
+
+def format_pose_table(rows) -> str:
+    """Format a pose sweep as a markdown table, one line per pose."""
+    head = ['W m', 'stagger m', 'angle deg', 'family', 'L m', 'Dubins m', 'L/Dubins',
+            'rate/limit', 'notes']
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for r in rows:
+        cells = [f'{r.width:.2f}', f'{r.stagger:.3f}', f'{math.degrees(r.angle):.2f}']
+        if r.error:
+            cells += ['refused', '', '', '', '', r.error]
+        else:
+            notes = ('loop; ' if r.loop else '') + '; '.join(r.violations)
+            cells += [r.family, f'{r.length:.3f}', f'{r.dubins:.3f}', f'{r.ratio:.4f}',
+                      f'{r.rate_fraction:.4f}' if math.isfinite(r.rate_fraction) else '-',
+                      notes]
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def summarise_poses(rows) -> dict:
+    """Return a pose sweep's verdict: refusals, the median and worst L/Dubins and where."""
+    good = [r for r in rows if not r.error]
+    ratios = [r.ratio for r in good]
+    worst = max(good, key=lambda r: r.ratio, default=None)
+    return {
+        'poses': len(rows),
+        'refused': len(rows) - len(good),
+        'median_ratio': float(np.median(ratios)) if ratios else math.nan,
+        'worst_ratio': worst.ratio if worst else math.nan,
+        'worst_at': ([worst.width, worst.stagger, math.degrees(worst.angle)]
+                     if worst else []),
+        'max_rate_fraction': max((r.rate_fraction for r in good), default=math.nan),
+        'loops': sum(1 for r in good if r.loop),
+        'violations': sum(1 for r in good if r.violations),
+    }
 
 
 def family_changes(rows, settings: SweepSettings) -> list:
