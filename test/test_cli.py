@@ -385,3 +385,49 @@ def test_an_absurd_turn_for_its_width_is_warned_of(capsys):
            'path within Rmin (19.7102 m, Dubins)' in err
     assert '121.158 m deep, 37.3 Rmin' in err
     assert _run(capsys, 'plan', '--turn', 'auto')[2] == ''
+
+
+def _field(tmp_path, fence_x, name='field.geojson'):
+    """Write a rectangular field whose fence ahead of the pass end is at x = fence_x."""
+    path = tmp_path / name
+    ring = [[-60, -20], [fence_x, -20], [fence_x, 40], [-60, 40], [-60, -20]]
+    path.write_text(json.dumps({'type': 'Polygon', 'coordinates': [ring]}), encoding='utf-8')
+    return str(path)
+
+
+def test_plan_to_a_pose_honours_the_field_boundary(tmp_path, capsys):
+    to = ['--turn', 'auto', '--to', '3', '10', '3.44']
+    free = _json(capsys, 'plan', *to, '--json')
+    fenced = _json(capsys, 'plan', *to, '--boundary', _field(tmp_path, 22.0), '--json')
+    # A roomy field: the same turn, its clearance the fence's distance from the sweep.
+    assert fenced['turn'] == free['turn'] and fenced['length'] == free['length']
+    swept = fenced['swept']
+    assert fenced['clearance'] == pytest.approx(22.0 - swept['body']['max_x'], abs=1e-6)
+    assert swept['tried'][-1]['fits'] and swept['tried'][-1]['turn'] == free['turn']
+    assert fenced['end_pose'][:2] == pytest.approx([3.0, 10.0], abs=1e-9)
+    # A fence 9 m ahead: every candidate's footprint leaves the field, by how much said.
+    assert main(['plan', *to, '--boundary', _field(tmp_path, 9.0, 'tight.geojson')]) == 2
+    err = capsys.readouterr().err
+    assert 'leaving the field' in err and 'outside the boundary at (' in err
+
+
+def test_plan_to_a_pose_picks_a_longer_turn_that_fits(tmp_path, capsys):
+    # To (0, 4, pi - 0.6) the shortest, RLR 23.4 m, sweeps to x = 10.52 m and
+    # LRL 27.1 m to 9.16 m (the default machine's body): a fence at 9.8 m
+    # refuses the first and takes the second.
+    to = ['--turn', 'auto', '--to', '0', '4', repr(math.pi - 0.6)]
+    free = _json(capsys, 'plan', *to, '--json')
+    data = _json(capsys, 'plan', *to, '--boundary', _field(tmp_path, 9.8), '--json')
+    tried = data['swept']['tried']
+    assert [t['fits'] for t in tried] == [False, True]
+    assert tried[0]['turn'] == free['turn'] == 'auto:pose-RLR'
+    assert data['turn'] == 'auto:pose-LRL' and data['length'] > free['length']
+    assert 0.0 < data['clearance'] == pytest.approx(9.8 - data['swept']['body']['max_x'],
+                                                    abs=1e-6)
+    assert data['end_pose'][:2] == pytest.approx([0.0, 4.0], abs=1e-9)
+
+
+def test_plan_to_a_pose_refuses_a_trailed_implement_for_now(tmp_path, capsys):
+    assert main(['plan', '--turn', 'auto', '--to', '3', '10', '3.44', '--boundary',
+                 _field(tmp_path, 22.0), '--implement-width', '6', '--drawbar', '4']) == 2
+    assert 'trailed implement' in capsys.readouterr().err

@@ -266,6 +266,41 @@ def fit_turn(request: TurnRequest, machine: Machine, boundary: Boundary | None,
     raise _refusal(boundary, tried, best)
 
 
+def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
+                  boundary: Boundary | None, tol: float = SWEEP_TOL) -> Fit:
+    """
+    Return the shortest turn to the next-pass pose ``goal`` whose swept areas fit the boundary.
+
+    ``goal`` is (x, y, yaw) in the turn frame (``pose_turn.plan_pose_turn``,
+    whose candidates are tried shortest first, each also kept off the crop
+    edge and within the depth); a candidate fits when every swept area of
+    ``machine`` keeps the boundary's margin inside it.  Without a boundary it
+    is plan_pose_turn's turn and what it sweeps.  A trailed implement's
+    run-in to the next pass is not planned for a pose yet: ValueError.
+    """
+    from headland_turns.core.pose_turn import plan_pose_turn
+    if machine.trailed:
+        raise ValueError('a turn to a next-pass pose does not plan a trailed implement\'s '
+                         'run-in yet: give a mounted implement, or the width instead')
+    tried: list = []
+
+    def fits(turn: Turn):
+        swept = sweep(turn, machine, tol)
+        ok = boundary is None or boundary.fits(swept)
+        worst = None if boundary is None else _parts_clearance(boundary, swept)[0]
+        tried.append(Tried(turn.kind, turn.length, turn.headland_depth, 0.0, worst, ok))
+        if ok:
+            return None
+        assert boundary is not None and worst is not None
+        return f'the footprint is {_where(worst, boundary.margin)}'
+    turn = plan_pose_turn(request, *goal, fits=fits)
+    swept = sweep(turn, machine, tol)
+    if boundary is None:
+        return Fit(turn, swept, None, None, None, 0.0, None, ())
+    worst, body, imp = _parts_clearance(boundary, swept)
+    return Fit(turn, swept, worst, body, imp, 0.0, None, tuple(tried))
+
+
 def _unbounded(request: TurnRequest, machine: Machine, tol: float) -> Fit:
     turn, d, psi = with_run_in(plan_turn(request), machine, tol)
     if request.max_depth is not None and turn.headland_depth > request.max_depth * (

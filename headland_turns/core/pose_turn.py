@@ -899,7 +899,7 @@ def _is_aligned(x: float, y: float, psi: float) -> bool:
 
 
 def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
-                   edge: CropEdge | None = None) -> Turn:
+                   edge: CropEdge | None = None, fits=None) -> Turn:
     """
     Plan the shortest smooth forward turn from the pass end to the pose (x, y, yaw).
 
@@ -909,7 +909,10 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     depth; its width, skip and side are replaced by the pose.  The aligned
     pose (0, +-W, pi) is the auto turn of width W, planned by ``plan_turn``;
     its min speed is used only there.  ``edge`` is the crop edge (default the
-    line through the pass end and the pose), never crossed.
+    line through the pass end and the pose), never crossed.  ``fits``, if
+    given, is a further test of a candidate (``Turn`` -> None if it fits, or
+    the reason it does not: a field boundary's, ``headland.fit_pose_turn``);
+    an aligned turn that fails it gives way to the words.
 
     Raises ValueError with the reason when no candidate fits: the heading or
     the distance out of range, every candidate crossing the crop edge or
@@ -919,9 +922,14 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
         raise ValueError(f"a pose-to-pose turn is of type 'auto', got {request.kind!r}")
     x, y, yaw = float(x), float(y), float(yaw)
     psi = _check_goal(request, x, y, yaw)
+    reasons: list = []
     if edge is None and _is_aligned(x, y, psi):
         side = 'left' if y > 0.0 else 'right'
-        return plan_turn(replace(request, width=abs(y), skip=1, side=side))
+        turn = plan_turn(replace(request, width=abs(y), skip=1, side=side))
+        why = None if fits is None else fits(turn)
+        if why is None:
+            return turn
+        reasons.append(f'{turn.family} {turn.length:.4g} m: {why}')
     edge = edge_through(x, y) if edge is None else edge
     if edge.side(x, y) < -EDGE_TOL:
         raise ValueError(f'the next pass at ({x:.6g}, {y:.6g}) starts {-edge.side(x, y):.3g} m '
@@ -934,7 +942,6 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     limits = None if request.limits is None else design_limits(request)
     bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, limits)
     el = Elementary.of(bounds)
-    reasons: list = []
     tried: list = []
     looping = None
     for path in candidates(complex(x, y), psi, el):
@@ -950,6 +957,10 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
                            f'{depth:.4g} m, over the limit of '
                            f'{request.max_depth:.4g} m')
             continue
+        why = None if fits is None else fits(turn)
+        if why is not None:
+            reasons.append(f'{path.word} {path.length:.4g} m: {why}')
+            continue
         # A loop only where no candidate is loop-free, even a longer one.
         if loops(turn):
             looping = looping or turn
@@ -960,7 +971,8 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     if not tried:
         raise ValueError(f'internal: no word reaches ({x!r}, {y!r}, {yaw!r})')
     raise ValueError(f'no forward turn within the limits reaches ({x:.6g}, {y:.6g}, '
-                     f'{yaw:.6g} rad) without crossing the crop edge or the headland depth: '
+                     f'{yaw:.6g} rad) without crossing the crop edge or the headland depth'
+                     + ('' if fits is None else ' or leaving the field') + ': '
                      + '; '.join(reasons))
 
 

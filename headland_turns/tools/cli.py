@@ -54,7 +54,7 @@ from headland_turns.core.config import (
     with_defaults)
 from headland_turns.core.footprint import Body, default_body, machine_for, Mounted, Trailed
 from headland_turns.core.frames import Pose2D
-from headland_turns.core.headland import fit_turn, swept_figures
+from headland_turns.core.headland import fit_pose_turn, fit_turn, swept_figures
 from headland_turns.core.limits import (
     advise_speed, curvature_bounds, limit_violations, peak_curvature, peak_wheel_angle,
     peak_wheel_rate)
@@ -270,10 +270,7 @@ def run_plan(args) -> int:
     req = replace(request(s, side), min_speed=args.min_speed)
     fit = None
     if args.to is not None:
-        if _machine(args, s) is not None or args.boundary:
-            raise ValueError('--to does not take a boundary or a footprint yet: the turn to '
-                             'a pose is checked against the crop edge only')
-        turn, req, side = _plan_to(req, args.to)
+        turn, req, side, fit = _plan_to(args, s, req)
     else:
         fit = _fit(args, s, req)
         turn = fit.turn if fit else plan_turn(req)
@@ -307,20 +304,29 @@ def run_plan(args) -> int:
     return 0
 
 
-def _plan_to(req, to):
+def _plan_to(args, s: Settings, req):
     """
     Plan ``plan --to X Y YAW``: the auto turn to the next pass's start pose.
 
-    Returns (turn, the request as planned, its side): the width is the
-    pose's lateral offset |Y| and the side its sign, whatever --width and
-    --side said, so the summary echoes the pose's own.
+    Returns (turn, the request as planned, its side, the footprint's Fit or
+    None): the width is the pose's lateral offset |Y| and the side its
+    sign, whatever --width and --side said, so the summary echoes the
+    pose's own.  With --boundary (or a footprint option) the shortest
+    candidate whose swept areas keep inside the boundary is the turn
+    (``headland.fit_pose_turn``).
     """
     if req.kind != 'auto':
         raise ValueError(f"--to plans turn type 'auto' (give --turn auto), got {req.kind!r}")
-    x, y, yaw = to
+    x, y, yaw = args.to
     side = 'left' if y >= 0.0 else 'right'
-    turn = plan_pose_turn(req, x, y, yaw)
-    return turn, replace(req, width=abs(y), skip=1, side=side), side
+    machine = _machine(args, s)
+    fit = None
+    if machine is None:
+        turn = plan_pose_turn(req, x, y, yaw)
+    else:
+        fit = fit_pose_turn(req, (x, y, yaw), machine, _boundary(args), args.sweep_tol)
+        turn = fit.turn
+    return turn, replace(req, width=abs(y), skip=1, side=side), side, fit
 
 
 def _machine(args, s: Settings):
@@ -353,18 +359,22 @@ def _fit(args, s: Settings, req):
     machine = _machine(args, s)
     if machine is None:
         return None
-    boundary = None
-    if args.boundary is not None:
-        with open(args.boundary, encoding='utf-8') as f:
-            try:
-                data = json.load(f)
-            except json.JSONDecodeError as exc:
-                raise ValueError(f'--boundary {args.boundary}: not JSON: {exc}') from None
+    return fit_turn(req, machine, _boundary(args), args.sweep_tol)
+
+
+def _boundary(args):
+    """Return the field boundary of --boundary (``boundary.Boundary``), or None."""
+    if args.boundary is None:
+        return None
+    with open(args.boundary, encoding='utf-8') as f:
         try:
-            boundary = boundary_from_geojson(data, args.boundary_margin)
-        except ValueError as exc:
-            raise ValueError(f'--boundary {args.boundary}: {exc}') from None
-    return fit_turn(req, machine, boundary, args.sweep_tol)
+            data = json.load(f)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f'--boundary {args.boundary}: not JSON: {exc}') from None
+    try:
+        return boundary_from_geojson(data, args.boundary_margin)
+    except ValueError as exc:
+        raise ValueError(f'--boundary {args.boundary}: {exc}') from None
 
 
 def _footprint_report(fit, args) -> dict:
