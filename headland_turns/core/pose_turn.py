@@ -51,6 +51,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from headland_turns.core.analysis import dubins_pose_length
 from headland_turns.core.auto import design_limits
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
@@ -97,6 +98,8 @@ _CCC_GRID = 49
 #: case this solve is for.
 _FREE_T = np.concatenate(([0.01, 0.03, 0.08, 0.16], np.linspace(0.0, _TWO_PI, 25)[2:-1]))
 _FREE_SEEDS = 6
+#: The free solve runs before a candidate longer than this times the Dubins length.
+_FREE_TRIGGER = 1.10
 
 
 @dataclass(frozen=True)
@@ -275,6 +278,8 @@ class Bracket:
     word: str
     lo: float
     hi: float
+    #: A sharp LSR/RSL root (lo) whose straight is negative: solve_gentle's, pending.
+    gentle: bool = False
 
 
 def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
@@ -314,8 +319,14 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     return out
 
 
-def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary) -> PosePath | None:
-    """Solve a CSC bracket by Brent's method on the straight's heading; None if not one."""
+def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary):
+    """
+    Solve a CSC bracket by Brent's method on the straight's heading; None if not one.
+
+    Where an LSR's or RSL's straight would be negative, the answer is a
+    gentle Bracket (``solve_gentle`` pending) whose length is the sharp
+    word's without the straight: the gentle turn is no shorter.
+    """
     s1, _, s2 = WORDS[br.word]
 
     def gap(p):
@@ -334,7 +345,9 @@ def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary) -> PosePa
     if length < -1e-12:
         # Opposite turns too close for a straight between them: a gentler turn
         # moves its centre outwards, so that they meet with none.
-        return solve_gentle(br.word, p, goal, psi, el) if s1 != s2 else None
+        if s1 == s2:
+            return None
+        return Bracket(float(el.length(a) + el.length(b)), br.word, p, p, gentle=True)
     length = max(0.0, length)
     return PosePath(br.word, (a, length, b), float(el.length(a) + length + el.length(b)))
 
@@ -702,39 +715,67 @@ def candidates(goal: complex, psi: float, el: Elementary):
     every bracket within _APPROX_SLACK of the shortest unrefined one is
     refined before the shortest solution so far is handed out, so the order
     is exact up to the grid.  The dip word of the goal's side (LDL to the
-    left) is solved when the same-side word with a straight (LSL) has no
+    left) is tried when the same-side word with a straight (LSL) has no
     solution (refined first) that turns by less than a full circle more than
-    the goal's heading: it is where that straight would be negative.
+    the goal's heading: it is where that straight would be negative.  Its
+    bracket's length is a true lower bound, the elementary turn through the
+    same heading (the quickest turn within the bounds).  An LSR or RSL whose
+    straight would be negative becomes a gentle bracket (``solve_gentle``),
+    refined in its turn.  The free three-turn solve (``solve_ccc_free``, the
+    costliest) runs only before a candidate longer than _FREE_TRIGGER times
+    the Dubins length within 1/kappa_max (a lower bound of any path) would
+    be handed out, or when none is left.
     """
     brackets = sorted(csc_brackets(goal, psi, el) + ccc_brackets(goal, psi, el),
                       key=lambda b: b.approx)
     same = 'LSL' if goal.imag > 0.0 else 'RSR'
     solved = [p for p in (refine_csc(b, goal, psi, el) for b in brackets if b.word == same)
-              if p is not None]
+              if isinstance(p, PosePath)]
     brackets = [b for b in brackets if b.word != same]
     # The dip fills in where the same-side word's straight would be negative:
     # then LSL has no solution but ones that turn a full circle more.
     total = abs(float(_wrap(psi, 1 if goal.imag > 0.0 else -1)))
     if not any(abs(abs(q.pieces[0]) + abs(q.pieces[2]) - total) < 1e-9 for q in solved):
-        solved += solve_dip('LDL' if goal.imag > 0.0 else 'RDR', goal, psi, el)
-    for path in solve_ccc_free(goal, psi, el):
-        if not any(_same(q, path) for q in solved):
-            solved.append(path)
+        brackets.append(Bracket(float(el.length(total)), 'LDL' if goal.imag > 0.0 else 'RDR',
+                                0.0, 0.0))
+        brackets.sort(key=lambda b: b.approx)
     solved.sort(key=lambda q: q.length)
+    lower = dubins_pose_length(goal.real, goal.imag, psi, 1.0 / el.kmax)[0]
+    free_done = False
     seen: list = []
-    while brackets or solved:
+    while True:
         while brackets and (not solved or brackets[0].approx
                             <= solved[0].length * (1.0 + _APPROX_SLACK)):
-            br = brackets.pop(0)
-            refine = refine_csc if WORDS[br.word][1] is None else refine_ccc
-            path = refine(br, goal, psi, el)
-            # Two brackets may refine to one solution; keep it once.
-            if path is not None and not any(_same(q, path) for q in seen + solved):
-                solved.append(path)
-                solved.sort(key=lambda q: q.length)
-        if solved:
-            seen.append(solved.pop(0))
-            yield seen[-1]
+            for path in _refine(brackets.pop(0), goal, psi, el):
+                if isinstance(path, Bracket):
+                    brackets.append(path)
+                    brackets.sort(key=lambda b: b.approx)
+                # Two brackets may refine to one solution; keep it once.
+                elif not any(_same(q, path) for q in seen + solved):
+                    solved.append(path)
+            solved.sort(key=lambda q: q.length)
+        if not free_done and (not solved or solved[0].length > _FREE_TRIGGER * lower):
+            free_done = True
+            solved += [q for q in solve_ccc_free(goal, psi, el)
+                       if not any(_same(q, r) for r in seen + solved)]
+            solved.sort(key=lambda q: q.length)
+            continue
+        if not solved:
+            return
+        seen.append(solved.pop(0))
+        yield seen[-1]
+
+
+def _refine(br: Bracket, goal: complex, psi: float, el: Elementary) -> list:
+    """Return the solutions of one bracket (none or one, or a gentle Bracket) by its method."""
+    if br.word in ('LDL', 'RDR'):
+        return solve_dip(br.word, goal, psi, el)
+    if br.gentle:
+        gentle = solve_gentle(br.word, br.lo, goal, psi, el)
+        return [] if gentle is None else [gentle]
+    refine = refine_csc if WORDS[br.word][1] is None else refine_ccc
+    path = refine(br, goal, psi, el)
+    return [] if path is None else [path]
 
 
 def _same(p: PosePath, q: PosePath) -> bool:
