@@ -397,7 +397,7 @@ def _newton_gentle(word, which, phi, goal, psi, el):
     x = np.array([phi, 0.9 * el.kmax])
     h = np.array([1e-7, 1e-7 * el.kmax])
     gap = _gentle_gap(word, which, x[0], x[1], goal, psi, el)
-    for _ in range(30):
+    for _ in range(12):
         if abs(gap) < 1e-12:
             return (float(x[0]), float(x[1])) if 0.0 < x[1] < el.kmax else None
         cols = [(_gentle_gap(word, which, x[0] + h[0], x[1], goal, psi, el) - gap) / h[0],
