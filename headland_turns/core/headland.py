@@ -293,7 +293,8 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
             return None
         assert boundary is not None and worst is not None
         return f'the footprint is {_where(worst, boundary.margin)}'
-    turn = plan_pose_turn(request, *goal, fits=fits)
+    x, y, yaw = goal
+    turn = plan_pose_turn(request, x, y, yaw, fits=fits)
     swept = sweep(turn, machine, tol)
     if boundary is None:
         return Fit(turn, swept, None, None, None, 0.0, None, ())
