@@ -325,7 +325,8 @@ def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary):
 
     Where an LSR's or RSL's straight would be negative, the answer is a
     gentle Bracket (``solve_gentle`` pending) whose length is the sharp
-    word's without the straight: the gentle turn is no shorter.
+    turns' plus the overlap: the gentler turn must make that up (an
+    estimate for the order, as the grid's, not a bound).
     """
     s1, _, s2 = WORDS[br.word]
 
@@ -347,7 +348,7 @@ def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary):
         # moves its centre outwards, so that they meet with none.
         if s1 == s2:
             return None
-        return Bracket(float(el.length(a) + el.length(b)), br.word, p, p, gentle=True)
+        return Bracket(float(el.length(a) + el.length(b) - length), br.word, p, p, gentle=True)
     length = max(0.0, length)
     return PosePath(br.word, (a, length, b), float(el.length(a) + length + el.length(b)))
 
