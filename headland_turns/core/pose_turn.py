@@ -98,6 +98,8 @@ _CCC_GRID = 49
 #: case this solve is for.
 _FREE_T = np.concatenate(([0.01, 0.03, 0.08, 0.16], np.linspace(0.0, _TWO_PI, 25)[2:-1]))
 _FREE_SEEDS = 6
+#: Seeds whose gap is over this times (1 m + the goal's distance) are not refined.
+_FREE_GAP = 1.0
 #: The free solve runs before a candidate longer than this times the Dubins length.
 _FREE_TRIGGER = 1.10
 
@@ -467,7 +469,9 @@ def _free_seeds(word, goal, psi, el):
         pad = np.pad(gap, 1, constant_values=np.inf)
         near = np.min([pad[1 + i:pad.shape[0] - 1 + i, 1 + j:pad.shape[1] - 1 + j]
                        for i in (-1, 0, 1) for j in (-1, 0, 1) if i or j], axis=0)
-        idx = np.flatnonzero((gap <= near).ravel())
+        # A seed far off the goal does not converge: the grid's step moves
+        # the end by at most about its spacing times the goal's distance.
+        idx = np.flatnonzero(((gap <= near) & (gap < _FREE_GAP * (1.0 + abs(goal)))).ravel())
         for i in idx[np.argsort(gap.ravel()[idx])][:_FREE_SEEDS]:
             yield float(d[0].ravel()[i]), float(d[1].ravel()[i])
 
