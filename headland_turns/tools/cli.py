@@ -54,7 +54,7 @@ from headland_turns.core.config import (
     with_defaults)
 from headland_turns.core.footprint import Body, default_body, machine_for, Mounted, Trailed
 from headland_turns.core.frames import Pose2D
-from headland_turns.core.headland import fit_turn, swept_figures
+from headland_turns.core.headland import fit_pose_turn, fit_turn, swept_figures
 from headland_turns.core.limits import (
     advise_speed, curvature_bounds, limit_violations, peak_curvature, peak_wheel_angle,
     peak_wheel_rate)
@@ -187,6 +187,12 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument('--json', action='store_true', help='print rows as JSON')
     swp.add_argument('--csv', metavar='FILE', help='write the rows as CSV')
     swp.add_argument('--plot', metavar='FILE.png', help='write the sweep figure')
+    swp.add_argument('--stagger', nargs=3, metavar=('A', 'B', 'N'),
+                     help='sweep the next pass\'s pose: N staggers from A to B m along the '
+                          'pass (auto only, issue 13; default 0)')
+    swp.add_argument('--angle-deg', nargs=3, metavar=('A', 'B', 'N'),
+                     help='sweep the next pass\'s pose: N headings from pi + A to pi + B '
+                          'deg (auto only; default 0)')
 
     alg = sub.add_parser('algorithm1', help="the paper's Algorithm 1 for theta")
     alg.add_argument('--theta-init', type=float, default=9.0, help='deg')
@@ -264,10 +270,7 @@ def run_plan(args) -> int:
     req = replace(request(s, side), min_speed=args.min_speed)
     fit = None
     if args.to is not None:
-        if _machine(args, s) is not None or args.boundary:
-            raise ValueError('--to does not take a boundary or a footprint yet: the turn to '
-                             'a pose is checked against the crop edge only')
-        turn, req, side = _plan_to(req, args.to)
+        turn, req, side, fit = _plan_to(args, s, req)
     else:
         fit = _fit(args, s, req)
         turn = fit.turn if fit else plan_turn(req)
@@ -301,20 +304,29 @@ def run_plan(args) -> int:
     return 0
 
 
-def _plan_to(req, to):
+def _plan_to(args, s: Settings, req):
     """
     Plan ``plan --to X Y YAW``: the auto turn to the next pass's start pose.
 
-    Returns (turn, the request as planned, its side): the width is the
-    pose's lateral offset |Y| and the side its sign, whatever --width and
-    --side said, so the summary echoes the pose's own.
+    Returns (turn, the request as planned, its side, the footprint's Fit or
+    None): the width is the pose's lateral offset |Y| and the side its
+    sign, whatever --width and --side said, so the summary echoes the
+    pose's own.  With --boundary (or a footprint option) the shortest
+    candidate whose swept areas keep inside the boundary is the turn
+    (``headland.fit_pose_turn``).
     """
     if req.kind != 'auto':
         raise ValueError(f"--to plans turn type 'auto' (give --turn auto), got {req.kind!r}")
-    x, y, yaw = to
+    x, y, yaw = args.to
     side = 'left' if y >= 0.0 else 'right'
-    turn = plan_pose_turn(req, x, y, yaw)
-    return turn, replace(req, width=abs(y), skip=1, side=side), side
+    machine = _machine(args, s)
+    fit = None
+    if machine is None:
+        turn = plan_pose_turn(req, x, y, yaw)
+    else:
+        fit = fit_pose_turn(req, (x, y, yaw), machine, _boundary(args), args.sweep_tol)
+        turn = fit.turn
+    return turn, replace(req, width=abs(y), skip=1, side=side), side, fit
 
 
 def _machine(args, s: Settings):
@@ -347,18 +359,22 @@ def _fit(args, s: Settings, req):
     machine = _machine(args, s)
     if machine is None:
         return None
-    boundary = None
-    if args.boundary is not None:
-        with open(args.boundary, encoding='utf-8') as f:
-            try:
-                data = json.load(f)
-            except json.JSONDecodeError as exc:
-                raise ValueError(f'--boundary {args.boundary}: not JSON: {exc}') from None
+    return fit_turn(req, machine, _boundary(args), args.sweep_tol)
+
+
+def _boundary(args):
+    """Return the field boundary of --boundary (``boundary.Boundary``), or None."""
+    if args.boundary is None:
+        return None
+    with open(args.boundary, encoding='utf-8') as f:
         try:
-            boundary = boundary_from_geojson(data, args.boundary_margin)
-        except ValueError as exc:
-            raise ValueError(f'--boundary {args.boundary}: {exc}') from None
-    return fit_turn(req, machine, boundary, args.sweep_tol)
+            data = json.load(f)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f'--boundary {args.boundary}: not JSON: {exc}') from None
+    try:
+        return boundary_from_geojson(data, args.boundary_margin)
+    except ValueError as exc:
+        raise ValueError(f'--boundary {args.boundary}: {exc}') from None
 
 
 def _footprint_report(fit, args) -> dict:
@@ -522,6 +538,8 @@ def run_sweep(args) -> int:
     settings = sw.SweepSettings(req.rmin, req.speed, vehicle, limits, req.side, req.skip,
                                 req.max_depth, req.design_rate_fraction, req.objective,
                                 req.max_length)
+    if args.stagger is not None or args.angle_deg is not None:
+        return _run_pose_sweep(args, widths, settings)
     rows = sw.sweep(widths, settings, kinds)
     verdict = sw.summarise(rows) if 'auto' in kinds else {}
     changes = sw.family_changes(rows, settings) if 'auto' in kinds else []
@@ -554,6 +572,34 @@ def run_sweep(args) -> int:
     return 0
 
 
+def _run_pose_sweep(args, widths, settings) -> int:
+    """Run ``sweep --stagger`` / ``--angle-deg``: the auto turn to every next-pass pose."""
+    staggers = (sw.parse_range(args.stagger, '--stagger', 'm') if args.stagger is not None
+                else np.zeros(1))
+    angles = (np.radians(sw.parse_range(args.angle_deg, '--angle-deg', 'deg'))
+              if args.angle_deg is not None else np.zeros(1))
+    if args.plot:
+        raise ValueError('--plot draws a width sweep; a pose sweep writes --csv or --json')
+    rows = sw.pose_sweep(widths, staggers, angles, settings)
+    verdict = sw.summarise_poses(rows)
+    if args.json:
+        print(json.dumps({'rows': [_row_dict(r) for r in rows],
+                          'summary': {k: (finite_or_none(v) if isinstance(v, float) else v)
+                                      for k, v in verdict.items()}}, indent=2))
+    else:
+        print(sw.format_pose_table(rows))
+        print('\nauto to a pose: ' + ', '.join(f'{k} {v}' for k, v in verdict.items()))
+    if args.csv:
+        fields = tuple(sw.PoseRow.__dataclass_fields__)
+        with open(args.csv, 'w', newline='', encoding='utf-8') as f:
+            out = csv.writer(f)
+            out.writerow(fields)
+            for r in rows:
+                out.writerow([('; '.join(r.violations) if k == 'violations'
+                               else getattr(r, k)) for k in fields])
+    return 0
+
+
 def _sweep_warnings(rows, limits) -> list:
     """Return, per turn type, the absurd turns and (no limits) those beyond the default's."""
     max_rate = DEFAULT_MAX_RATE
@@ -583,7 +629,9 @@ def _opt(value, unit):
 
 def _row_dict(row) -> dict:
     d = {k: getattr(row, k) for k in row.__dataclass_fields__}
-    d['violations'], d['absurd'] = list(row.violations), list(row.absurd)
+    d['violations'] = list(row.violations)
+    if 'absurd' in d:
+        d['absurd'] = list(row.absurd)
     return {k: (None if isinstance(val, float) and not math.isfinite(val) else val)
             for k, val in d.items()}
 
