@@ -427,7 +427,11 @@ def test_plan_to_a_pose_picks_a_longer_turn_that_fits(tmp_path, capsys):
     assert data['end_pose'][:2] == pytest.approx([0.0, 4.0], abs=1e-9)
 
 
-def test_plan_to_a_pose_refuses_a_trailed_implement_for_now(tmp_path, capsys):
-    assert main(['plan', '--turn', 'auto', '--to', '3', '10', '3.44', '--boundary',
-                 _field(tmp_path, 22.0), '--implement-width', '6', '--drawbar', '4']) == 2
-    assert 'trailed implement' in capsys.readouterr().err
+def test_plan_to_a_pose_puts_a_trailed_implement_on_the_next_pass(tmp_path, capsys):
+    data = _json(capsys, 'plan', '--turn', 'auto', '--to', '-4', '12', '2.8', '--boundary',
+                 _field(tmp_path, 22.0), '--implement-width', '6', '--drawbar', '4', '--json')
+    swept = data['swept']
+    assert swept['run_in'] > 0.0 and data['clearance'] > 0.0
+    assert abs(swept['alignment']['lateral']) <= 0.05
+    assert abs(swept['alignment']['heading_deg']) <= 0.5
+    assert data['end_pose'] == pytest.approx([-4.0, 12.0, 2.8], abs=1e-9)

@@ -251,6 +251,43 @@ def test_a_trailed_implement_is_on_the_next_pass_at_the_crop_edge(span, implemen
     assert fit.turn.end_pose[:2] == pytest.approx((0.0, span), abs=1e-9)
 
 
+def _axle_at_next_pass_start(turn, machine, goal):
+    """
+    Integrate the trailer (solve_ivp) until its axle reaches the next pass's start line.
+
+    Return its offset to the right of the next pass (the turn frame's +y for
+    the aligned next pass, as ``_axle_at_crop_edge``) and its heading error.
+    """
+    imp = machine.implement
+    gx, gy, yaw = goal
+    s, ax, ay, th, _ = _ivp_trailer(turn, machine.hitch_offset, imp.drawbar,
+                                    machine.hitch_offset + imp.drawbar + 2.0)
+    along = (ax - gx) * math.cos(yaw) + (ay - gy) * math.sin(yaw)
+    after = np.flatnonzero((s > turn.length) & (along >= 0.0))[0]
+    lateral = (ax[after] - gx) * math.sin(yaw) - (ay[after] - gy) * math.cos(yaw)
+    return lateral, (th[after] - yaw + math.pi) % (2 * math.pi) - math.pi
+
+
+@pytest.mark.parametrize('goal', [(-4.0, 12.0, 2.8), (3.0, 10.0, 3.44), (5.0, -14.0, 2.7),
+                                  (0.0, 16.0, math.pi)])
+def test_a_trailed_implement_is_on_a_next_pass_given_as_a_pose(goal):
+    from headland_turns.core.headland import fit_pose_turn
+    from headland_turns.core.pose_turn import plan_pose_turn
+    machine = fp.machine_for(None, fp.Trailed(6.0, 4.0, 0.5))
+    req = TurnRequest('auto', 16.0, RMIN, SPEED)
+    fit = fit_pose_turn(req, goal, machine, Boundary(BIG))
+    assert fit.run_in > 0.0 and fit.turn.points['R'] == pytest.approx(fit.run_in)
+    assert np.allclose(fit.turn.end_pose[:2], goal[:2], rtol=0.0, atol=1e-9)
+    assert abs(math.remainder(fit.turn.end_pose[2] - goal[2], 2 * math.pi)) < 1e-9
+    lateral, heading = _axle_at_next_pass_start(fit.turn, machine, goal)
+    assert abs(lateral) <= 0.05 and abs(heading) <= math.radians(0.5)
+    assert fit.alignment.lateral == pytest.approx(lateral, abs=2e-3)
+    assert fit.alignment.heading == pytest.approx(heading, abs=1e-3)
+    # Without the run-in it would not be.
+    lateral, heading = _axle_at_next_pass_start(plan_pose_turn(req, *goal), machine, goal)
+    assert abs(lateral) > 0.05 or abs(heading) > math.radians(0.5)
+
+
 def test_auto_that_may_slow_down_offers_a_shallower_turn_for_a_fence_ahead():
     limits = SteeringLimits(0.6, 0.5)
     req = TurnRequest('auto', 6.0, RMIN, 3.0, limits=limits, min_speed=0.5)

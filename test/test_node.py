@@ -477,3 +477,29 @@ def test_turns_fit_the_field_boundary_with_the_implement_or_are_refused_with_whe
     rejected = probe.wait_for(lambda: [e for e in probe.events() if e['event'] == 'rejected'])
     assert 'outside' in rejected[-1]['reason'] or 'margin' in rejected[-1]['reason']
     assert not probe.messages('turn_path')
+
+
+def test_a_next_pass_start_is_fitted_to_the_field_boundary_with_a_trailed_run_in(planner):
+    node, probe = planner(**{'turn.type': 'auto', 'turn.width': 16.0,
+                             'implement.type': 'trailed', 'implement.width': 6.0,
+                             'implement.drawbar': 4.0})
+    # The pass runs +y and ends at the origin; the next pass starts 4 m back
+    # into the crop and 12 m to the left, 20 deg off parallel.
+    gx, gy, gyaw = (float(v) for v in Pose2D(0.0, 0.0, math.pi / 2).apply(-4.0, 12.0, 2.8))
+    goal = probe.create_publisher(PoseStamped, NEXT_PASS_START, LATCHED)
+    goal.publish(_stamped(gx, gy, gyaw))
+    _fence(probe, [(-40.0, -50.0), (40.0, -50.0), (40.0, 30.0), (-40.0, 30.0)])
+    assert probe.wait_for(lambda: node._boundary is not None and node._next_start is not None)
+    probe.send_pass_end(0.0, 0.0, math.pi / 2)
+    path = probe.wait_for(lambda: probe.messages('turn_path'))[-1]
+    xy = np.array([_pose_xy(p) for p in path.poses])
+    assert xy[-1] == pytest.approx((gx, gy), abs=1e-9)
+    # The run-out: the tractor first drives on along the pass (x = 0) for the
+    # run-in the trailed implement needs (several metres), and the run-in
+    # arrives along the next pass.
+    ahead = xy[xy[:, 1] <= 3.0]
+    assert np.all(np.abs(ahead[:np.argmax(ahead[:, 1]) + 1, 0]) < 1e-9)
+    run_in = xy[-1] - xy[-5]
+    assert math.remainder(math.atan2(run_in[1], run_in[0]) - gyaw, 2 * math.pi) == pytest.approx(
+        0.0, abs=1e-6)
+    assert xy[:, 1].max() < 30.0 - 0.3

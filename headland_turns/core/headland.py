@@ -132,19 +132,36 @@ def with_run_in(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> tuple:
     if not isinstance(imp, Trailed):
         return turn, 0.0, 0.0
     psi = trailer_end_angle(turn, machine, tol)
+    d = _run_in_for(psi, machine)
+    return _padded(turn, d), d, psi
+
+
+#: A pose turn's run-in is a fixed point (the turn moved into the headland
+#: changes a little with it): steps allowed, and the run-in's resolution, m.
+_RUN_IN_STEPS = 8
+_RUN_IN_RTOL = 1e-6
+
+
+def _run_in_for(psi: float, machine: Machine) -> float:
+    """Return the straight run-in d a trailed implement needs after a turn ending at psi, m."""
+    imp = machine.implement
+    assert isinstance(imp, Trailed)
     a, length = machine.hitch_offset, imp.drawbar
     # A hair inside the tolerances, so that rounding cannot land on them.
     psi_tol = _psi_tol(length) * _TOL_SHRINK
-    d = max(0.0, run_in_length(psi, length, LATERAL_TOL * _TOL_SHRINK,
-                               HEADING_TOL * _TOL_SHRINK) - a - length * math.cos(psi_tol))
+    return max(0.0, run_in_length(psi, length, LATERAL_TOL * _TOL_SHRINK,
+                                  HEADING_TOL * _TOL_SHRINK) - a - length * math.cos(psi_tol))
+
+
+def _padded(turn: Turn, d: float) -> Turn:
+    """Return ``turn`` with a straight of d before and after it (R and R' name their ends)."""
     if d == 0.0:
-        return turn, 0.0, psi
+        return turn
     points = {('R' if n == 'P0' else "R'" if n == 'E' else n): s + d
               for n, s in turn.points.items()}
     points.update(P0=0.0, E=turn.length + 2.0 * d)
-    longer = Turn(turn.kind, (straight(d),) + turn.segments + (straight(d),), points,
-                  turn.speed, turn.info, turn.symmetric)
-    return longer, d, psi
+    return Turn(turn.kind, (straight(d),) + turn.segments + (straight(d),), points,
+                turn.speed, turn.info, turn.symmetric)
 
 
 def _psi_tol(length: float) -> float:
@@ -275,40 +292,79 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
     whose candidates are tried shortest first, each also kept off the crop
     edge and within the depth); a candidate fits when every swept area of
     ``machine`` keeps the boundary's margin inside it.  Without a boundary it
-    is plan_pose_turn's turn and what it sweeps.  A trailed implement's
-    run-in to the next pass is not planned for a pose yet: ValueError.
+    is plan_pose_turn's turn and what it sweeps.  With a trailed implement
+    the turn carries the straight run-out and run-in d that put the
+    implement on the next pass where it starts (``_pose_with_run_in``).
     """
     from headland_turns.core.pose_turn import plan_pose_turn
-    if machine.trailed:
-        raise ValueError('a turn to a next-pass pose does not plan a trailed implement\'s '
-                         'run-in yet: give a mounted implement, or the width instead')
     tried: list = []
 
     def fits(turn: Turn):
         swept = sweep(turn, machine, tol)
-        ok = boundary is None or boundary.fits(swept)
-        worst = None if boundary is None else _parts_clearance(boundary, swept)[0]
+        ok = boundary.fits(swept)
+        worst = _parts_clearance(boundary, swept)[0]
         tried.append(Tried(turn.kind, turn.length, turn.headland_depth, 0.0, worst, ok))
-        if ok:
-            return None
-        assert boundary is not None and worst is not None
-        return f'the footprint is {_where(worst, boundary.margin)}'
-    x, y, yaw = goal
-    turn = plan_pose_turn(request, x, y, yaw, fits=fits)
+        return None if ok else f'the footprint is {_where(worst, boundary.margin)}'
+    check = None if boundary is None else fits
+    if machine.trailed:
+        turn, d, psi = _pose_with_run_in(request, goal, machine, tol, check)
+        _require_depth(request, turn, d)
+        aligned = alignment(psi, d, machine)
+    else:
+        x, y, yaw = goal
+        turn, d, aligned = plan_pose_turn(request, x, y, yaw, fits=check), 0.0, None
     swept = sweep(turn, machine, tol)
     if boundary is None:
-        return Fit(turn, swept, None, None, None, 0.0, None, ())
+        return Fit(turn, swept, None, None, None, d, aligned, ())
     worst, body, imp = _parts_clearance(boundary, swept)
-    return Fit(turn, swept, worst, body, imp, 0.0, None, tuple(tried))
+    return Fit(turn, swept, worst, body, imp, d, aligned, tuple(tried))
 
 
-def _unbounded(request: TurnRequest, machine: Machine, tol: float) -> Fit:
-    turn, d, psi = with_run_in(plan_turn(request), machine, tol)
+def _pose_with_run_in(request: TurnRequest, goal: tuple, machine: Machine, tol: float,
+                      fits) -> tuple:
+    """
+    Return (the turn to ``goal`` with a trailed implement's run-out and run-in d, d, psi_E).
+
+    As ``with_run_in`` for a width: the pass end and the goal are both moved
+    d into the headland (ahead along the pass, back along the next one), the
+    turn is planned between them, kept off the crop edge the original pair
+    defines, and the straights are added.  A longer run-in moves the goal
+    and so the turn's end angle a little: d is the fixed point, a few plans.
+    """
+    from headland_turns.core.pose_turn import CropEdge, plan_pose_turn
+    x, y, yaw = goal
+    c, s = math.cos(yaw), math.sin(yaw)
+    d = 0.0
+    for _ in range(_RUN_IN_STEPS):
+        # The inner turn's frame is the turn frame moved d ahead along the pass.
+        # An aligned goal stays aligned (x = 0): the default edge, x = 0, is
+        # stricter than x = -d, and lets plan_turn plan it as for a width.
+        inner_x = x - d * c - d
+        edge = None if d == 0.0 or (x == 0.0 and inner_x == 0.0) else CropEdge(-d, 0.0, x - d, y)
+        inner = plan_pose_turn(request, inner_x, y - d * s, yaw, edge=edge,
+                               fits=None if fits is None else (
+                                   lambda t, d=d: fits(_padded(t, d))))
+        psi = trailer_end_angle(inner, machine, tol)
+        need = _run_in_for(psi, machine)
+        if need <= d:
+            return _padded(inner, d), d, psi
+        d = need * (1.0 + _RUN_IN_RTOL) + _RUN_IN_RTOL
+    raise ValueError(f'the run-in of the trailed implement to this next-pass pose did not '
+                     f'settle in {_RUN_IN_STEPS} plans (last {d:.6g} m): give the width, or a '
+                     f'pose with more room')
+
+
+def _require_depth(request: TurnRequest, turn: Turn, d: float) -> None:
     if request.max_depth is not None and turn.headland_depth > request.max_depth * (
             1.0 + _DEPTH_RTOL):
         raise ValueError(f'max headland depth: with the run-in of {d:.6g} m its trailed '
                          f'implement needs, the {turn.kind} turn needs {turn.headland_depth:.6g} '
                          f'm, more than the limit of {request.max_depth:.6g} m')
+
+
+def _unbounded(request: TurnRequest, machine: Machine, tol: float) -> Fit:
+    turn, d, psi = with_run_in(plan_turn(request), machine, tol)
+    _require_depth(request, turn, d)
     return Fit(turn, sweep(turn, machine, tol), None, None, None, d,
                alignment(psi, d, machine), ())
 

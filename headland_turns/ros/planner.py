@@ -306,7 +306,10 @@ class PlannerNode(Node):
         if goal_frame != frame_id:
             raise ValueError(f'the next pass start is in frame {goal_frame!r} and the pass end '
                              f'in {frame_id!r}; give both in one fixed frame')
-        return plan_between(replace(request(s, side), kind='auto'), pass_end, goal_pose)
+        req = replace(request(s, side), kind='auto')
+        if self._boundary is None and s.machine is None:
+            return plan_between(req, pass_end, goal_pose)
+        return self._pose_turn_in_field(s, req, pass_end, frame_id, goal_pose)
 
     def _plan_ahead(self):
         """
@@ -353,6 +356,31 @@ class PlannerNode(Node):
         ahead = self._ahead_of(turn, s)
         return None if ahead is None else ahead.samples
 
+    def _field_boundary(self, s, pass_end: Pose2D, frame_id: str):
+        """Return the last field_boundary in the turn frame of ``pass_end``, or None."""
+        if self._boundary is None:
+            return None
+        from headland_turns.core.boundary import boundary_seen_from
+        boundary_frame, ring = self._boundary
+        if boundary_frame != frame_id:
+            raise ValueError(f'field_boundary is in frame {boundary_frame!r} and the pass '
+                             f'end in {frame_id!r}; give both in one fixed frame')
+        return boundary_seen_from(pass_end, ring, s.boundary_margin)
+
+    def _pose_turn_in_field(self, s, req, pass_end: Pose2D, frame_id: str, goal: Pose2D):
+        """
+        Plan the shortest turn to the next pass's start that keeps inside the field boundary.
+
+        With the machine's implement (a trailed one gets the run-in that puts
+        it on the next pass) and the last field_boundary, if any.
+        """
+        from headland_turns.core.footprint import machine_for
+        from headland_turns.core.headland import fit_pose_turn
+        x, y, yaw = pass_end.to_local(goal.x, goal.y, goal.yaw)
+        machine = s.machine if s.machine is not None else machine_for(s.vehicle)
+        return fit_pose_turn(req, (float(x), float(y), float(yaw)), machine,
+                             self._field_boundary(s, pass_end, frame_id)).turn
+
     def _turn_in_field(self, s, side, pass_end: Pose2D, frame_id: str):
         """
         Plan the shortest turn whose swept areas keep inside the last field_boundary.
@@ -361,18 +389,11 @@ class PlannerNode(Node):
         straight run-in that puts the implement on the next pass.
         """
         # Only here: footprints and boundaries need shapely, a process start's 0.4 s.
-        from headland_turns.core.boundary import boundary_seen_from
         from headland_turns.core.footprint import machine_for
         from headland_turns.core.headland import fit_turn
-        boundary = None
-        if self._boundary is not None:
-            boundary_frame, ring = self._boundary
-            if boundary_frame != frame_id:
-                raise ValueError(f'field_boundary is in frame {boundary_frame!r} and the pass '
-                                 f'end in {frame_id!r}; give both in one fixed frame')
-            boundary = boundary_seen_from(pass_end, ring, s.boundary_margin)
         machine = s.machine if s.machine is not None else machine_for(s.vehicle)
-        return fit_turn(request(s, side), machine, boundary).turn
+        return fit_turn(request(s, side), machine,
+                        self._field_boundary(s, pass_end, frame_id)).turn
 
     def _on_get_plan(self, req, response):
         """Answer GetPlan: the turn from req.start to req.goal as a Path; empty if refused."""
