@@ -23,6 +23,9 @@ import sys
 
 import pytest
 
+from headland_turns.core.config import request, settings_from, with_defaults
+from headland_turns.core.limits import curvature_bounds
+from headland_turns.core.plan import plan_turn
 from headland_turns.tools.cli import main
 from headland_turns.tools.report import CSV_COLUMNS
 
@@ -435,3 +438,19 @@ def test_plan_to_a_pose_puts_a_trailed_implement_on_the_next_pass(tmp_path, caps
     assert abs(swept['alignment']['lateral']) <= 0.05
     assert abs(swept['alignment']['heading_deg']) <= 0.5
     assert data['end_pose'] == pytest.approx([-4.0, 12.0, 2.8], abs=1e-9)
+
+
+def test_plan_json_reports_the_curvature_rate_auto_planned_to_and_its_options(capsys):
+    data = _json(capsys, 'plan', '--turn', 'auto', '--width', '16', '--json')
+    req = request(settings_from(with_defaults({'turn.width': 16.0})), 'left')
+    turn = plan_turn(req)
+    # The turn's own steepest transition (its peak dkappa/dl, (k2 - k1) pi / 2L),
+    # not the machine's conservative bound.
+    steepest = max(abs(seg.k2 - seg.k1) * math.pi / (2.0 * seg.length)
+                   for seg in turn.segments if seg.k1 != seg.k2)
+    assert data['bounds']['sigma_planned'] is True
+    assert data['bounds']['sigma'] == pytest.approx(steepest, rel=1e-12)
+    assert data['bounds']['sigma'] < curvature_bounds(
+        req.rmin, req.speed, req.vehicle, req.limits).sigma
+    assert (data['inputs']['design_rate_fraction'], data['inputs']['objective'],
+            data['inputs']['max_length']) == (0.8, 'shortest', None)

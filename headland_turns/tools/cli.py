@@ -258,7 +258,9 @@ def _inputs(s: Settings, side: str) -> dict:
             'model': v.model, 'ltf': v.ltf, 'ltr': v.ltr, 'btf': v.btf, 'btr': v.btr,
             'skip': s.skip, 'max_angle': lim.max_angle if lim else None,
             'max_rate': lim.max_rate if lim else None, 'max_depth': s.max_depth,
-            'curvature_margin': s.curvature_margin, 'steering_lag': s.steering_lag}
+            'curvature_margin': s.curvature_margin, 'steering_lag': s.steering_lag,
+            'design_rate_fraction': s.design_rate_fraction, 'objective': s.objective,
+            'max_length': s.max_length}
 
 
 def run_plan(args) -> int:
@@ -489,10 +491,15 @@ def _limit_report(turn, request, rmin) -> dict:
     if turn.info.family is not None:
         published = turn.info.as_dict()
         out['family'], out['candidates'] = published['family'], published['candidates']
-    # The machine's bounds: its Rmin, not the margin's (as the node's kappa_max).
+    # The machine's bounds: its Rmin, not the margin's (as the node's kappa_max);
+    # the curvature rate the turn was planned to where the planner says (auto:
+    # its exact bound at the design rate), else the machine's conservative one.
     bounds = curvature_bounds(rmin, turn.speed, request.vehicle, request.limits)
+    planned = turn.info.bounds
     out['bounds'] = {'kappa_max': bounds.kappa_max, 'kappa_source': bounds.kappa_source,
-                     'sigma': bounds.sigma, 'sigma_source': bounds.sigma_source}
+                     'sigma': (planned or bounds).sigma,
+                     'sigma_source': (planned or bounds).sigma_source,
+                     'sigma_planned': planned is not None}
     limits = request.limits
     if limits is not None and limits.max_rate is not None:
         out['advice'] = {'max_speed': advise_speed(turn, request.vehicle, limits.max_rate)}
@@ -507,7 +514,8 @@ def _format_limit_report(data) -> str:
     """Format the additions of ``_limit_report`` for the terminal."""
     b = data['bounds']
     lines = [f"  bounds: |kappa| <= {b['kappa_max']:.4f} 1/m ({b['kappa_source']}), "
-             f"|dkappa/dl| <= {b['sigma']:.4f} 1/m^2 ({b['sigma_source']})"]
+             f"|dkappa/dl| <= {b['sigma']:.4f} 1/m^2 ({b['sigma_source']}"
+             f"{', as planned' if b['sigma_planned'] else ''})"]
     if 'family' in data:
         others = ', '.join(f"{name} {c['length']:.3f} m" for name, c in
                            data['candidates'].items())
