@@ -397,14 +397,36 @@ def solve_gentle(word: str, phi: float, goal: complex, psi: float,
 
 def _newton_gentle(word, which, phi, goal, psi, el):
     """Refine (phi, p) of ``solve_gentle``; None unless it converges with 0 < p < kappa_max."""
-    x = np.array([phi, 0.9 * el.kmax])
-    h = np.array([1e-7, 1e-7 * el.kmax])
-    gap = _gentle_gap(word, which, x[0], x[1], goal, psi, el)
-    for _ in range(12):
+    x = _newton_2d(lambda v: _gentle_gap(word, which, v[0], v[1], goal, psi, el),
+                   np.array([phi, 0.9 * el.kmax]), np.array([1e-7, 1e-7 * el.kmax]), 12,
+                   inside=lambda v: 0.2 * el.kmax < v[1] < el.kmax,
+                   better=lambda new, old: abs(new) < abs(old) or abs(new) < 1e-12)
+    return (float(x[0]), float(x[1])) if x is not None and 0.0 < x[1] < el.kmax else None
+
+
+def _newton_2d(gap_of, x, h, steps, inside, better):
+    """
+    Solve gap_of(x) = 0 for two unknowns and a complex gap (the end point's miss), or None.
+
+    Newton's method with a forward-difference Jacobian (steps ``h``); a step
+    is halved (up to 8 times) until the point is ``inside`` the word's
+    domain and its gap is ``better`` than the last.  ``gap_of`` returns None
+    where the word has no path: the solve fails there.
+    """
+    gap = gap_of(x)
+    for _ in range(steps):
+        if gap is None:
+            return None
         if abs(gap) < 1e-12:
-            return (float(x[0]), float(x[1])) if 0.0 < x[1] < el.kmax else None
-        cols = [(_gentle_gap(word, which, x[0] + h[0], x[1], goal, psi, el) - gap) / h[0],
-                (_gentle_gap(word, which, x[0], x[1] + h[1], goal, psi, el) - gap) / h[1]]
+            return x
+        cols = []
+        for i in range(2):
+            step = np.zeros(2)
+            step[i] = h[i]
+            moved = gap_of(x + step)
+            if moved is None:
+                return None
+            cols.append((moved - gap) / h[i])
         jac = np.array([[cols[0].real, cols[1].real], [cols[0].imag, cols[1].imag]])
         try:
             dx = -np.linalg.solve(jac, np.array([gap.real, gap.imag]))
@@ -412,9 +434,9 @@ def _newton_gentle(word, which, phi, goal, psi, el):
             return None
         for _ in range(8):
             trial = x + dx
-            if 0.2 * el.kmax < trial[1] < el.kmax:
-                new_gap = _gentle_gap(word, which, trial[0], trial[1], goal, psi, el)
-                if abs(new_gap) < abs(gap) or abs(new_gap) < 1e-12:
+            if inside(trial):
+                new_gap = gap_of(trial)
+                if new_gap is not None and better(new_gap, gap):
                     break
             dx = 0.5 * dx
         else:
@@ -673,43 +695,12 @@ def solve_dip(word: str, goal: complex, psi: float, el: Elementary) -> list:
 
 
 def _newton_dip(word, x, total, goal, el):
-    """
-    Refine (d1, kd) of a dip word by Newton's method; None unless it converges, kd >= 0.
-
-    The Jacobian comes from forward differences; a step that leaves the
-    word's domain is halved until it stays inside.
-    """
-    h = np.array([1e-7, 1e-7 * el.kmax])
-    gap = _dip_gap(word, x, total, goal, el)
-    for _ in range(30):
-        if gap is None:
-            return None
-        if abs(gap) < 1e-12:
-            return x if x[1] >= 0.0 else None
-        cols = []
-        for i in range(2):
-            step = np.zeros(2)
-            step[i] = h[i]
-            moved = _dip_gap(word, x + step, total, goal, el)
-            if moved is None:
-                return None
-            cols.append((moved - gap) / h[i])
-        jac = np.array([[cols[0].real, cols[1].real], [cols[0].imag, cols[1].imag]])
-        try:
-            dx = -np.linalg.solve(jac, np.array([gap.real, gap.imag]))
-        except np.linalg.LinAlgError:
-            return None
-        for _ in range(8):
-            trial = x + dx
-            if 0.0 < trial[0] < total and -0.5 * el.kmax < trial[1] < el.kmax:
-                new_gap = _dip_gap(word, trial, total, goal, el)
-                if new_gap is not None:
-                    break
-            dx = 0.5 * dx
-        else:
-            return None
-        x, gap = trial, new_gap
-    return None
+    """Refine (d1, kd) of a dip word by Newton's method; None unless it converges, kd >= 0."""
+    x = _newton_2d(lambda v: _dip_gap(word, v, total, goal, el), x,
+                   np.array([1e-7, 1e-7 * el.kmax]), 30,
+                   inside=lambda v: 0.0 < v[0] < total and -0.5 * el.kmax < v[1] < el.kmax,
+                   better=lambda new, old: True)
+    return x if x is not None and x[1] >= 0.0 else None
 
 
 def candidates(goal: complex, psi: float, el: Elementary):
