@@ -222,11 +222,23 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
     gy = np.concatenate(([ends[0][1]], table.y[j0:j1], [ends[1][1]]))
     i = int(np.argmin((gx - x) ** 2 + (gy - y) ** 2))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    s = grid[i]
-    # Newton on the along-track offset: the nearest point is where the
-    # machine is abeam, d/ds |p(s) - m|^2 = 0, whose slope is 1 - kappa e.
+    s = _abeam(lambda u: table.pose_at(u)[:4], x, y, grid[i], a, b)
+    px, py, ph, kappa, dkappa = table.pose_at(s)
+    lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
+    heading_error = wrap_angle(float(heading) - ph)
+    return Progress(s, lateral, heading_error, kappa, dkappa)
+
+
+def _abeam(pose_at, x, y, s, a, b) -> float:
+    """
+    Return the arc length in [a, b] where the machine at (x, y) is abeam of the path.
+
+    Newton on the along-track offset from ``s``: the nearest point is where
+    d/ds |p(s) - m|^2 = 0, whose slope is 1 - kappa e; ``pose_at(s)`` gives
+    the path's x, y, heading and curvature there.
+    """
     for _ in range(NEWTON_STEPS):
-        px, py, h, k, _ = table.pose_at(s)
+        px, py, h, k = pose_at(s)
         dx, dy = x - px, y - py
         along = dx * math.cos(h) + dy * math.sin(h)
         lateral = -dx * math.sin(h) + dy * math.cos(h)
@@ -236,10 +248,7 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
         if abs(s_new - s) < 1e-10:
             break
         s = s_new
-    px, py, ph, kappa, dkappa = table.pose_at(s)
-    lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
-    heading_error = wrap_angle(float(heading) - ph)
-    return Progress(s, lateral, heading_error, kappa, dkappa)
+    return s
 
 
 def _project_turn(turn, x, y, heading, s_prev, max_advance) -> Progress:
@@ -251,19 +260,11 @@ def _project_turn(turn, x, y, heading, s_prev, max_advance) -> Progress:
     smp = turn.at_s(grid)
     i = int(np.argmin((smp.x - x) ** 2 + (smp.y - y) ** 2))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, n - 1)]
-    s = float(grid[i])
-    for _ in range(NEWTON_STEPS):
-        p = turn.at_s(np.array([s]))
-        h, k = float(p.heading[0]), float(p.kappa[0])
-        dx, dy = x - float(p.x[0]), y - float(p.y[0])
-        along = dx * math.cos(h) + dy * math.sin(h)
-        lateral = -dx * math.sin(h) + dy * math.cos(h)
-        slope = 1.0 - k * lateral
-        step = along / slope if slope > 0.1 else along
-        s_new = min(max(s + step, a), b)
-        if abs(s_new - s) < 1e-10:
-            break
-        s = s_new
+
+    def pose_at(u):
+        p = turn.at_s(np.array([u]))
+        return float(p.x[0]), float(p.y[0]), float(p.heading[0]), float(p.kappa[0])
+    s = _abeam(pose_at, x, y, float(grid[i]), a, b)
     p = turn.at_s(np.array([s]))
     px, py, ph = float(p.x[0]), float(p.y[0]), float(p.heading[0])
     lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
