@@ -17,11 +17,15 @@ The exact Dubins yardstick: the shortest forward path with |kappa| <= 1/R betwee
 
 The six words LSL, RSR, LSR, RSL, RLR, LRL in closed form (Dubins 1957; the
 formulas of Shkel and Lumelsky 2001), each checked by driving its three
-pieces exactly (``drive``): a word counts only if it really ends on the goal.
+pieces exactly (``analysis.drive_word``): a word counts only if it really ends on the goal.
 For the tests and the benchmark of the pose-to-pose planner.
 """
 
 import math
+
+# Driving the pieces exactly is the check, shared with the core's yardstick;
+# the words' formulas below are this module's own transcription.
+from headland_turns.core.analysis import drive_word as drive
 
 TWO_PI = 2.0 * math.pi
 
@@ -61,20 +65,6 @@ def _words(d, a, b):
         p = _mod(TWO_PI - math.acos(c))
         t = _mod(-a - math.atan2(ca - cb, d + sa - sb) + p / 2)
         yield 'LRL', t, p, _mod(_mod(b) - a - t + p)
-
-
-def drive(word, pieces, r):
-    """Drive the word's pieces (lengths, m) exactly from the origin at heading 0."""
-    x = y = h = 0.0
-    for letter, length in zip(word, pieces):
-        if letter == 'S':
-            x, y = x + length * math.cos(h), y + length * math.sin(h)
-            continue
-        k = (1.0 if letter == 'L' else -1.0) / r
-        h1 = h + k * length
-        x, y = x + (math.sin(h1) - math.sin(h)) / k, y - (math.cos(h1) - math.cos(h)) / k
-        h = h1
-    return x, y, h
 
 
 def dubins_length(x, y, yaw, r):

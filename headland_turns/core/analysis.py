@@ -266,7 +266,7 @@ def _dubins_words(d, a, b):
                 yield word, t, p, ((b % two_pi) - a - t + p) % two_pi
 
 
-def _drive_word(word, pieces, r):
+def drive_word(word, pieces, r):
     """Drive a Dubins word's pieces (m) exactly from the origin at heading 0."""
     x = y = h = 0.0
     for letter, length in zip(word, pieces):
@@ -297,7 +297,7 @@ def dubins_pose_length(x: float, y: float, yaw: float, rmin: float) -> tuple:
     best = (math.inf, '')
     for word, t, p, q in _dubins_words(d, a, b):
         pieces = (t * rmin, p * rmin, q * rmin)
-        ex, ey, eh = _drive_word(word, pieces, rmin)
+        ex, ey, eh = drive_word(word, pieces, rmin)
         if (math.hypot(ex - x, ey - y) > 1e-6 * max(1.0, rmin)
                 or abs(math.remainder(eh - yaw, 2.0 * math.pi)) > 1e-6):
             continue
