@@ -300,6 +300,7 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
     tried: list = []
 
     def fits(turn: Turn):
+        assert boundary is not None   # only given as a check with a boundary
         swept = sweep(turn, machine, tol)
         ok = boundary.fits(swept)
         worst = _parts_clearance(boundary, swept)[0]
