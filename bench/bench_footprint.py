@@ -103,8 +103,8 @@ def main():
 
                 def report(turn=turn, boundary=boundary, machine=machine):
                     swept = fp.sweep(turn, machine)
-                    boundary.fits(swept)
-                    return [boundary.clearance(swept, part) for part, _ in swept.parts]
+                    fitted = boundary.fits(swept)
+                    return [boundary.clearance(swept, part, fitted) for part, _ in swept.parts]
                 rows.append((len(fp.sweep(turn, machine).path.s),
                              timed(check, time.perf_counter), timed(check, time.process_time),
                              timed(report, time.perf_counter),

@@ -149,6 +149,8 @@ def test_a_returned_turn_fits_and_a_refused_one_fits_no_candidate(data, span, im
     dense = _dense_clearance(fit.turn, machine, polygon)
     assert dense >= margin - tol, (fit.turn.kind, dense, fit.clearance)
     assert fit.clearance.distance >= margin
+    # Measured as a fitted sweep, the same as searched from nothing.
+    assert boundary.clearance(fit.sweep).distance == fit.clearance.distance
     # The planner's clearance and the dense one agree to the tolerance.
     assert fit.clearance.distance == pytest.approx(dense, abs=2 * tol)
     # Nothing shorter fitted: every candidate tried before it was refused.

@@ -141,14 +141,21 @@ class Boundary:
                 return False
         return True
 
-    def clearance(self, swept: Sweep, part: str | None = None) -> Clearance:
-        """Return the signed clearance of every swept area, or of one part's (``Clearance``)."""
-        found = [self._part_clearance(corners, swept.tol) for name, corners in swept.parts
-                 if part is None or name == part]
+    def clearance(self, swept: Sweep, part: str | None = None,
+                  fitted: bool = False) -> Clearance:
+        """
+        Return the signed clearance of every swept area, or of one part's (``Clearance``).
+
+        ``fitted``: the caller has found ``fits(swept)`` true, so no piece
+        reaches outside and only the distance to the rings is measured (the
+        same figure, without searching again for pieces outside).
+        """
+        found = [self._part_clearance(corners, swept.tol, fitted)
+                 for name, corners in swept.parts if part is None or name == part]
         return min(found, key=lambda c: c.distance)
 
-    def _part_clearance(self, corners, tol) -> Clearance:
-        steps = _uncovered(corners, tol, self._field)
+    def _part_clearance(self, corners, tol, fitted: bool) -> Clearance:
+        steps = () if fitted else _uncovered(corners, tol, self._field)
         if len(steps):
             pieces = pair_pieces(corners, steps)
             outside = pieces[~shapely.contains(self._field, pieces)]

@@ -248,9 +248,9 @@ def candidate_turns(request: TurnRequest, machine: Machine, boundary: Boundary,
     return tuple(sorted(out, key=lambda c: c[0].length))
 
 
-def _parts_clearance(boundary: Boundary, swept: Sweep) -> tuple:
-    body = boundary.clearance(swept, 'body')
-    imp = boundary.clearance(swept, 'implement') if len(swept.parts) > 1 else None
+def _parts_clearance(boundary: Boundary, swept: Sweep, fitted: bool = False) -> tuple:
+    body = boundary.clearance(swept, 'body', fitted)
+    imp = boundary.clearance(swept, 'implement', fitted) if len(swept.parts) > 1 else None
     worst = body if imp is None or body.distance <= imp.distance else imp
     return worst, body, imp
 
@@ -271,7 +271,7 @@ def fit_turn(request: TurnRequest, machine: Machine, boundary: Boundary | None,
     for turn, d, psi in candidate_turns(request, machine, boundary, tol):
         swept = sweep(turn, machine, tol)
         if boundary.fits(swept):
-            worst, body, imp = _parts_clearance(boundary, swept)
+            worst, body, imp = _parts_clearance(boundary, swept, fitted=True)
             tried.append(Tried(turn.kind, turn.length, turn.headland_depth, d, worst, True))
             return Fit(turn, swept, worst, body, imp, d, alignment(psi, d, machine),
                        tuple(tried))
@@ -303,7 +303,7 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
         assert boundary is not None   # only given as a check with a boundary
         swept = sweep(turn, machine, tol)
         ok = boundary.fits(swept)
-        worst = _parts_clearance(boundary, swept)[0]
+        worst = _parts_clearance(boundary, swept, fitted=ok)[0]
         tried.append(Tried(turn.kind, turn.length, turn.headland_depth, 0.0, worst, ok))
         return None if ok else f'the footprint is {_where(worst, boundary.margin)}'
     check = None if boundary is None else fits
@@ -317,7 +317,8 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
     swept = sweep(turn, machine, tol)
     if boundary is None:
         return Fit(turn, swept, None, None, None, d, aligned, ())
-    worst, body, imp = _parts_clearance(boundary, swept)
+    # plan_pose_turn returns only a turn the check passed.
+    worst, body, imp = _parts_clearance(boundary, swept, fitted=True)
     return Fit(turn, swept, worst, body, imp, d, aligned, tuple(tried))
 
 
