@@ -298,14 +298,18 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
     """
     from headland_turns.core.pose_turn import plan_pose_turn
     tried: list = []
+    passed: list = []   # the candidate that fitted: its segments, sweep and clearances
 
     def fits(turn: Turn):
         assert boundary is not None   # only given as a check with a boundary
         swept = sweep(turn, machine, tol)
         ok = boundary.fits(swept)
-        worst = _parts_clearance(boundary, swept, fitted=ok)[0]
-        tried.append(Tried(turn.kind, turn.length, turn.headland_depth, 0.0, worst, ok))
-        return None if ok else f'the footprint is {_where(worst, boundary.margin)}'
+        parts = _parts_clearance(boundary, swept, fitted=ok)
+        tried.append(Tried(turn.kind, turn.length, turn.headland_depth, 0.0, parts[0], ok))
+        if ok:
+            passed[:] = [turn.segments, swept, parts]
+            return None
+        return f'the footprint is {_where(parts[0], boundary.margin)}'
     check = None if boundary is None else fits
     if machine.trailed:
         turn, d, psi = _pose_with_run_in(request, goal, machine, tol, check)
@@ -314,11 +318,14 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
     else:
         x, y, yaw = goal
         turn, d, aligned = plan_pose_turn(request, x, y, yaw, fits=check), 0.0, None
-    swept = sweep(turn, machine, tol)
     if boundary is None:
-        return Fit(turn, swept, None, None, None, d, aligned, ())
-    # plan_pose_turn returns only a turn the check passed.
-    worst, body, imp = _parts_clearance(boundary, swept, fitted=True)
+        return Fit(turn, sweep(turn, machine, tol), None, None, None, d, aligned, ())
+    # plan_pose_turn returns only a turn the check passed, the last one it passed.
+    if passed and passed[0] == turn.segments:
+        _, swept, (worst, body, imp) = passed
+    else:
+        swept = sweep(turn, machine, tol)
+        worst, body, imp = _parts_clearance(boundary, swept, fitted=True)
     return Fit(turn, swept, worst, body, imp, d, aligned, tuple(tried))
 
 
