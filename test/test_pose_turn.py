@@ -88,22 +88,15 @@ def plan_or_refusal(request, goal):
         return None
 
 
+@pytest.mark.parametrize('request_', [LIMITED, FREE], ids=['paper limits', 'no limits'])
 @settings(max_examples=60, deadline=None)
 @given(STAGGERS, WIDTHS, ANGLES, SIDES)
-def test_random_goals_with_the_paper_limits(stagger, width, angle, side):
+def test_random_goals_are_planned_exactly_or_refused_with_a_reason(request_, stagger, width,
+                                                                   angle, side):
     goal = (stagger, side * width, math.pi + angle)
-    turn = plan_or_refusal(LIMITED, goal)
+    turn = plan_or_refusal(request_, goal)
     if turn is not None:
-        check_turn(turn, goal, LIMITED)
-
-
-@settings(max_examples=60, deadline=None)
-@given(STAGGERS, WIDTHS, ANGLES, SIDES)
-def test_random_goals_without_limits(stagger, width, angle, side):
-    goal = (stagger, side * width, math.pi + angle)
-    turn = plan_or_refusal(FREE, goal)
-    if turn is not None:
-        check_turn(turn, goal, FREE)
+        check_turn(turn, goal, request_)
 
 
 @settings(max_examples=60, deadline=None)
