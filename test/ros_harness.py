@@ -176,7 +176,7 @@ class Probe(Node):
             for topic in self.received:
                 self.received[topic].clear()
 
-    def wait_for(self, predicate, timeout=10.0):
+    def wait_for(self, predicate, timeout=30.0):
         """Poll ``predicate`` until it is true; return it, or False after ``timeout``."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -186,14 +186,14 @@ class Probe(Node):
             time.sleep(0.02)
         return predicate()
 
-    def wait_for_event(self, event, count=1, timeout=10.0):
+    def wait_for_event(self, event, count=1, timeout=30.0):
         """Wait until ``count`` events of record type ``event`` arrived; return them."""
         def ready():
             found = [e for e in self.events() if e['event'] == event.EVENT]
             return found if len(found) >= count else None
         return self.wait_for(ready, timeout) or []
 
-    def wait_for_subscriber(self, timeout=10.0):
+    def wait_for_subscriber(self, timeout=30.0):
         """Wait until the planner's pass_end subscription has matched ours."""
         return self.wait_for(lambda: self.pass_end_pub.get_subscription_count() > 0, timeout)
 

@@ -567,6 +567,17 @@ def test_the_field_sim_parameter_file_names_only_declared_parameters():
             'stream.control_rate'} <= planner & declared
 
 
+def test_the_simulator_starts_without_loading_scipy():
+    # Its start-up stays light: scipy's solvers load only where a turn is
+    # solved for (core.solvers), and the suite starts the simulator often.
+    code = ('import sys, headland_turns.ros.field_sim; '
+            'print(sorted(m for m in sys.modules if m.split(".")[0] == "scipy"))')
+    res = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == '[]', res.stdout
+
+
 def test_setup_installs_the_field_sim_script():
     tree = ast.parse((ROOT / 'setup.py').read_text())
     scripts = [ast.literal_eval(k.value)['console_scripts'] for n in ast.walk(tree)

@@ -32,6 +32,7 @@ Transition Curves", Appl. Sci. 2025, 15, 8817.  One module per concept:
 - ``request``     what to plan: the validated ``TurnRequest``
 - ``plan``        requests in, turns out
 - ``analysis``    sampled profiles and peaks
+- ``solvers``     scipy's root finders and quadrature, imported on first use
 - ``tracking``    projection on a turn, curvature feedback, grip, lag inversion
 - ``follow``      the follower: a time or odometry sample in, a setpoint out
 - ``kinematic_model``  the simulated tractor: wheel angles and speed in, pose out

@@ -55,13 +55,13 @@ from dataclasses import dataclass, field, replace
 import math
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from headland_turns.core import families as fam
 from headland_turns.core.limits import (
     BOUND_RTOL, curvature_bounds, CurvatureBounds, peak_curvature, SteeringLimits,
     transition_rate_gains)
 from headland_turns.core.request import TurnRequest
+from headland_turns.core.solvers import brentq, minimize_scalar
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.turn import Candidate, Turn
 from headland_turns.core.validation import require_positive

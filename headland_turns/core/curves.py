@@ -35,7 +35,6 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.special import roots_legendre
 
 from headland_turns.core.validation import require_finite, require_positive
 
@@ -44,7 +43,7 @@ from headland_turns.core.validation import require_finite, require_positive
 #: (test_curves checks it against a 30-digit integral).
 GAUSS_ORDER = 20
 MAX_PANEL_PHASE = 2.0
-GAUSS_NODES, GAUSS_WEIGHTS = roots_legendre(GAUSS_ORDER)
+GAUSS_NODES, GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(GAUSS_ORDER)
 #: The nodes mapped to [0, 1], and sin(pi u) there: a whole one-panel
 #: transition needs no other transcendental than one exp per node.
 _UNIT = 0.5 * (GAUSS_NODES + 1.0)

@@ -60,11 +60,11 @@ from dataclasses import dataclass, replace
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from headland_turns.core import manoeuvres, width as width_solve
 from headland_turns.core.curves import arc, Segment, straight
 from headland_turns.core.limits import CurvatureBounds, within_bounds
+from headland_turns.core.solvers import brentq
 from headland_turns.core.turn import chain, mirror_half, mirror_points, Turn, TurnInfo
 from headland_turns.core.validation import require_choice
 

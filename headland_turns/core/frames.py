@@ -31,7 +31,6 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from headland_turns.core.validation import require_finite, require_non_negative
 
@@ -112,6 +111,9 @@ def yaw_from_quaternion(qx, qy, qz, qw, level_tolerance: float = LEVEL_TOLERANCE
     if norm < 1e-9:
         raise ValueError(f'orientation quaternion has norm {norm:.3g}; it must be non-zero '
                          '(a unit quaternion, or one that can be normalised)')
+    # Imported here: the simulator and the tools never convert a quaternion,
+    # and scipy.spatial costs them a tenth of a second at start-up.
+    from scipy.spatial.transform import Rotation
     rot = Rotation.from_quat(q / norm)
     # Tilt of the body z axis from world z: roll and pitch combined, with no
     # gimbal ambiguity.

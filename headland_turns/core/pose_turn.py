@@ -49,7 +49,6 @@ from dataclasses import dataclass, replace
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from headland_turns.core.analysis import dubins_pose_length
 from headland_turns.core.auto import design_limits
@@ -58,6 +57,7 @@ from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment,
 from headland_turns.core.limits import curvature_bounds, CurvatureBounds, peak_curvature
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.request import TurnRequest
+from headland_turns.core.solvers import brentq
 from headland_turns.core.turn import Candidate, chain, Turn, TurnInfo
 from headland_turns.core.validation import require_finite
 

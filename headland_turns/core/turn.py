@@ -29,10 +29,10 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from headland_turns.core.curves import end_displacements, evaluate
 from headland_turns.core.limits import CurvatureBounds
+from headland_turns.core.solvers import brentq
 from headland_turns.core.validation import require_positive
 
 #: Joints closer than this (m) are the same point; protects searchsorted

@@ -31,11 +31,10 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.integrate import quad
-from scipy.optimize import brentq
 
 from headland_turns.core.curves import GAUSS_NODES, GAUSS_WEIGHTS
 from headland_turns.core.manoeuvres import u_turn_half
+from headland_turns.core.solvers import brentq, quad
 from headland_turns.core.turn import chain
 from headland_turns.core.validation import require_finite, require_positive
 

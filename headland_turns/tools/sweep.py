@@ -38,7 +38,6 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from headland_turns.core.analysis import absurdities, dubins_pose_length
 from headland_turns.core.frames import wrap_angle
@@ -46,6 +45,7 @@ from headland_turns.core.limits import (
     limit_violations, peak_wheel_angle, peak_wheel_rate, SteeringLimits)
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.pose_turn import plan_pose_turn
+from headland_turns.core.solvers import brentq
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.validation import require_positive
 
