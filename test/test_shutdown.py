@@ -18,7 +18,7 @@ Ctrl-C stops the planner and the simulator within seconds, every time.
 Both run as users run them, as processes, driving a field in sim time (the
 simulator as fast as the planner answers, so that a callback is running when
 the signal comes).  Each pair gets SIGINT at the same instant, at a different
-moment of the drive, twenty times; each process must exit 0 within
+moment of the drive, twelve times; each process must exit 0 within
 ``DEADLINE``, with no traceback.
 """
 
@@ -37,7 +37,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
 #: Longest a process may take to exit after SIGINT, s.
 DEADLINE = 5.0
-ROUNDS = 20
+#: Twelve pairs, 24 stops: each round costs a planner's and a simulator's start
+#: (some 4 s of CPU), and the spread of moments below stays the same.
+ROUNDS = 12
 #: m: a pass the simulator drives in about 0.3 s of wall time, so that the
 #: signals come on the pass, at its end and through the turn that follows.
 PASS_LENGTH = 3.0
@@ -100,11 +102,11 @@ def _one_round(tmp_path, number, delay):
     return outcome, logs
 
 
-def test_ctrl_c_stops_the_planner_and_the_simulator_within_5_s_twenty_times(tmp_path):
+def test_ctrl_c_stops_the_planner_and_the_simulator_within_5_s_every_time(tmp_path):
     slowest = 0.0
     for number in range(ROUNDS):
         # Different moments: on a pass, at a pass end, in a turn.
-        outcome, logs = _one_round(tmp_path, number, delay=0.05 + 0.1 * number)
+        outcome, logs = _one_round(tmp_path, number, delay=0.05 + 1.9 * number / (ROUNDS - 1))
         for name, (status, seconds) in outcome.items():
             assert status == 0, (f'round {number}: the {name} exited with {status} '
                                  f'{seconds:.2f} s after SIGINT:\n{logs[name][-3000:]}')
