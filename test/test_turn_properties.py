@@ -198,6 +198,28 @@ def test_reflected_joints_of_a_symmetric_turn_match_chaining_it_whole(segments):
     assert symmetric.end_pose == pytest.approx(driven.end, abs=1e-11)
 
 
+@settings(max_examples=40, deadline=None)
+@given(segments=SEGMENTS, speed=SPEED)
+def test_a_turn_built_from_its_half_is_the_symmetric_turn_and_mirrors_exactly(segments, speed):
+    half = tuple(seg for seg in segments if seg.length > 0.0)
+    assume(half)
+    symmetric = Turn('mirrored', mirror_half(half), {}, speed, symmetric=True)
+    built = Turn.from_half('mirrored', segments, {}, speed)
+    # The same turn, bit for bit: from_half only skips checking its own mirror.
+    assert built == symmetric and built.end_pose == symmetric.end_pose
+    assert built.segment_starts.tolist() == symmetric.segment_starts.tolist()
+    # The mirror negates y and heading; chaining the mirrored segments gives the
+    # same joints to rounding (cos(-x) is taken as sin(pi/2 - x) there).
+    mirrored = built.mirrored()
+    driven = Turn('driven', tuple(seg.mirrored() for seg in symmetric.segments), {}, speed)
+    assert mirrored.segments == driven.segments
+    assert mirrored.end_pose == pytest.approx(driven.end_pose, rel=0.0, abs=1e-12)
+    s = np.linspace(0.0, built.length, 7)
+    a, b = mirrored.at_s(s), driven.at_s(s)
+    assert np.allclose(a.x, b.x, atol=1e-12) and np.allclose(a.y, b.y, atol=1e-12)
+    assert np.array_equal(a.y, -built.at_s(s).y) and np.array_equal(a.x, built.at_s(s).x)
+
+
 # --- what a turn reports ------------------------------------------------------------
 
 @settings(max_examples=30, deadline=None)

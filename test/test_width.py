@@ -37,6 +37,19 @@ def test_fast_width_matches_segment_chain(theta, rmin):
                                                            abs=1e-12 * rmin)
 
 
+@settings(max_examples=40, deadline=None)
+@given(theta=st.floats(1e-6, math.radians(18.9)), rmin=st.floats(0.5, 20.0))
+def test_omega_joints_from_the_width_nodes_are_the_chained_joints(theta, rmin):
+    # The planner takes the Omega half's joints from the width solve's nodes;
+    # they are the segment chain's to the rounding of the phases (a few ulps
+    # of coordinates up to about 4 Rmin).
+    half = manoeuvres.omega_turn_half(rmin, theta)
+    fast, chained = width.omega_half_joints(half), chain(half)
+    assert fast.s == chained.s and fast.heading == chained.heading
+    assert fast.x == pytest.approx(chained.x, rel=0.0, abs=4e-15 * rmin)
+    assert fast.y == pytest.approx(chained.y, rel=0.0, abs=4e-15 * rmin)
+
+
 def test_fast_width_matches_30_digit_algorithm1_integrals():
     mpmath.mp.dps = 30
     theta = mpmath.radians(mpmath.mpf('15.65'))

@@ -267,11 +267,13 @@ def _transition_displacement(length, mean, half, s, theta0):
 
 def _derived(length, k1, k2) -> Segment:
     """Build a segment from an already validated one's numbers, skipping the checks."""
-    seg = object.__new__(Segment)
-    object.__setattr__(seg, 'length', length)
-    object.__setattr__(seg, 'k1', k1)
-    object.__setattr__(seg, 'k2', k2)
+    seg = _new_segment(Segment)
+    # A frozen dataclass's fields live in its dict: one update sets all three.
+    seg.__dict__.update(length=length, k1=k1, k2=k2)
     return seg
+
+
+_new_segment = object.__new__
 
 
 def _arc_displacement(s, k, theta0):

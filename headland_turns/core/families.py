@@ -56,7 +56,7 @@ Each family's free parameter for a working width is found in closed form
 (u-arc, u) or by Brent's method on a strictly monotonic W(parameter).
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 import math
 
 import numpy as np
@@ -65,7 +65,7 @@ from headland_turns.core import manoeuvres, width as width_solve
 from headland_turns.core.curves import arc, Segment, straight
 from headland_turns.core.limits import CurvatureBounds, within_bounds
 from headland_turns.core.solvers import brentq
-from headland_turns.core.turn import chain, mirror_half, mirror_points, Turn, TurnInfo
+from headland_turns.core.turn import chain, Joints, mirror_points, Turn, TurnInfo
 from headland_turns.core.validation import require_choice
 
 #: Families in the order the planner tries them; on equal length the earlier
@@ -99,6 +99,9 @@ class Half:
     info: TurnInfo
     x_h: float
     y_h: float
+    #: ``chain(segments)``, kept so that building the turn does not take the
+    #: quadrature again (None: the turn chains them).
+    joints: Joints | None = field(default=None, repr=False, compare=False)
 
     @property
     def width(self) -> float:
@@ -119,9 +122,9 @@ class Half:
         """Build the whole turn at ``speed`` towards ``side`` (left-native)."""
         require_choice('side', side, ('left', 'right'))
         half_length = sum(seg.length for seg in self.segments)
-        turn = Turn(kind or self.family, mirror_half(self.segments),
-                    mirror_points(list(self.points), half_length), speed,
-                    replace(self.info, family=self.family), symmetric=True)
+        turn = Turn.from_half(kind or self.family, self.segments,
+                              mirror_points(list(self.points), half_length), speed,
+                              replace(self.info, family=self.family), self.joints)
         return turn if side == 'left' else turn.mirrored()
 
 
@@ -142,7 +145,7 @@ def _half(family, segments, info, names=None) -> Half:
     joints = chain(segments)
     points = tuple(zip(['P0', *names], joints.s))
     x, y, _ = joints.end
-    return Half(family, segments, points, info, float(x), float(y))
+    return Half(family, segments, points, info, float(x), float(y), joints)
 
 
 def _transition(k1, k2, bounds):

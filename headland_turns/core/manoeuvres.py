@@ -35,8 +35,8 @@ Every turn is symmetric: the builders make the half from P0 to H and mirror it.
 import itertools
 import math
 
-from headland_turns.core.curves import arc, straight, transition, transition_for_heading
-from headland_turns.core.turn import mirror_half, mirror_points, Turn, TurnInfo
+from headland_turns.core.curves import arc, Segment, straight, transition_for_heading
+from headland_turns.core.turn import mirror_points, mirrored_joints, Turn, TurnInfo
 from headland_turns.core.validation import (
     require_choice, require_non_negative, require_positive)
 
@@ -66,21 +66,26 @@ def u_turn_half(rmin: float, l3: float) -> tuple:
 def omega_turn_half(rmin: float, theta: float) -> tuple:
     """Segments P0-P1, P1-P2, P2-P3, P3-H of the modified Omega-turn (Table 2)."""
     k = 1.0 / require_positive('Rmin', rmin)
-    require_positive('swing-out angle theta', theta)
-    return (transition_for_heading(theta, k, rising=True),
-            transition_for_heading(theta, k, rising=False),
-            transition(4.0 * theta * rmin, 0.0, -k),
-            arc(math.pi * rmin / 2.0, -k))
+    theta = require_positive('swing-out angle theta', theta)
+    # transition_for_heading's lengths (L = 2 theta / k), built directly: with
+    # Rmin and theta checked, every length and curvature here is finite and
+    # the transitions' curvatures differ, so the per-segment checks can say
+    # nothing new (this is the Omega planner's inner step).
+    l1 = 2.0 * theta / k
+    return (Segment(l1, 0.0, k), Segment(l1, k, 0.0), Segment(4.0 * theta * rmin, 0.0, -k),
+            Segment(math.pi * rmin / 2.0, -k, -k))
 
 
-def _symmetric_turn(kind, half, names, speed, info, side):
+def _symmetric_turn(kind, half, names, speed, info, side, joints=None):
+    """Build the whole turn from its native half; ``joints`` are ``chain(half)`` if known."""
     require_choice('side', side, ('left', 'right'))
     if side != NATIVE_SIDE[kind]:
         half = tuple(seg.mirrored() for seg in half)
+        joints = None if joints is None else mirrored_joints(joints)
     # Arc lengths only: summed as chain sums them, without its quadrature.
     s = tuple(itertools.accumulate((seg.length for seg in half), initial=0.0))
-    return Turn(kind, mirror_half(half), mirror_points(list(zip(names, s)), s[-1]), speed,
-                info, symmetric=True)
+    return Turn.from_half(kind, half, mirror_points(list(zip(names, s)), s[-1]), speed, info,
+                          joints)
 
 
 def modified_u_turn(rmin: float, l3: float, speed: float, side: str = 'left') -> Turn:
@@ -93,9 +98,12 @@ def modified_u_turn(rmin: float, l3: float, speed: float, side: str = 'left') ->
 def modified_omega_turn(rmin: float, theta: float, speed: float,
                         side: str = 'right') -> Turn:
     """Build the modified Omega-turn with swing-out angle ``theta`` (rad)."""
+    # Here, not at the top: width builds on this module's halves.
+    from headland_turns.core.width import omega_half_joints
     half = omega_turn_half(rmin, theta)
     return _symmetric_turn('omega', half, ('P0', 'P1', 'P2', 'P3', 'H'), speed,
-                           TurnInfo(theta=float(theta), rmin=float(rmin)), side)
+                           TurnInfo(theta=float(theta), rmin=float(rmin)), side,
+                           omega_half_joints(half))
 
 
 def classical_u_turn(rmin: float, width: float, speed: float, side: str = 'left') -> Turn:

@@ -26,7 +26,9 @@ width solves and the families' sizes all come from it.
 
 import bisect
 from dataclasses import dataclass, field
+from functools import cached_property
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -52,6 +54,17 @@ class TurnSamples:
     kappa: np.ndarray
     dkappa_ds: np.ndarray
     d2kappa_ds2: np.ndarray
+
+
+class _Table(NamedTuple):
+    """A turn's joints and segments as arrays, for evaluating many samples at once."""
+
+    s0: np.ndarray
+    theta0: np.ndarray
+    xy0: np.ndarray
+    lengths: np.ndarray
+    k1: np.ndarray
+    k2: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -184,45 +197,73 @@ class Turn:
     speed: float
     info: TurnInfo = TurnInfo()
     symmetric: bool = False
-    _s0: np.ndarray = field(init=False, repr=False, compare=False)
-    _theta0: np.ndarray = field(init=False, repr=False, compare=False)
-    _xy0: np.ndarray = field(init=False, repr=False, compare=False)
-    _lengths: np.ndarray = field(init=False, repr=False, compare=False)
     _starts: tuple = field(init=False, repr=False, compare=False)
-    _k1: np.ndarray = field(init=False, repr=False, compare=False)
-    _k2: np.ndarray = field(init=False, repr=False, compare=False)
+    _joints: Joints = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         require_positive('turn speed', self.speed)
         segments = tuple(seg for seg in self.segments if seg.length > 0.0)
         if not segments:
             raise ValueError('a turn needs at least one segment of positive length')
-        object.__setattr__(self, 'segments', segments)
         n = len(segments) // 2 if self.symmetric else len(segments)
         if self.symmetric and (len(segments) % 2 or not all(
                 b.length == a.length and b.k1 == a.k2 and b.k2 == a.k1
                 for a, b in zip(reversed(segments[:n]), segments[n:]))):
             raise ValueError('a symmetric turn needs its second half to mirror its first')
         joints = chain(segments[:n])
-        if self.symmetric:
-            joints = _reflected(joints)
-        # One array for the joints and the segments (a numpy call costs more
-        # than its few numbers); the segments' rows are one shorter, padded.
-        lengths, k1, k2 = zip(*((seg.length, seg.k1, seg.k2) for seg in segments))
-        table = np.array((joints.s, joints.heading, joints.x, joints.y,
-                          lengths + (0.0,), k1 + (0.0,), k2 + (0.0,)))
-        object.__setattr__(self, '_s0', table[0])
-        object.__setattr__(self, '_theta0', table[1])
-        object.__setattr__(self, '_xy0', table[2:4].T)
-        object.__setattr__(self, '_lengths', table[4, :-1])
-        object.__setattr__(self, '_starts', joints.s)
-        object.__setattr__(self, '_k1', table[5, :-1])
-        object.__setattr__(self, '_k2', table[6, :-1])
+        self._set_geometry(segments, _reflected(joints) if self.symmetric else joints)
+
+    @classmethod
+    def from_half(cls, kind: str, half: tuple, points: dict, speed: float,
+                  info: TurnInfo = TurnInfo(), joints: Joints | None = None) -> 'Turn':
+        """
+        Build the symmetric turn whose first half (P0 to H) is ``half``.
+
+        The same turn as ``Turn(kind, mirror_half(half), points, speed, info,
+        symmetric=True)``, without checking a mirror that it builds itself:
+        the builders of every symmetric turn plan through here.  ``joints``
+        are ``chain(half)`` where the caller has them already (a family's
+        half does), so that the quadrature is not taken twice.
+        """
+        require_positive('turn speed', speed)
+        kept = tuple(seg for seg in half if seg.length > 0.0)
+        if not kept:
+            raise ValueError('a turn needs at least one segment of positive length')
+        if joints is None or len(kept) != len(half):
+            joints = chain(kept)
+        turn = object.__new__(cls)
+        turn.__dict__.update(kind=kind, points=points, speed=speed, info=info, symmetric=True)
+        turn._set_geometry(mirror_half(kept), _reflected(joints))
+        return turn
+
+    def _set_geometry(self, segments, joints):
+        """Keep the segments and their joints (plain floats)."""
+        # Frozen: the fields are set once, here, through the instance's dict.
+        self.__dict__.update(segments=segments, _starts=joints.s, _joints=joints)
+
+    @cached_property
+    def _table(self) -> _Table:
+        """
+        The joints and the segments as the arrays ``at_s`` evaluates with, built on first use.
+
+        Planning needs only the joints' floats (length, end pose); the arrays
+        are for evaluating, so a turn that is planned and never sampled (a
+        left-native turn that is mirrored, a rejected candidate) never builds
+        them.  One array for all (a numpy call costs more than its few
+        numbers), built flat, the cheapest way into numpy; the segments'
+        rows are one shorter, padded.
+        """
+        joints = self._joints
+        lengths, k1, k2 = zip(*((seg.length, seg.k1, seg.k2) for seg in self.segments))
+        table = np.array(joints.s + joints.heading + joints.x + joints.y
+                         + lengths + (0.0,) + k1 + (0.0,) + k2 + (0.0,)).reshape(7, -1)
+        return _Table(table[0], table[1], table[2:4].T, table[4, :-1], table[5, :-1],
+                      table[6, :-1])
 
     @property
     def length(self) -> float:
         """Total arc length, m."""
-        return float(self._s0[-1])
+        return float(self._joints.s[-1])
 
     @property
     def family(self) -> str:
@@ -237,18 +278,18 @@ class Turn:
     @property
     def segment_starts(self) -> np.ndarray:
         """Arc length where each segment starts, then the total length."""
-        return self._s0.copy()
+        return np.array(self._joints.s)
 
     @property
     def joints(self) -> np.ndarray:
         """Arc lengths where one segment meets the next (interior joints only)."""
-        return self._s0[1:-1].copy()
+        return np.array(self._joints.s[1:-1])
 
     @property
     def end_pose(self) -> tuple:
         """(x, y, heading) at the end of the turn, in the turn frame."""
-        x, y = self._xy0[-1]
-        return float(x), float(y), float(self._theta0[-1])
+        x, y, heading = self._joints.end
+        return float(x), float(y), float(heading)
 
     def point(self, name: str) -> tuple:
         """(x, y, heading) of a named characteristic point."""
@@ -260,11 +301,12 @@ class Turn:
     def at_s(self, s) -> TurnSamples:
         """Evaluate the turn at arc lengths ``s`` (clipped to [0, length])."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
-        index = np.searchsorted(self._s0, s + _JOINT_EPS, side='right') - 1
+        table = self._table
+        index = np.searchsorted(table.s0, s + _JOINT_EPS, side='right') - 1
         index = np.clip(index, 0, len(self.segments) - 1)
-        local = s - self._s0[index]
-        theta0, xy0 = self._theta0[index], self._xy0[index]
-        seg = evaluate(self._lengths[index], self._k1[index], self._k2[index], local, theta0)
+        local = s - table.s0[index]
+        theta0, xy0 = table.theta0[index], table.xy0[index]
+        seg = evaluate(table.lengths[index], table.k1[index], table.k2[index], local, theta0)
         return TurnSamples(s=s, t=s / self.speed, x=xy0[:, 0] + seg.dx, y=xy0[:, 1] + seg.dy,
                            heading=theta0 + seg.heading, kappa=seg.kappa,
                            dkappa_ds=seg.dkappa_dl, d2kappa_ds2=seg.d2kappa_dl2)
@@ -306,8 +348,13 @@ class Turn:
 
     def mirrored(self) -> 'Turn':
         """Mirror the turn across the pass line: y -> -y, a left turn becomes right."""
-        return Turn(self.kind, tuple(seg.mirrored() for seg in self.segments),
-                    dict(self.points), self.speed, self.info, self.symmetric)
+        # The mirror's joints are these with y and heading negated: no quadrature.
+        joints = mirrored_joints(self._joints)
+        turn = object.__new__(type(self))
+        turn.__dict__.update(kind=self.kind, points=dict(self.points), speed=self.speed,
+                             info=self.info, symmetric=self.symmetric)
+        turn._set_geometry(tuple(seg.mirrored() for seg in self.segments), joints)
+        return turn
 
     def x_range(self) -> tuple:
         """
@@ -316,7 +363,7 @@ class Turn:
         Heading is monotonic inside each segment, so x is extreme only at joints
         or where the heading crosses pi/2 + n pi (cos(heading) = 0).
         """
-        candidates = list(self._s0)
+        candidates = list(self._starts)
         for i, seg in enumerate(self.segments):
             candidates.extend(self._heading_crossings(i, seg))
         x = self.at_s(np.array(candidates)).x
@@ -331,7 +378,7 @@ class Turn:
         """Arc lengths inside segment i where cos(heading) = 0."""
         if seg.k1 == 0.0 and seg.k2 == 0.0:
             return []  # a straight's x is extreme at its ends
-        a, b = self._theta0[i], self._theta0[i + 1]
+        a, b = self._joints.heading[i], self._joints.heading[i + 1]
         lo, hi = min(a, b), max(a, b)
         n_first = math.ceil((lo - math.pi / 2) / math.pi)
         found = []
@@ -339,8 +386,18 @@ class Turn:
             target = math.pi / 2 + n * math.pi - a
             f = lambda u: float(seg.heading(u)) - target  # noqa: E731
             if f(0.0) * f(seg.length) < 0.0:
-                found.append(self._s0[i] + brentq(f, 0.0, seg.length, xtol=1e-14))
+                found.append(self._starts[i] + brentq(f, 0.0, seg.length, xtol=1e-14))
         return found
+
+
+def mirrored_joints(joints: Joints) -> Joints:
+    """
+    Return the joints of the mirrored chain (every curvature negated): y and heading negated.
+
+    0.0 - v, not -v: the origin stays +0.0, as chaining the mirror gives it.
+    """
+    return Joints(joints.s, tuple([0.0 - h for h in joints.heading]), joints.x,
+                  tuple([0.0 - y for y in joints.y]))
 
 
 def _reflected(half: Joints) -> Joints:
@@ -354,12 +411,14 @@ def _reflected(half: Joints) -> Joints:
     hx, hy, th = half.end
     tx, ty = math.cos(th), math.sin(th)
     s, heading, x, y = list(half.s), list(half.heading), list(half.x), list(half.y)
-    for i in range(len(half.s) - 2, -1, -1):
-        d = 2.0 * ((half.x[i] - hx) * tx + (half.y[i] - hy) * ty)
-        x.append(half.x[i] - d * tx)
-        y.append(half.y[i] - d * ty)
-        heading.append(2.0 * th - half.heading[i])
-        s.append(2.0 * half.s[-1] - half.s[i])
+    s_h, th2 = 2.0 * half.s[-1], 2.0 * th
+    for si, hi, xi, yi in zip(half.s[-2::-1], half.heading[-2::-1], half.x[-2::-1],
+                              half.y[-2::-1]):
+        d = 2.0 * ((xi - hx) * tx + (yi - hy) * ty)
+        x.append(xi - d * tx)
+        y.append(yi - d * ty)
+        heading.append(th2 - hi)
+        s.append(s_h - si)
     return Joints(tuple(s), tuple(heading), tuple(x), tuple(y))
 
 

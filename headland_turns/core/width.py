@@ -32,10 +32,10 @@ import math
 
 import numpy as np
 
-from headland_turns.core.curves import GAUSS_NODES, GAUSS_WEIGHTS
+from headland_turns.core.curves import chord, GAUSS_NODES, GAUSS_WEIGHTS
 from headland_turns.core.manoeuvres import u_turn_half
 from headland_turns.core.solvers import brentq, quad
-from headland_turns.core.turn import chain
+from headland_turns.core.turn import chain, Joints
 from headland_turns.core.validation import require_finite, require_positive
 
 
@@ -49,6 +49,18 @@ _PHASE = np.concatenate((_G, 1.0 + _H, 2.0 * (1.0 - _G)))
 _PHASE_WEIGHTS = np.concatenate((_UNIT_WEIGHTS, _UNIT_WEIGHTS, 2.0 * _UNIT_WEIGHTS))
 
 _PHASE_SLOPE_WEIGHTS = _PHASE * _PHASE_WEIGHTS
+
+#: The same nodes twice, shifted by pi/2 the first time (cos as a sine), and
+#: the matrix that sums each transition's cosines, then its sines, with the
+#: unit weights: the Omega half's joints in one sine and one product.
+_JOINT_PHASE = np.concatenate((_PHASE, _PHASE))
+_JOINT_SHIFT = np.concatenate((np.full(_PHASE.size, 0.5 * np.pi), np.zeros(_PHASE.size)))
+_JOINT_SUMS = np.kron(np.eye(6), _UNIT_WEIGHTS[:, None])
+#: The matrix that takes the width's slope sum from the cosines and its
+#: sine sum from the sines of the same vector (Newton's method on theta).
+_NEWTON_SUMS = np.zeros((_JOINT_PHASE.size, 2))
+_NEWTON_SUMS[:_PHASE.size, 0] = _PHASE_SLOPE_WEIGHTS
+_NEWTON_SUMS[_PHASE.size:, 1] = _PHASE_WEIGHTS
 
 #: Upper end of theta's bracket: just past OMEGA_THETA_MAX, where W < 0.
 OMEGA_THETA_BRACKET = math.radians(19.0)
@@ -104,10 +116,10 @@ def _omega_width(theta, rmin):
 
 def _omega_ratio_and_slope(theta):
     """Return W / Rmin at ``theta`` and its derivative, from the same nodes."""
-    phase = theta * _PHASE
-    # np.dot, not @: on 60 nodes matmul's dispatch costs more than the sums.
-    sines = float(np.dot(np.sin(phase), _PHASE_WEIGHTS))
-    slope = float(np.dot(np.cos(phase), _PHASE_SLOPE_WEIGHTS))
+    # One sine over the nodes and the nodes shifted by pi/2 (their cosines),
+    # and one product for both sums: on 60 nodes numpy's per-call cost is the
+    # price, not the arithmetic.
+    slope, sines = np.dot(np.sin(theta * _JOINT_PHASE + _JOINT_SHIFT), _NEWTON_SUMS).tolist()
     return 2.0 - 4.0 * theta * sines, -4.0 * (sines + theta * slope)
 
 
@@ -180,6 +192,36 @@ def omega_theta(width: float, rmin: float) -> float:
             break
     return brentq(lambda th: _omega_width(th, rmin) - width, 0.0, OMEGA_THETA_BRACKET,
                   xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+
+
+def omega_half_joints(half: tuple) -> Joints:
+    """
+    Return ``chain(half)`` for the Omega half ``manoeuvres.omega_turn_half(rmin, theta)``.
+
+    Its three transitions are theta times the fixed phases of the width solve
+    (``omega_width``), so their end displacements come from those nodes in
+    one sine and one matrix product, where ``chain`` loops over the segments;
+    the arc's chord and the headings are chained as ``chain`` chains them.
+    Both are the same 20-point Gauss-Legendre rule on the same phases (the
+    rounding of the phases differs by an ulp); test_width checks that they agree.
+    """
+    t1, t2, t3, loop = half
+    theta = 0.5 * t1.k2 * t1.length
+    sums = np.dot(np.sin(theta * _JOINT_PHASE + _JOINT_SHIFT), _JOINT_SUMS).tolist()
+    s1 = t1.length
+    s2 = s1 + t2.length
+    s3 = s2 + t3.length
+    h1 = t1.heading_change
+    h2 = h1 + t2.heading_change
+    h3 = h2 + t3.heading_change
+    x1, y1 = sums[0] * t1.length, sums[3] * t1.length
+    x2, y2 = x1 + sums[1] * t2.length, y1 + sums[4] * t2.length
+    x3, y3 = x2 + sums[2] * t3.length, y2 + sums[5] * t3.length
+    c = chord(loop.length, loop.k1)
+    mid = h3 + 0.5 * loop.k1 * loop.length
+    return Joints((0.0, s1, s2, s3, s3 + loop.length), (0.0, h1, h2, h3, h3 + loop.heading_change),
+                  (0.0, x1, x2, x3, x3 + c * math.cos(mid)),
+                  (0.0, y1, y2, y3, y3 + c * math.sin(mid)))
 
 
 @dataclass(frozen=True)
