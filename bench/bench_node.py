@@ -18,17 +18,28 @@ Benchmark of the planner node through real topics (rclpy + rmw_fastrtps).
 Starts the planner as its own process (as users run it), then measures from a
 probe process:
 
-- latency from publishing a pass-end pose to receiving its turn_path (p50, p99);
+- latency from publishing a pass-end pose to receiving its turn_path (p50,
+  p95, p99), per executor of the planner, side by side in one run with a bare
+  rclpy echo node (``Echo``: the same subscription and the same latched
+  publisher on the same executor, publishing an already serialized Path of
+  the planner's size at every pass end, no planning), the floor that DDS and
+  process wake-ups set.  Each latency is split at the path's header stamp
+  (the planner stamps it after planning, the echo at callback entry): send
+  to stamp is delivery, wake-up and planning, stamp to receipt serializing,
+  publishing and delivery back;
 - the achieved stream rate and its period jitter at 50 and 100 Hz, from the
   setpoints' header stamps (the node's clock) and from their arrival times;
 - the planner process's CPU share while streaming, from /proc.
 
-Run: ``make bench`` (or, with the Makefile's environment, ``python bench/bench_node.py``).
+Run: ``make bench`` (or, with the Makefile's environment, ``python bench/bench_node.py
+[--n 200] [--rounds 3] [--executors single,events] [--latency-only]``).
 """
 
+import argparse
 import os
 import pathlib
 import signal
+import struct
 import subprocess
 import sys
 import threading
@@ -44,7 +55,11 @@ os.environ.setdefault('ROS_LOG_DIR', str(ROOT / 'log' / 'ros'))
 
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
+import rclpy  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
+from headland_turns.ros import interface  # noqa: E402
 from headland_turns.ros.interface import LATCHED  # noqa: E402
 from ros_harness import Probe, RosFixture, stamp_seconds  # noqa: E402
 
@@ -58,14 +73,71 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
-def start(namespace, rate):
-    """Start a planner process streaming at ``rate`` Hz in ``namespace``."""
-    args = [sys.executable, '-m', 'headland_turns.ros.planner', '--ros-args', '--params-file',
-            str(ROOT / 'config' / 'planner.yaml'), '-r', f'__ns:={namespace}',
-            '-p', f'stream.control_rate:={rate}', '-p', 'pass_end.min_interval:=0.0',
-            '-p', 'turn.side:=left']
+EXECUTORS = {'single': SingleThreadedExecutor, 'events': EventsExecutor}
+PARAMS = ROOT / 'config' / 'planner.yaml'
+
+
+def start(namespace, rate, executor=None, which='planner'):
+    """
+    Start a planner (or ``which='echo'``) process streaming at ``rate`` Hz in ``namespace``.
+
+    With ``executor`` ('single' or 'events') the node runs on that executor
+    (through this script, as a child); without it the planner runs as its
+    console script does.
+    """
+    ros_args = ['--ros-args', '--params-file', str(PARAMS), '-r', f'__ns:={namespace}',
+                '-p', f'stream.control_rate:={rate}', '-p', 'pass_end.min_interval:=0.0',
+                '-p', 'turn.side:=left']
+    if executor is None:
+        args = [sys.executable, '-m', 'headland_turns.ros.planner'] + ros_args
+    else:
+        args = [sys.executable, __file__, '--child', which, executor] + ros_args
     return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+class Echo(Node):
+    """
+    The floor: a pass end in, a Path of the planner's size out, no planning.
+
+    The planner's pass_end subscription and latched turn_path publisher (same
+    QoS, same quiet event callbacks); the path is the planner's own first
+    turn serialized once at start, restamped at callback entry.
+    """
+
+    def __init__(self):
+        super().__init__('planner')
+        from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+        import yaml
+        from headland_turns.core import config
+        from headland_turns.core.frames import Pose2D
+        from headland_turns.core.plan import plan_turn
+        from headland_turns.ros import messages
+        from std_msgs.msg import Header
+        with open(PARAMS, encoding='utf-8') as f:
+            values = config.node_parameters(yaml.safe_load(f))
+        settings = config.settings_from(config.with_defaults(values))
+        turn = plan_turn(config.request(settings, 'left'))
+        self._cdr = messages.path_cdr(turn, Pose2D(0.0, 0.0, 0.0), Header(frame_id='map'),
+                                      settings.path_spacing)
+        self._restamped = messages.restamped
+        self._pub = self.create_publisher(
+            Path, interface.TURN_PATH, LATCHED,
+            event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+        self.create_subscription(
+            PoseStamped, interface.PASS_END, self._on_pass_end, interface.DEFAULT,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+
+    def _on_pass_end(self, msg):
+        self._pub.publish(self._restamped(self._cdr, self.get_clock().now().to_msg()))
+
+
+def _child(which, executor, args):
+    """Run the planner or the echo on ``executor`` (this script, as a child)."""
+    from headland_turns.ros import entry
+    from headland_turns.ros.planner import PlannerNode
+    entry.run_node(PlannerNode if which == 'planner' else Echo, which, args,
+                   executor_class=EXECUTORS[executor])
 
 
 def pct(values, q):
@@ -79,7 +151,8 @@ class PathClient(Node):
 
     With ``raw`` it takes the serialized path without turning it into Python
     objects (3.5 ms for 246 poses in rclpy), which is closer to what a C++
-    consumer such as Nav2 or RViz sees.
+    consumer such as Nav2 or RViz sees; it then reads the path's header
+    stamp from the bytes (CDR: the stamp follows the 4-byte encapsulation).
     """
 
     def __init__(self, context, namespace, raw):
@@ -87,37 +160,140 @@ class PathClient(Node):
         self.pub = self.create_publisher(PoseStamped, 'pass_end', 10)
         self.arrivals = []
         self.arrived = threading.Event()
+        self.raw = raw
         self.create_subscription(Path, 'turn_path', self._on_path, LATCHED, raw=raw)
 
     def _on_path(self, msg):
-        self.arrivals.append(time.monotonic())
+        now = time.time()
+        if self.raw:
+            sec, nanosec = struct.unpack_from('<iI', msg, 4)
+        else:
+            sec, nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
+        self.arrivals.append((now, sec + nanosec * 1e-9))
         self.arrived.set()
 
+    def wait_matched(self, timeout=30.0):
+        """Wait until the node under test has matched our pass_end publisher."""
+        deadline = time.monotonic() + timeout
+        while self.pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        return self.pub.get_subscription_count() > 0
 
-def measure_latency(client, n=60):
-    """Return pass-end-to-path latencies, s."""
-    out = []
-    deadline = time.monotonic() + 30
-    while client.pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    time.sleep(0.5)
-    client.arrivals.clear()
-    for i in range(n):
-        before = len(client.arrivals)
-        client.arrived.clear()
+    def send(self, i):
+        """
+        Publish pass end ``i`` and wait for its path; return (send, stamp, receipt) or None.
+
+        Wall-clock times (time.time, the clock ROS stamps with), s.  The pass
+        end's own stamp is zero, so the planner stamps the path itself.
+        """
+        before = len(self.arrivals)
+        self.arrived.clear()
         msg = PoseStamped()
         msg.header.frame_id = 'map'
         msg.pose.position.x = float(i)
         msg.pose.orientation.w = 1.0
-        t0 = time.monotonic()
-        client.pub.publish(msg)
+        t0 = time.time()
+        self.pub.publish(msg)
         # Block on an event, not a polling loop: polling would hold the GIL
         # that the executor thread needs to deliver the path.
-        client.arrived.wait(timeout=5)
-        if len(client.arrivals) > before:
-            out.append(client.arrivals[-1] - t0)
-        time.sleep(0.1)
-    return np.array(out)
+        self.arrived.wait(timeout=5)
+        if len(self.arrivals) > before:
+            received, stamp = self.arrivals[-1]
+            return t0, stamp, received
+        return None
+
+
+class Receiver:
+    """
+    The bench's receiving side: its own context and executor, with only the clients on it.
+
+    Not the test fixture's executor, which also spins its keeper node and
+    wakes every 50 ms: the receiver's own wake-ups would be counted as the
+    planner's latency.  rclpy's SingleThreadedExecutor, spun without a
+    timeout; its EventsExecutor delivered no serialized (raw) message here.
+    """
+
+    def __init__(self):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.nodes = []
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+
+    def _spin(self):
+        try:
+            self.executor.spin()
+        except Exception:  # noqa: BLE001 - the context shut down under it
+            pass
+
+    def add(self, node):
+        """Spin ``node`` once started."""
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def start(self):
+        """Start spinning, in a thread of its own."""
+        self._thread.start()
+
+    def close(self):
+        """Destroy the nodes and shut the context down."""
+        rclpy.try_shutdown(context=self.context)
+        self._thread.join(timeout=5)
+        for node in self.nodes:
+            node.destroy_node()
+
+
+def measure_latency(clients, n, period=0.1):
+    """
+    Send ``n`` pass ends to each of ``clients`` in turn, ``period`` s apart; return their times.
+
+    Interleaved, so that every node under test sees the same load. Returns
+    {name: array of (send, stamp, receipt)}.
+    """
+    for client in clients.values():
+        assert client.wait_matched(), f'{client.get_namespace()} did not start'
+    time.sleep(0.5)
+    out = {name: [] for name in clients}
+    for i in range(n):
+        for name, client in clients.items():
+            times = client.send(i)
+            if times is not None:
+                out[name].append(times)
+            time.sleep(period / len(clients))
+    return {name: np.array(times) for name, times in out.items()}
+
+
+def describe_latency(name, times):
+    """Print the latency's percentiles and its split at the path's stamp."""
+    total = times[:, 2] - times[:, 0]
+    inward, outward = times[:, 1] - times[:, 0], times[:, 2] - times[:, 1]
+    print(f'  {name:<26} p50 {pct(total, 50):5.2f}  p95 {pct(total, 95):5.2f}  '
+          f'p99 {pct(total, 99):5.2f}  max {pct(total, 100):5.2f} ms  (n={len(total)}); '
+          f'send->stamp p50 {pct(inward, 50):.2f} p99 {pct(inward, 99):.2f}, '
+          f'stamp->receipt p50 {pct(outward, 50):.2f} p99 {pct(outward, 99):.2f}')
+
+
+def latency_round(executors, n, rate=50.0):
+    """Measure the planner and the echo on each executor, side by side; print them."""
+    results = {}
+    for ex in executors:
+        procs = {'planner': start(f'/lat_{ex}_planner', rate, ex, 'planner'),
+                 'echo': start(f'/lat_{ex}_echo', rate, ex, 'echo')}
+        rx = Receiver()
+        try:
+            clients = {f'{which} ({ex})': rx.add(PathClient(rx.context, f'/lat_{ex}_{which}',
+                                                            True))
+                       for which in procs}
+            rx.start()
+            results.update(measure_latency(clients, n))
+        finally:
+            rx.close()
+            for proc in procs.values():
+                proc.send_signal(signal.SIGINT)
+            for proc in procs.values():
+                proc.wait(timeout=20)
+    return results
 
 
 def measure_stream(probe, pid, rate, window=8.0):
@@ -139,18 +315,30 @@ def measure_stream(probe, pid, rate, window=8.0):
 
 def main():
     """Print the figures."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--n', type=int, default=200, help='pass ends per node and round')
+    parser.add_argument('--rounds', type=int, default=1, help='latency rounds')
+    parser.add_argument('--executors', default='single,events',
+                        help='executors of the nodes under test, comma separated')
+    parser.add_argument('--latency-only', action='store_true', help='skip the stream figures')
+    opts = parser.parse_args()
+    executors = opts.executors.split(',')
+    for r in range(opts.rounds):
+        load = os.getloadavg()[0]
+        results = latency_round(executors, opts.n)
+        print(f'pass_end -> turn_path latency, round {r + 1}, serialized path (as a C++ '
+              f'consumer), load {load:.2f} -> '
+              f'{os.getloadavg()[0]:.2f} (target p99 < 5 ms):')
+        for name, times in results.items():
+            describe_latency(name, times)
+    if opts.latency_only:
+        return
     ros = RosFixture()
     results = {}
     try:
         for rate in (50.0, 100.0):
             ns = f'/bench{int(rate)}'
             proc = start(ns, rate)
-            if rate == 50.0:
-                for raw in (True, False):
-                    client = ros.add(PathClient(ros.context, ns, raw))
-                    results['latency', raw] = measure_latency(client)
-                    ros.remove(client)
-                time.sleep(12.0)  # let the last turn finish before streaming
             probe = ros.add(Probe(ros.context, namespace=ns, name='bench_probe'))
             try:
                 assert probe.wait_for_subscriber(timeout=30), 'planner did not start'
@@ -162,11 +350,6 @@ def main():
                 proc.wait(timeout=20)
     finally:
         ros.close()
-    for raw, what in ((True, 'serialized (as a C++ consumer)'),
-                      (False, 'deserialized into rclpy objects')):
-        lat = results['latency', raw]
-        print(f'pass_end -> turn_path latency, {what}: p50 {pct(lat, 50):.2f} ms, '
-              f'p99 {pct(lat, 99):.2f} ms  (n={len(lat)}; target p99 < 5 ms)')
     for rate in (50.0, 100.0):
         achieved, jit_stamp, jit_recv, cpu = results[rate]
         print(f'{rate:5.0f} Hz: achieved {achieved:.3f} Hz ({(achieved / rate - 1) * 100:+.3f} %, '
@@ -177,4 +360,7 @@ def main():
 
 
 if __name__ == '__main__':
-    main()
+    if len(sys.argv) > 3 and sys.argv[1] == '--child':
+        _child(sys.argv[2], sys.argv[3], sys.argv[4:])
+    else:
+        main()
