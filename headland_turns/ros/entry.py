@@ -33,6 +33,7 @@ later), and the teardown runs in order on a valid context.
 
 import ctypes
 import faulthandler
+import gc
 import os
 import signal
 import sys
@@ -41,6 +42,7 @@ import threading
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
 #: Longest the executor waits before the main thread looks at the stop flag, s.
@@ -73,12 +75,27 @@ def _stop_on_signals() -> threading.Event:
     return stop
 
 
+def executor_for(node):
+    """
+    Return the executor to spin ``node`` with: rclpy's EventsExecutor on the wall clock.
+
+    Measured side by side (bench/bench_node.py, bench/bench_cpu.py): its
+    dispatch is in C++, so a pass end reaches the planner's callback and its
+    path leaves sooner (p50 and p99) than with SingleThreadedExecutor, which
+    rebuilds its wait set in Python at every wake-up, and a 100 Hz stream
+    costs less CPU.  On sim time the SingleThreadedExecutor: the lockstep with
+    the simulator's /clock is what the sim-time tests hold, on that executor.
+    """
+    sim_time = node.get_parameter('use_sim_time').value
+    return SingleThreadedExecutor() if sim_time else EventsExecutor()
+
+
 def spin_node(node_class, label: str, args=None, executor_class=SingleThreadedExecutor) -> int:
     """
     Run ``node_class()`` until Ctrl-C, SIGTERM or shutdown; return the exit status.
 
     ``executor_class`` is there for ``bench/bench_cpu.py``, which measures the
-    executors side by side; the nodes run the one it measured cheapest.
+    executors side by side; ``None`` is ``executor_for(node)``.
     """
     stop = _stop_on_signals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -88,8 +105,12 @@ def spin_node(node_class, label: str, args=None, executor_class=SingleThreadedEx
         print(f'headland_turns {label}: invalid parameters: {exc}', flush=True)
         rclpy.try_shutdown()
         return 2
-    executor = executor_class()
+    executor = executor_for(node) if executor_class is None else executor_class()
     executor.add_node(node)
+    # What the imports and the node built lives as long as the process: out
+    # of the collector's sight, a full collection in a callback (a pass end's
+    # path) walks only what the callbacks made since, not every module object.
+    gc.freeze()
     try:
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=STOP_POLL)

@@ -665,7 +665,7 @@ def _sim_time_is_active(clock) -> bool:
 
 def main(args=None):
     """Run the planner until Ctrl-C or shutdown; exit 2 on invalid parameters."""
-    run_node(PlannerNode, 'planner', args)
+    run_node(PlannerNode, 'planner', args, executor_class=None)  # entry.executor_for
 
 
 if __name__ == '__main__':
