@@ -36,27 +36,31 @@ from headland_turns.core.plan import plan_turn, TurnRequest  # noqa: E402
 RMIN, SPEED = 3.25, 2.0 * math.pi / 3.0
 
 
-def timed(fn, repeat):
+def timed(fn, repeat, clock=time.perf_counter):
     """Run ``fn`` ``repeat`` times; return the per-call times in seconds."""
     out = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        out.append(time.perf_counter() - t0)
+        out.append(clock() - t0)
     return np.array(out)
 
 
-def paired(baseline, candidate, rounds, per_round=100):
+def paired(baseline, candidate, rounds, per_round=100, clock=time.perf_counter):
     """
     Time ``baseline`` once and ``candidate`` ``per_round`` times, ``rounds`` times over.
 
     Interleaved, so that both see the same load on a shared machine: their
-    ratio is then a figure of the code, not of the moment.
+    ratio is then a figure of the code, not of the moment.  ``clock`` is the
+    wall clock, or time.thread_time: this thread's CPU time, which other
+    processes' turns on the cores do not advance (a 13 ms call is preempted
+    far more often than a 0.1 ms one, which inflates the wall-clock ratio
+    under load).
     """
     base, cand = [], []
     for _ in range(rounds):
-        base.extend(timed(baseline, 1))
-        cand.extend(timed(candidate, per_round))
+        base.extend(timed(baseline, 1, clock))
+        cand.extend(timed(candidate, per_round, clock))
     return np.array(base), np.array(cand)
 
 
@@ -88,12 +92,25 @@ def main():
     """Print the figures."""
     print(f'Rmin {RMIN} m, v {SPEED:.4f} m/s (the paper\'s data)\n')
     u = timed(lambda: plan_turn(TurnRequest('u', 16.0, RMIN, SPEED)), 2000)
-    alg, om = paired(lambda: width.algorithm1(math.radians(9.0), math.radians(0.025), RMIN,
-                                              SPEED, 2.0),
-                     lambda: plan_turn(TurnRequest('omega', 2.0, RMIN, SPEED, 'right')), 15)
+
+    def alg1():
+        return width.algorithm1(math.radians(9.0), math.radians(0.025), RMIN, SPEED, 2.0)
+
+    def omega():
+        return plan_turn(TurnRequest('omega', 2.0, RMIN, SPEED, 'right'))
+
+    def omega_evaluated():
+        # The turn's evaluation arrays are built on its first sample: what a
+        # consumer pays once on top of planning.
+        return omega().at_s(0.0)
+
+    alg, om = paired(alg1, omega, 15)
+    alg_cpu, om_cpu = paired(alg1, omega, 15, clock=time.thread_time)
+    alg_eval, om_eval = paired(alg1, omega_evaluated, 15)
     solve = timed(lambda: width.omega_theta(2.0, RMIN), 2000)
     describe('plan U-turn, W 16 m (L3 solve + build)', u)
     describe('plan Omega-turn, W 2 m (theta solve + build)', om)
+    describe('  the same and its first sample', om_eval)
     describe('  of which the theta solve (Newton)', solve)
     turn = plan_turn(TurnRequest('omega', 2.0, RMIN, SPEED, 'right'))
     s = np.linspace(0.0, turn.length, 10_000)
@@ -118,6 +135,9 @@ def main():
           '(the same job: theta for Wset)')
     print(f'Omega planning vs Algorithm 1: {ratio:,.0f} x faster (target >= 100 x; planning '
           'also builds the turn, which Algorithm 1 does not; timed interleaved)')
+    print(f'  the same in thread CPU time: {np.median(alg_cpu) / np.median(om_cpu):,.0f} x '
+          f'(Algorithm 1 {np.median(alg_cpu) * 1e3:.3f} ms, Omega {np.median(om_cpu) * 1e3:.3f} '
+          f'ms); with its first sample: {np.median(alg_eval) / np.median(om_eval):,.0f} x')
     print(f'precision vs Algorithm 1:      {precision:.2e} x more precise (target >= 1e6 x)'
           + ('  [error at or below one ulp; ulp used]' if err_ours == 0 else ''))
     print(f'planning median: U {np.median(u) * 1e3:.3f} ms, Omega {np.median(om) * 1e3:.3f} ms '
