@@ -244,7 +244,7 @@ class Turn:
     @cached_property
     def _table(self) -> _Table:
         """
-        The joints and the segments as the arrays ``at_s`` evaluates with, built on first use.
+        Return the joints and segments as the arrays ``at_s`` evaluates with (built on first use).
 
         Planning needs only the joints' floats (length, end pose); the arrays
         are for evaluating, so a turn that is planned and never sampled (a
