@@ -98,9 +98,13 @@ def test_newton_solve_agrees_with_brent_over_the_whole_range():
         theta = width.omega_theta(w, RMIN)
         # As good a root as Brent's: next to 2 Rmin, W is flat in theta (dW/dtheta
         # -> 0), so there the widths agree, not the angles; W = 2 Rmin (1 - ...)
-        # is good to the ulps of 2 Rmin.
+        # is good to the ulps of 2 Rmin.  Where W is steep, one ulp of theta
+        # moves W by more than that: the two may land an ulp apart.
+        ulp_step = abs(width.omega_width(expected + np.spacing(expected), RMIN)
+                       - width.omega_width(expected, RMIN))
         assert abs(width.omega_width(theta, RMIN) - w) <= (
-            abs(width.omega_width(expected, RMIN) - w) + 4 * np.spacing(2 * RMIN)), w
+            abs(width.omega_width(expected, RMIN) - w) + ulp_step
+            + 4 * np.spacing(2 * RMIN)), w
         assert theta == pytest.approx(expected, abs=2e-15 + 1e-9 * (w > 6.4)), w
 
 
