@@ -29,21 +29,25 @@ which a shared machine's other load inflates less.  Figures are printed,
 never asserted in tests.
 """
 
+import argparse
 import math
 import os
 import pathlib
 import platform
+import subprocess
 import sys
 import time
 import timeit
+import types
 
 import numpy as np
 import shapely
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
+from headland_turns.core import boundary as bd  # noqa: E402
 from headland_turns.core import footprint as fp  # noqa: E402
-from headland_turns.core.boundary import Boundary  # noqa: E402
 from headland_turns.core.limits import SteeringLimits  # noqa: E402
 from headland_turns.core.plan import plan_turn, TurnRequest  # noqa: E402
 
@@ -52,17 +56,56 @@ LIMITS = SteeringLimits(max_angle=0.6, max_rate=1.0)
 WIDTHS = np.arange(2.0, 31.0, 2.0)
 MARGIN = 0.3
 REPEAT = 7
-MACHINES = {
-    'body only': fp.machine_for(),
-    'mounted 6 m, 1.5 m behind': fp.machine_for(None, fp.Mounted(6.0, 1.5, 1.0)),
-    'mounted 16 m, 2 m behind': fp.machine_for(None, fp.Mounted(16.0, 2.0, 1.5)),
-    'trailed 6 m, drawbar 4 m': fp.machine_for(None, fp.Trailed(6.0, 4.0, 0.5, 1.5)),
+IMPLEMENTS = {
+    'body only': None,
+    'mounted 6 m, 1.5 m behind': ('Mounted', (6.0, 1.5, 1.0)),
+    'mounted 16 m, 2 m behind': ('Mounted', (16.0, 2.0, 1.5)),
+    'trailed 6 m, drawbar 4 m': ('Trailed', (6.0, 4.0, 0.5, 1.5)),
 }
+FIELDS = (('roomy', 3.0), ('tight', MARGIN + 0.05), ('hug', MARGIN + 0.05))
 
 
-def field(turn, machine, gap):
-    """Return a Boundary: a wavy fence ``gap`` m past the footprint's reach, three poles."""
-    swept = fp.sweep(turn, machine)
+def baseline(rev):
+    """
+    Return the footprint and boundary modules of git revision ``rev``, loaded beside today's.
+
+    Their sources come from ``git show``; the baseline boundary module is
+    given the baseline footprint module, so both paths run in one process
+    on the same turns and fields.
+    """
+    def source(path):
+        return subprocess.run(['git', '-C', str(ROOT), 'show', f'{rev}:{path}'], check=True,
+                              capture_output=True, text=True).stdout
+    mods = []
+    for name, path in (('baseline_footprint', 'headland_turns/core/footprint.py'),
+                       ('baseline_boundary', 'headland_turns/core/boundary.py')):
+        text = source(path).replace('from headland_turns.core.footprint import',
+                                    'from baseline_footprint import')
+        mod = types.ModuleType(name)
+        sys.modules[name] = mod
+        exec(compile(text, f'{rev}:{path}', 'exec'), mod.__dict__)
+        mods.append(mod)
+    return tuple(mods)
+
+
+def machine(fpm, name):
+    """Return the machine ``name`` built with footprint module ``fpm``."""
+    spec = IMPLEMENTS[name]
+    return fpm.machine_for(None, None if spec is None else getattr(fpm, spec[0])(*spec[1]))
+
+
+def field(turn, mach, label, gap):
+    """
+    Return the field polygon ``gap`` m past ``mach``'s footprint along ``turn``.
+
+    roomy and tight: a wavy fence of 200 vertices ``gap`` m past the
+    footprint's reach ahead of the turn, and three poles.  hug: the swept
+    area itself grown by ``gap`` (every step is near the fence).
+    """
+    swept = fp.sweep(turn, mach)
+    if label == 'hug':
+        area = shapely.union_all(swept.pieces()).buffer(gap, quad_segs=4)
+        return shapely.Polygon(area.exterior)
     x0, y0, x1, y1 = shapely.total_bounds(swept.pieces())
     ys = np.linspace(y1 + 10.0, y0 - 10.0, 198)
     # The fence's waves only ever bend away from the footprint.
@@ -70,7 +113,7 @@ def field(turn, machine, gap):
     shell = [(-80.0, y0 - 10.0), (-80.0, y1 + 10.0)] + list(zip(fence, ys))
     poles = [shapely.Point(x, y).buffer(0.3, quad_segs=4).exterior.coords
              for x, y in ((-40.0, y0 - 5.0), (-40.0, y1 + 5.0), (-70.0, 0.5 * (y0 + y1)))]
-    return Boundary(shapely.Polygon(shell, poles), MARGIN)
+    return shapely.Polygon(shell, poles)
 
 
 def timed(f, timer):
@@ -79,8 +122,36 @@ def timed(f, timer):
     return float(np.median(timeit.repeat(f, timer=timer, number=1, repeat=REPEAT)))
 
 
+def figures(turn, mach, boundary, fpm):
+    """Return samples, check wall and CPU, check + clearance wall and CPU, build CPU, s."""
+    swept = fpm.sweep(turn, mach)
+    assert boundary.fits(swept)
+
+    def check():
+        return boundary.fits(fpm.sweep(turn, mach))
+
+    def report():
+        swept = fpm.sweep(turn, mach)
+        fitted = boundary.fits(swept)
+        return [boundary.clearance(swept, part, fitted) for part, _ in swept.parts]
+
+    def build():
+        return type(boundary)(boundary.polygon, boundary.margin)
+    return (len(swept.path.s), timed(check, time.perf_counter), timed(check, time.process_time),
+            timed(report, time.perf_counter), timed(report, time.process_time),
+            timed(build, time.process_time))
+
+
 def main():
     """Print the figures and the conditions they were measured in."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
+    parser.add_argument('--baseline', metavar='REV',
+                        help='also time the footprint and boundary modules of this git '
+                             'revision, turn by turn beside today\'s')
+    args = parser.parse_args()
+    paths = [('new', fp, bd)]
+    if args.baseline:
+        paths.insert(0, (args.baseline, *baseline(args.baseline)))
     print(f'{platform.python_version()} shapely {shapely.__version__} GEOS '
           f'{".".join(map(str, shapely.geos_version))}, {os.cpu_count()} cores, load average '
           f'{", ".join(f"{v:.2f}" for v in os.getloadavg())} (before)')
@@ -88,31 +159,24 @@ def main():
              for w in WIDTHS]
     print(f'auto turns W {WIDTHS[0]:g}..{WIDTHS[-1]:g} m step 2, lengths '
           f'{min(t.length for t in turns):.1f}..{max(t.length for t in turns):.1f} m; '
-          f'median over {REPEAT} runs per turn, then over the turns\n')
-    print(f'{"machine":<28}{"field":<7}{"samples":>8}{"check wall":>12}{"cpu":>8}'
-          f'{"+clearance wall":>17}{"cpu":>8}{"max check wall":>16}')
-    for name, machine in MACHINES.items():
-        for label, gap in (('roomy', 3.0), ('tight', MARGIN + 0.05)):
-            rows = []
+          f'median over {REPEAT} runs per turn, then over the turns; ms\n')
+    print(f'{"machine":<27}{"field":<6}{"code":<8}{"samples":>7}{"check wall":>11}{"cpu":>6}'
+          f'{"+clearance wall":>16}{"cpu":>6}{"max wall":>9}{"build cpu":>10}')
+    for name in IMPLEMENTS:
+        for label, gap in FIELDS:
+            rows = {code: [] for code, _, _ in paths}
             for turn in turns:
-                boundary = field(turn, machine, gap)
-                assert boundary.fits(fp.sweep(turn, machine)), (name, label, turn.kind)
-
-                def check(turn=turn, boundary=boundary, machine=machine):
-                    return boundary.fits(fp.sweep(turn, machine))
-
-                def report(turn=turn, boundary=boundary, machine=machine):
-                    swept = fp.sweep(turn, machine)
-                    fitted = boundary.fits(swept)
-                    return [boundary.clearance(swept, part, fitted) for part, _ in swept.parts]
-                rows.append((len(fp.sweep(turn, machine).path.s),
-                             timed(check, time.perf_counter), timed(check, time.process_time),
-                             timed(report, time.perf_counter),
-                             timed(report, time.process_time)))
-            r = np.array(rows)
-            med = np.median(r, axis=0)
-            print(f'{name:<28}{label:<7}{med[0]:8.0f}{med[1] * 1e3:10.2f}ms{med[2] * 1e3:6.2f}ms'
-                  f'{med[3] * 1e3:15.2f}ms{med[4] * 1e3:6.2f}ms{r[:, 1].max() * 1e3:14.2f}ms')
+                polygon = field(turn, machine(fp, name), label, gap)
+                # Each turn's figures of both paths one after the other: the
+                # same load for both.
+                for code, fpm, bdm in paths:
+                    rows[code].append(figures(turn, machine(fpm, name),
+                                              bdm.Boundary(polygon, MARGIN), fpm))
+            for code, _, _ in paths:
+                r = np.array(rows[code])
+                med = np.median(r, axis=0) * np.array([1, 1e3, 1e3, 1e3, 1e3, 1e3])
+                print(f'{name:<27}{label:<6}{code:<8}{med[0]:7.0f}{med[1]:11.2f}{med[2]:6.2f}'
+                      f'{med[3]:16.2f}{med[4]:6.2f}{r[:, 3].max() * 1e3:9.2f}{med[5]:10.2f}')
     print(f'\nload average {", ".join(f"{v:.2f}" for v in os.getloadavg())} (after)')
 
 

@@ -204,7 +204,7 @@ def test_a_rectangle_turning_about_its_own_edge_sweeps_two_triangles():
 def test_covers_hold_their_steps_pieces(implement):
     swept = fp.sweep(_u(), fp.machine_for(None, implement))
     for _, corners in swept.parts:
-        covers = shapely.polygons(fp.pair_covers(corners, swept.tol)[0])
+        covers = shapely.polygons(fp.pair_covers(corners, swept.tol))
         for i in range(0, len(corners) - 1, 7):
             assert shapely.covers(covers[i], fp.pair_pieces(corners, [i])).all()
 

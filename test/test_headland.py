@@ -212,6 +212,62 @@ def test_an_obstacle_inside_a_piece_counts_its_full_depth():
     assert math.hypot(c.x - centre.x, c.y - centre.y) < 0.05
 
 
+def test_a_pole_swept_wholly_over_does_not_fit():
+    # The pole is inside the implement's swept area, away from every edge of
+    # it: only the swept-over test sees it (the outline's distance is > 0).
+    machine = _mounted(16.0)
+    swept = fp.sweep(plan_turn(TurnRequest('u', 16.0, RMIN, SPEED)), machine)
+    lines = fp.outline(swept.implement_corners)
+    # The point of the implement's swept area farthest from every line.
+    x0, y0, x1, y1 = lines.bounds
+    gx, gy = np.meshgrid(np.linspace(x0, x1, 120), np.linspace(y0, y1, 120))
+    grid = shapely.points(gx.ravel(), gy.ravel())
+    grid = grid[shapely.contains(shapely.union_all(swept.pieces('implement')), grid)]
+    gap = shapely.distance(lines, grid)
+    centre, radius = grid[np.argmax(gap)], 0.5 * gap.max()
+    assert radius > 0.01
+    boundary = Boundary(shapely.Polygon(BIG.exterior.coords,
+                                        [centre.buffer(radius).exterior.coords]))
+    assert shapely.distance(boundary.polygon.boundary, lines) > 0.0
+    assert not boundary.fits(swept)
+    assert boundary.clearance(swept, 'implement').distance < -0.9 * radius
+    assert boundary.clearance(swept, 'body').distance > 0.0
+
+
+def test_a_field_inside_the_swept_area_does_not_fit():
+    # A tiny field around the pass end, wholly under the implement's sweep.
+    machine = _mounted(16.0)
+    swept = fp.sweep(plan_turn(TurnRequest('u', 16.0, RMIN, SPEED)), machine)
+    tiny = Boundary(shapely.box(-0.2, -0.2, 0.2, 0.2))
+    assert not tiny.fits(swept)
+    assert tiny.clearance(swept).distance < 0.0
+
+
+@settings(max_examples=EXAMPLES, deadline=None,
+          suppress_health_check=[HealthCheck.filter_too_much])
+@given(data=st.data(), span=st.floats(3.0, 24.0), implement=implements,
+       margin=st.sampled_from([0.0, 0.2, 0.5]))
+def test_fits_is_the_pieces_test(data, span, implement, margin):
+    # fits measures the outline once; the plain test it stands for: every
+    # piece inside the polygon and none within the margin of its rings.
+    polygon = data.draw(fields(span))
+    machine = fp.machine_for(None, implement)
+    swept = fp.sweep(plan_turn(TurnRequest('auto', span, RMIN, SPEED)), machine)
+    pieces = swept.pieces()
+    plain = bool(shapely.contains(polygon, pieces).all()) and not (
+        margin > 0.0 and shapely.dwithin(polygon.boundary, pieces, margin).any())
+    boundary = Boundary(polygon, margin)
+    assert boundary.fits(swept) == plain
+    for name, _ in swept.parts:
+        c = boundary.clearance(swept, name)
+        union = shapely.union_all(swept.pieces(name))
+        if shapely.contains(polygon, union):
+            assert c.distance == pytest.approx(shapely.distance(polygon.boundary, union),
+                                               abs=1e-9)
+        else:
+            assert c.distance <= 0.0
+
+
 def test_without_a_boundary_it_is_plan_turns_turn():
     req = TurnRequest('u', 16.0, RMIN, SPEED)
     fit = fit_turn(req, _mounted(16.0), None)

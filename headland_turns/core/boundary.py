@@ -20,25 +20,26 @@ heading +x): its exterior ring the field's edge (fence, ditch), its holes the
 obstacles inside (poles, ponds, trees), and a clearance ``margin`` every
 swept area must keep from them.  It is validated once and its geometries are
 prepared once, so that checking a turn's swept pieces (``footprint``) is a
-few vectorised shapely calls:
+few vectorised shapely calls, made once per sweep and shared by ``fits``
+and ``clearance`` (``_assess``):
 
+- the distance from the rings to the lines that hold every part's swept
+  area's boundary (``footprint.outlines``): one ``shortest_line`` from the
+  rings' prepared edge index to all parts at once.  It is the swept area's
+  clearance when the swept area is inside, and it is inside when that
+  distance is > 0, one of its points is inside the polygon and no ring lies
+  wholly inside it (one vertex of each ring tested against the swept area:
+  a bounding box, then the covers of groups of steps, ``footprint.pair_covers``,
+  then the exact pieces, ``footprint.pair_pieces``, of a cover that holds one);
+- ``fits``: every part inside, its clearance at least the margin;
 - ``clearance``: the signed distance of a turn's swept areas to the
-  boundary and its worst point.  First one prepared ``contains`` on the
-  steps' covers (``footprint.pair_covers``, one conservative rectangle per
-  sampling step), then the exact pieces (``footprint.pair_pieces``) only of
-  the steps whose cover is not inside.  Inside, the distance from the swept
-  area to the nearest ring: ``shortest_line`` from the rings' prepared edge
-  index to the lines that hold the swept area's boundary
-  (``footprint.outline``).  Outside, minus how far the swept area reaches past
-  the boundary: the largest distance to the polygon over the parts of the
-  pieces outside it, taken at their vertices (densified every
-  ``DENSIFY`` m) and at the centres of their largest inscribed circles (so
-  that a pole swept over deep inside a piece counts its full depth);
-- ``fits``: every swept area's clearance is at least the margin, tested
-  without measuring it: covers of groups of steps, then of single steps,
-  against the polygon shrunk by the margin (slightly more, so that its
-  chorded arcs are conservative), then only the pieces of the steps whose
-  cover is not inside that.
+  boundary and its worst point.  Inside, the distance above.  Outside,
+  minus how far the swept area reaches past the boundary: the covers, then
+  the exact pieces of the steps whose cover is not inside the polygon; the
+  largest distance to the polygon over the parts of the pieces outside it,
+  taken at their vertices (densified every ``DENSIFY`` m) and at the centres
+  of their largest inscribed circles (so that a pole swept over deep inside
+  a piece counts its full depth).
 
 ``boundary_from_geojson`` reads a GeoJSON Polygon (RFC 7946, section 3.1.6)
 given as parsed JSON, its coordinates in metres in the turn frame.
@@ -51,13 +52,11 @@ import numpy as np
 import shapely
 
 from headland_turns.core.footprint import (
-    COVER_GROUP, outline, pair_covers, pair_pieces, polygons, Sweep)
+    COVER_GROUP, outlines, pair_covers, pair_pieces, polygons, Sweep)
 from headland_turns.core.validation import require_non_negative
 
 #: Spacing of the points where an outside part's depth is measured, m.
 DENSIFY = 0.05
-#: Segments per quarter circle of the shrunk polygon's arcs.
-_QUAD_SEGS = 8
 #: Largest inscribed circles are found to this tolerance, m.
 _INSCRIBED_TOL = 0.01
 
@@ -90,7 +89,7 @@ class Boundary:
     margin: float = 0.0
     _rings: shapely.Geometry = field(init=False, repr=False, compare=False)
     _field: shapely.Geometry = field(init=False, repr=False, compare=False)
-    _allowed: shapely.Geometry = field(init=False, repr=False, compare=False)
+    _ring_points: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         poly = self.polygon
@@ -111,61 +110,84 @@ class Boundary:
         # Prepared copies (an index of their edges) for the many tests per
         # turn; the caller's polygon is left as it was.
         whole = shapely.transform(poly, lambda xy: xy)
-        # The shrunk polygon is a first, conservative test: its arcs are
-        # chords inside the true ones, up to m (1 - cos(pi / (4 q))) for q
-        # segments a quarter circle, so it is shrunk by that much more.
-        grow = 1.0 + (1.0 - math.cos(math.pi / (4 * _QUAD_SEGS))) + 1e-9
-        allowed = (poly.buffer(-margin * grow, quad_segs=_QUAD_SEGS) if margin > 0.0 else
-                   shapely.transform(poly, lambda xy: xy))
-        for geometry in (rings, whole, allowed):
+        for geometry in (rings, whole):
             shapely.prepare(geometry)
-        object.__setattr__(self, '_allowed', allowed)
         object.__setattr__(self, '_rings', rings)
         object.__setattr__(self, '_field', whole)
+        # One vertex of every ring: a ring the footprint passes wholly over
+        # has this vertex inside the swept area (``_assess``).
+        object.__setattr__(self, '_ring_points', np.array(
+            [poly.exterior.coords[0]] + [hole.coords[0] for hole in poly.interiors]))
 
     def fits(self, swept: Sweep) -> bool:
         """
         Tell whether every swept area keeps the margin inside the polygon (obstacles outside).
 
-        Covers inside the polygon shrunk by the margin fit (``_uncovered``);
-        the exact pieces of the steps left must be inside the polygon and not
-        within the margin of its rings (a prepared distance-within test).
+        Every part must be inside and its distance to the rings at least the
+        margin (``_assess``: one exact measurement of every part, which the
+        clearance report then reuses).
         """
-        for _, corners in swept.parts:
-            steps = _uncovered(corners, swept.tol, self._allowed)
-            if not len(steps):
-                continue
-            pieces = shapely.geometrycollections(pair_pieces(corners, steps))
-            if not shapely.contains(self._field, pieces) or (
-                    self.margin > 0.0 and shapely.dwithin(self._rings, pieces, self.margin)):
-                return False
-        return True
+        return all(a.inside and a.distance >= self.margin for a in self._assess(swept))
 
     def clearance(self, swept: Sweep, part: str | None = None,
                   fitted: bool = False) -> Clearance:
         """
         Return the signed clearance of every swept area, or of one part's (``Clearance``).
 
-        ``fitted``: the caller has found ``fits(swept)`` true, so no piece
-        reaches outside and only the distance to the rings is measured (the
-        same figure, without searching again for pieces outside).
+        A part inside the boundary takes the distance ``_assess`` measured
+        (shared with ``fits``; ``fitted`` is accepted from callers that know
+        and changes nothing).  For a part that reaches outside, the pieces
+        of the steps whose cover is not inside are measured for how far they
+        reach past the boundary.
         """
-        found = [self._part_clearance(corners, swept.tol, fitted)
-                 for name, corners in swept.parts if part is None or name == part]
+        found = []
+        for (name, corners), a in zip(swept.parts, self._assess(swept)):
+            if part is not None and name != part:
+                continue
+            found.append(Clearance(a.distance, a.x, a.y) if a.inside else
+                         self._outside(corners, swept.tol, a))
         return min(found, key=lambda c: c.distance)
 
-    def _part_clearance(self, corners, tol, fitted: bool) -> Clearance:
-        steps = () if fitted else _uncovered(corners, tol, self._field)
+    def _assess(self, swept: Sweep) -> tuple:
+        """
+        Return an ``_Assessed`` per part of ``swept``, measured once per sweep and boundary.
+
+        The swept area S of a part is connected, its boundary lies on the
+        lines of ``footprint.outlines`` and those lines lie in S.  So the
+        distance d from the rings to those lines (one prepared GEOS call for
+        all parts) is S's distance to the rings unless a ring lies wholly
+        inside S; and if d > 0, one point of S is inside the polygon and no
+        ring has a vertex in S, then S is inside: a boundary of S outside
+        the polygon would need a ring crossing S's boundary or lying inside
+        S.  The vertex test is a bounding box, then the covers of groups of
+        steps, then the exact pieces of the groups that hold a vertex.
+        """
+        cache = swept.__dict__.setdefault('_assessed', {})
+        hit = cache.get(id(self))
+        if hit is not None and hit[0] is self:
+            return hit[1]
+        parts = [corners for _, corners in swept.parts]
+        lines = shapely.shortest_line(self._rings, outlines(parts))
+        ends = shapely.get_coordinates(lines).reshape(-1, 2, 2)
+        dist = shapely.length(lines)
+        start = np.array([corners[0, 0] for corners in parts])
+        inside = (dist > 0.0) & shapely.contains_xy(self._field, start[:, 0], start[:, 1])
+        out = tuple(_Assessed(float(d), float(e[1, 0]), float(e[1, 1]), bool(
+            ok and not _holds(corners, swept.tol, self._ring_points)))
+            for d, e, ok, corners in zip(dist, ends, inside, parts))
+        cache[id(self)] = (self, out)
+        return out
+
+    def _outside(self, corners, tol, assessed) -> Clearance:
+        """Return the clearance of a part not inside: how far its pieces reach past, or 0."""
+        steps = _uncovered(corners, tol, self._field)
         if len(steps):
             pieces = pair_pieces(corners, steps)
             outside = pieces[~shapely.contains(self._field, pieces)]
             if len(outside):
                 return self._depth(outside)
-        # Inside: the nearest point is on the swept area's boundary (outline).
-        # With the rings first GEOS measures on their prepared edge index.
-        line = shapely.shortest_line(self._rings, outline(corners))
-        _, (x, y) = shapely.get_coordinates(line)
-        return Clearance(float(line.length), float(x), float(y))
+        # Nothing reaches past: the swept area touches a ring.
+        return Clearance(assessed.distance, assessed.x, assessed.y)
 
     def _depth(self, outside) -> Clearance:
         """Return minus the deepest reach past the boundary of pieces that cross it."""
@@ -185,20 +207,63 @@ class Boundary:
         return float(hits[:, 0].min()) if len(hits) else math.inf
 
 
+@dataclass(frozen=True)
+class _Assessed:
+    """One part's distance to the rings, its nearest point and whether it is inside."""
+
+    distance: float
+    x: float
+    y: float
+    inside: bool
+
+
+def _holds(corners, tol: float, points) -> bool:
+    """
+    Tell whether any of ``points`` (k, 2) is in the area the rectangle ``corners`` sweeps.
+
+    The corners' bounding box grown by tol holds the swept area, and so does
+    each group of steps' cover (``footprint.pair_covers``, a convex box):
+    only the steps of a cover that holds a point are built as pieces.
+    """
+    lo, hi = corners.min(axis=(0, 1)) - tol, corners.max(axis=(0, 1)) + tol
+    points = points[((points >= lo) & (points <= hi)).all(axis=1)]
+    if not len(points):
+        return False
+    if len(corners) < 2:
+        return bool(shapely.intersects_xy(polygons(corners[:1])[0], points[:, 0],
+                                          points[:, 1]).any())
+    covers = pair_covers(corners, tol, group=COVER_GROUP)
+    edge = np.roll(covers, -1, axis=1) - covers
+    rel = points[:, None, None, :] - covers[None]
+    # Inside a counter-clockwise box: left of (or on) every edge.
+    held = ((edge[None, ..., 0] * rel[..., 1] - edge[None, ..., 1] * rel[..., 0]) >= 0.0).all(
+        axis=2).any(axis=0)
+    if not held.any():
+        return False
+    pieces = pair_pieces(corners, _group_steps(np.flatnonzero(held), len(corners) - 1))
+    return bool(shapely.intersects_xy(pieces[:, None], points[:, 0], points[:, 1]).any())
+
+
 def _uncovered(corners, tol: float, target) -> np.ndarray:
     """
     Return the steps whose cover (``footprint.pair_covers``) is not inside ``target``.
 
     Covers of COVER_GROUP steps first, then single steps' only in the
-    groups whose cover is not inside: most of a turn is far from any fence.
+    groups whose cover is not inside.
     """
-    groups = pair_covers(corners, tol, group=COVER_GROUP)[0]
-    failed = np.flatnonzero(~shapely.contains(target, polygons(groups))) * COVER_GROUP
-    steps = (failed[:, None] + np.arange(COVER_GROUP)).ravel()
-    steps = steps[steps < len(corners) - 1]
+    groups = pair_covers(corners, tol, group=COVER_GROUP)
+    failed = np.flatnonzero(~shapely.contains(target, polygons(groups)))
+    steps = _group_steps(failed, len(corners) - 1)
     if not len(steps):
         return steps
-    return steps[~shapely.contains(target, polygons(pair_covers(corners, tol, steps)[0]))]
+    return steps[~shapely.contains(target, polygons(pair_covers(corners, tol, steps)))]
+
+
+def _group_steps(groups, n: int) -> np.ndarray:
+    """Return the steps (< n) of COVER_GROUP-step groups."""
+    steps = (np.asarray(groups, dtype=int)[:, None] * COVER_GROUP
+             + np.arange(COVER_GROUP)).ravel()
+    return steps[steps < n]
 
 
 def _far(poly) -> float:

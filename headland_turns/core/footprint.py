@@ -59,24 +59,25 @@ its chord between samples, and that is bounded by the sampling step ds:
     chord error <= max |p''| ds^2 / 8,  |p''| <= kappa + (|dkappa/ds| + kappa^2) b
 
 for a point p at distance b from OT (p = r + R(theta) b, differentiated
-twice).  ``sampling_step`` picks ds from the turn's peak curvature and
-curvature rate and the footprint's farthest point so that the error is at
-most ``tol`` (1 cm by default): the pieces may miss at most ``tol`` of the
+twice).  ``segment_steps`` picks each segment's ds from its peak curvature
+and curvature rate and the footprint's farthest point so that the error is
+at most ``tol`` (1 cm by default): the pieces may miss at most ``tol`` of the
 true swept area, and they never add more than ``tol`` either (a piece's
-points are all on or between chords).  Segments are sampled separately, so
-their joints (where a classical turn's curvature jumps) are samples.  For a
-trailed implement the same bound is applied with its own heading rate,
-|d theta_t/ds| <= sqrt(1 + a^2 kappa^2) / L, and its rate's rate in place of
-the path's curvature and curvature rate, and its farthest point measured
-from the hitch.  (The convex hull of consecutive footprints is exact for a
+points are all on or between chords).  The bound holds point by point, so
+each segment takes its own: straights one step (a translation's pieces are
+exact), arcs two to three times the transitions' step; and their joints
+(where a classical turn's curvature jumps) are samples.  For a trailed
+implement's points the hitch's own bound (b = a) is added to the same bound
+with the implement's heading rate, |d theta_t/ds| <= sqrt(1 + a^2 kappa^2) / L,
+and its rate's rate in place of the path's curvature and curvature rate, and
+its farthest point measured from the hitch (``chord_bounds``).  (The convex hull of consecutive footprints is exact for a
 translation but overfills by a first-order amount where a rectangle turns
 about a point near it: 13 cm at ds = 0.27 m for a 16 m implement in the
 paper's U-turn, hence the edge pieces.)  Building every piece is the costly
-part, so ``pair_covers`` gives one conservative rectangle per group of
-steps (the footprint grown by how far its corners move) and the boundary
-tests those first, groups of ``COVER_GROUP`` steps and then single steps,
-and builds the exact pieces only for the steps whose cover is near or past
-its edge.
+part: the boundary measures the lines that hold the swept area's boundary
+instead (``outlines``), and ``pair_covers`` gives one conservative box per
+group of steps (the box around its rectangles, grown by ``tol``) so that
+only the steps whose cover is near a ring or past it are built as pieces.
 """
 
 from dataclasses import dataclass
@@ -226,12 +227,21 @@ def rectangle_corners(x, y, heading, behind: float, width: float, depth: float) 
     centre ``behind`` metres behind the pose along the heading; corners go
     front-left, rear-left, rear-right, front-right (counter-clockwise).
     """
+    heading = np.asarray(heading)
+    return _corners_on(x, y, np.cos(heading), np.sin(heading), behind, width, depth)
+
+
+def _corners_on(x, y, c, s, behind: float, width: float, depth: float) -> np.ndarray:
+    """``rectangle_corners`` given the heading's cosine ``c`` and sine ``s``."""
     along = np.array([0.5, -0.5, -0.5, 0.5]) * depth - behind
     across = np.array([0.5, 0.5, -0.5, -0.5]) * width
-    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
-    px = np.asarray(x)[:, None] + c * along - s * across
-    py = np.asarray(y)[:, None] + s * along + c * across
-    return np.stack((px, py), axis=-1)
+    # Local (along, across) rotated by the heading: (c a - s b, s a + c b).
+    local = np.array((np.concatenate((along, across)), np.concatenate((-across, along))))
+    out = np.stack((c, s), axis=-1) @ local
+    out = out.reshape(-1, 2, 4).transpose(0, 2, 1)
+    out[..., 0] += np.asarray(x)[:, None]
+    out[..., 1] += np.asarray(y)[:, None]
+    return out
 
 
 def polygons(rings: np.ndarray) -> np.ndarray:
@@ -309,37 +319,36 @@ def pair_pieces(corners: np.ndarray, pairs=None) -> np.ndarray:
     return np.concatenate((polygons(rects), polygons(quads), polygons(tris)))
 
 
-def pair_covers(corners: np.ndarray, tol: float, starts=None, group: int = 1) -> tuple:
+def pair_covers(corners: np.ndarray, tol: float, starts=None, group: int = 1) -> np.ndarray:
     """
-    Return (covers (k, 4, 2), their margins delta (k,)): one rectangle around steps.
+    Return covers (k, 4, 2): one rectangle around the area swept over some steps.
 
     Cover j holds the steps starts[j] .. starts[j] + group - 1 (default: every
-    ``group``-th step from 0): the rectangle at sample i = starts[j] grown by
-    delta_j = (the largest distance a corner gets from where it was at i,
-    up to sample i + group) + tol on every side.  Under a rigid motion a
-    point's displacement is largest at a corner (it is convex in the point),
-    and a corner bows at most tol from its chords, so those steps' swept area
-    is inside: a cheap, conservative test (``boundary``) before the exact
-    pieces.
+    ``group``-th step from 0): the box, in the axes of the rectangle at
+    sample i = starts[j], around its corners at samples i .. i + group, grown
+    by tol on every side.  Every point's path bows at most tol from its
+    chords, and a step's chords lie in the convex hull of the rectangle at
+    both its ends, so those steps' swept area is inside: a cheap,
+    conservative test (``boundary``) before the exact pieces, as tight as the
+    swept area itself for a straight step.
     """
     n = len(corners)
     starts = (np.arange(0, n - 1, group) if starts is None
               else np.asarray(starts, dtype=int))
     a = corners[starts]
-    later = corners[np.minimum(starts[:, None] + np.arange(1, group + 1), n - 1)]
-    delta = np.sqrt(((later - a[:, None]) ** 2).sum(axis=-1)).max(axis=(1, 2)) + tol
+    pts = corners[np.minimum(starts[:, None] + np.arange(group + 1), n - 1)].reshape(
+        len(starts), 4 * (group + 1), 2)
     u = a[:, 0] - a[:, 1]
     v = a[:, 0] - a[:, 3]
     u = u / np.sqrt((u * u).sum(axis=-1))[:, None]
     v = v / np.sqrt((v * v).sum(axis=-1))[:, None]
-    signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
-    grow = signs[None, :, :1] * u[:, None] + signs[None, :, 1:] * v[:, None]
-    return a + delta[:, None, None] * grow, delta
-
-
-#: Points per piece of a corner's path in ``outline``: short pieces let GEOS
-#: skip far ones by their envelopes when it measures a distance.
-_OUTLINE_CHUNK = 9
+    pu = pts[..., 0] * u[:, None, 0] + pts[..., 1] * u[:, None, 1]
+    pv = pts[..., 0] * v[:, None, 0] + pts[..., 1] * v[:, None, 1]
+    lo_u, hi_u = pu.min(axis=1) - tol, pu.max(axis=1) + tol
+    lo_v, hi_v = pv.min(axis=1) - tol, pv.max(axis=1) + tol
+    cu = np.stack((hi_u, lo_u, lo_u, hi_u), axis=1)[..., None]
+    cv = np.stack((hi_v, hi_v, lo_v, lo_v), axis=1)[..., None]
+    return cu * u[:, None] + cv * v[:, None]
 
 
 def outline(corners: np.ndarray) -> shapely.MultiLineString:
@@ -350,17 +359,31 @@ def outline(corners: np.ndarray) -> shapely.MultiLineString:
     edges at the samples and on the chords of its corners' paths (every
     piece's side is one or the other, a bow tie's halves included), and all
     of these lie in the swept area: so the swept area's distance to any
-    geometry outside it is the distance to these lines, one GEOS call on
-    n + 4 n / 8 short lines instead of a union.
+    geometry outside it is the distance to these lines, one GEOS call
+    instead of a union.  Four lines: one goes round the rectangle at every
+    sample in turn, joining them by the first corner's chords, and the other
+    three are the other corners' paths.
     """
-    n = len(corners)
-    rects = shapely.linestrings(np.concatenate((corners, corners[:, :1]), axis=1))
-    starts = np.arange(0, max(n - 1, 1), _OUTLINE_CHUNK - 1)
-    idx = np.minimum(starts[:, None] + np.arange(_OUTLINE_CHUNK), n - 1)
-    paths = corners[idx].transpose(2, 0, 1, 3).reshape(-1, _OUTLINE_CHUNK, 2)
-    # One multi-line from the arrays: collecting parts of finished
-    # multi-lines would copy every line again.
-    return shapely.multilinestrings(np.concatenate((rects, shapely.linestrings(paths))))
+    return outlines([corners])[0]
+
+
+def outlines(parts) -> np.ndarray:
+    """
+    Return ``outline`` of each rectangle's corners in ``parts`` (all sampled alike), one array.
+
+    Every part's four lines are made in one shapely call and gathered into
+    one multi-line per part in a second: making geometries costs per
+    geometry, and GEOS indexes a long line's segments in short runs anyway.
+    """
+    corners = np.stack(parts)                           # (p, n, 4, 2)
+    k, n = corners.shape[:2]
+    rounds = np.concatenate((corners, corners[:, :, :1]), axis=2).reshape(k, 5 * n, 2)
+    paths = corners[:, :, 1:].transpose(0, 2, 1, 3).reshape(k, 3 * n, 2)
+    coords = np.concatenate((rounds, paths), axis=1).reshape(-1, 2)
+    # Line j of part i: the round, then corners 1, 2, 3 (n points each).
+    sizes = np.tile(np.array([5 * n, n, n, n]), k)
+    lines = shapely.linestrings(coords, indices=np.repeat(np.arange(4 * k), sizes))
+    return shapely.multilinestrings(lines, indices=np.repeat(np.arange(k), 4))
 
 
 # --- the trailer ---------------------------------------------------------------------
@@ -432,8 +455,9 @@ class Sweep:
 
     ``body_corners`` and ``implement_corners`` (n, 4, 2) are the rectangles
     at the samples (the latter empty without an implement); ``path`` the
-    samples; ``step`` the sampling step and ``tol`` the chord-error bound it
-    keeps, m; ``trailer_heading`` the implement's heading at the samples
+    samples; ``step`` the smallest sampling step (segments where the
+    footprint moves less are sampled further apart) and ``tol`` the
+    chord-error bound the sampling keeps, m; ``trailer_heading`` the implement's heading at the samples
     (trailed only, else None) and ``peak_hitch_angle`` the largest
     |theta - theta_t| there, rad.  ``pieces`` and ``pair_pieces`` give the
     polygons whose union is each swept area.
@@ -474,56 +498,117 @@ def reach(machine: Machine) -> float:
     return out
 
 
-def sampling_step(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> float:
-    """
-    Return the sampling step ds that keeps the swept area's chord error <= ``tol``, m.
+def _rigid_reach(machine: Machine) -> float:
+    """Return the distance from OT of the farthest point of the parts rigid on the tractor, m."""
+    b = machine.body
+    out = math.hypot(max(b.ahead, b.behind), 0.5 * b.width)
+    imp = machine.implement
+    if isinstance(imp, Mounted):
+        out = max(out, math.hypot(abs(imp.offset) + 0.5 * imp.depth, 0.5 * imp.width))
+    return out
 
-    ds = sqrt(8 tol / (kappa + (sigma + kappa^2) b)) with kappa and sigma the
-    turn's peak curvature and curvature rate (within segments) and b the
-    footprint's reach; for a trailed implement kappa and sigma are also
-    taken as its heading's rate and that rate's rate (module docstring).
+
+def chord_bounds(kappa, sigma, machine: Machine) -> np.ndarray:
+    """
+    Return the bound on |p''| of every footprint point where OT's |kappa|, |dkappa/ds| <= these.
+
+    ``kappa`` and ``sigma`` are arrays (one pair per stretch of path, 1/m
+    and 1/m^2).  A point rigid on the tractor at b from OT: kappa + (sigma
+    + kappa^2) b.  A trailed implement's point, b_t from the hitch (a behind
+    OT): the hitch's own kappa + (sigma + kappa^2) a plus (sigma_t + k_t^2)
+    b_t, with k_t = sqrt(1 + a^2 kappa^2) / L and sigma_t = (a sigma +
+    (1 + a kappa)(kappa + k_t)) / L its heading's rate and rate's rate: the
+    hitch moves and the implement turns about it, so the two add.
+    """
+    kappa, sigma = np.abs(np.asarray(kappa, float)), np.abs(np.asarray(sigma, float))
+    bound = kappa + (sigma + kappa * kappa) * _rigid_reach(machine)
+    imp = machine.implement
+    if isinstance(imp, Trailed):
+        a, length = machine.hitch_offset, imp.drawbar
+        b_t = math.hypot(length + 0.5 * imp.depth, 0.5 * imp.width)
+        k_t = np.sqrt(1.0 + (a * kappa) ** 2) / length
+        sigma_t = (a * sigma + (1.0 + a * kappa) * (kappa + k_t)) / length
+        bound = np.maximum(bound, kappa + (sigma + kappa * kappa) * a
+                           + (sigma_t + k_t * k_t) * b_t)
+    return bound
+
+
+def _steps_for(bound, tol: float) -> np.ndarray:
+    """Return the step sqrt(8 tol / bound) (inf where the bound is 0), m."""
+    bound = np.asarray(bound, float)
+    return np.where(bound > 0.0, np.sqrt(8.0 * tol / np.where(bound > 0.0, bound, 1.0)),
+                    math.inf)
+
+
+def segment_steps(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> tuple:
+    """
+    Return (a step per segment, the run-on's step) that keep the chord error <= ``tol``, m.
+
+    Each segment is sampled by its own peak curvature and curvature rate
+    (``chord_bounds``): the bound on |p''| holds point by point, so a
+    segment's samples only need the bound over that segment, and a turn's
+    long arcs (no curvature rate) take steps two to three times longer than
+    its transitions.  The run-on (trailed only) is straight for OT.
     """
     tol = require_positive('swept-area tolerance', tol)
-    kappa = peak_curvature(turn.segments)
-    sigma = peak_curvature_rate(turn.segments)
-    b = reach(machine)
-    if isinstance(machine.implement, Trailed):
-        a, length = machine.hitch_offset, machine.implement.drawbar
-        k_t = math.sqrt(1.0 + (a * kappa) ** 2) / length
-        sigma = max(sigma, (a * sigma + (1.0 + a * kappa) * (kappa + k_t)) / length)
-        kappa = max(kappa, k_t)
-    bound = kappa + (sigma + kappa * kappa) * b
-    return math.inf if bound == 0.0 else math.sqrt(8.0 * tol / bound)
+    segs = turn.segments
+    kappa = [max(abs(s.k1), abs(s.k2)) for s in segs]
+    sigma = [abs(s.k2 - s.k1) * math.pi / (2.0 * s.length) if s.is_transition else 0.0
+             for s in segs]
+    steps = _steps_for(chord_bounds(kappa + [0.0], sigma + [0.0], machine), tol)
+    return steps[:-1], float(steps[-1])
 
 
-def sample_path(turn: Turn, step: float, run_on: float = 0.0) -> PathSamples:
+def sampling_step(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> float:
+    """
+    Return the smallest of ``segment_steps``: one step that keeps the chord error <= ``tol``, m.
+
+    ds = sqrt(8 tol / (kappa + (sigma + kappa^2) b)) with kappa and sigma a
+    segment's peak curvature and curvature rate and b the footprint's reach
+    (a trailed implement: ``chord_bounds``), the smallest over the segments
+    (and a trailed implement's run-on).
+    """
+    steps, run_on = segment_steps(turn, machine, tol)
+    return float(min(steps.min(), run_on if machine.trailed else math.inf))
+
+
+def sample_path(turn: Turn, step, run_on: float = 0.0,
+                run_on_step: float | None = None) -> PathSamples:
     """
     Sample OT along ``turn`` at most ``step`` apart, every joint included.
 
-    ``run_on`` (m) continues straight on along the next pass past the end,
-    for a trailed implement still following the tractor.
+    ``step`` is one step or one per segment (``segment_steps``); ``run_on``
+    (m) continues straight on along the next pass past the end, for a
+    trailed implement still following the tractor, at most ``run_on_step``
+    apart (default the smallest ``step``).
     """
     starts = turn.segment_starts
     total = turn.length + run_on
-    if math.isfinite(step) and total / step > MAX_SAMPLES:
-        raise ValueError(f'sweeping the {total:.6g} m turn every {step:.3g} m needs '
-                         f'{total / step:,.0f} samples, over {MAX_SAMPLES:,}; give a larger '
+    steps = np.broadcast_to(np.asarray(step, dtype=float), (len(starts) - 1,))
+    lengths = np.diff(starts)
+    finite = np.isfinite(steps)
+    n = np.ones(len(steps), dtype=int)
+    n[finite] = np.maximum(1, np.ceil(lengths[finite] / steps[finite])).astype(int)
+    run_step = float(steps.min()) if run_on_step is None else run_on_step
+    n_run = (max(1, math.ceil(run_on / run_step)) if math.isfinite(run_step) else 1
+             ) if run_on > 0.0 else 0
+    if n.sum() + n_run > MAX_SAMPLES:
+        raise ValueError(f'sweeping the {total:.6g} m turn every {steps.min():.3g} m needs '
+                         f'{n.sum() + n_run:,} samples, over {MAX_SAMPLES:,}; give a larger '
                          'swept-area tolerance')
-    parts = []
-    for lo, hi in zip(starts[:-1], starts[1:]):
-        n = max(1, math.ceil((hi - lo) / step)) if math.isfinite(step) else 1
-        parts.append(np.linspace(lo, hi, n + 1)[:-1])
-    parts.append(starts[-1:])
-    smp = turn.at_s(np.concatenate(parts))
+    # Sample k of segment j: its start plus k / n_j of its length.
+    seg = np.repeat(np.arange(len(n)), n)
+    k = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    s = np.append(starts[seg] + k / n[seg] * lengths[seg], starts[-1])
+    smp = turn.at_s(s)
     s, x, y, heading = smp.s, smp.x, smp.y, smp.heading
-    if run_on > 0.0:
-        n = max(1, math.ceil(run_on / step)) if math.isfinite(step) else 1
-        ds = np.linspace(0.0, run_on, n + 1)[1:]
+    if n_run:
+        ds = np.arange(1, n_run + 1) * (run_on / n_run)
         xe, ye, he = turn.end_pose
         s = np.concatenate((s, turn.length + ds))
         x = np.concatenate((x, xe + ds * math.cos(he)))
         y = np.concatenate((y, ye + ds * math.sin(he)))
-        heading = np.concatenate((heading, np.full(n, he)))
+        heading = np.concatenate((heading, np.full(n_run, he)))
     return PathSamples(s, x, y, heading)
 
 
@@ -554,22 +639,29 @@ def sweep(turn: Turn, machine: Machine, tol: float = SWEEP_TOL,
     """
     Return what ``machine`` sweeps along ``turn`` (the turn frame).
 
-    ``step`` overrides the sampling step (tests use a finer one); by default
-    it is ``sampling_step(turn, machine, tol)``.  A trailed implement starts
-    aligned behind the tractor and is followed until its axle reaches the
-    turn's end line (OT drives ``trailer_run_on`` further on the next pass).
+    ``step`` overrides the sampling (one step everywhere; tests use a finer
+    one); by default each segment takes its own ``segment_steps(turn,
+    machine, tol)``.  A trailed implement starts aligned behind the tractor
+    and is followed until its axle reaches the turn's end line (OT drives
+    ``trailer_run_on`` further on the next pass).
     """
     tol = require_positive('swept-area tolerance', tol)
-    ds = sampling_step(turn, machine, tol) if step is None else require_positive('step', step)
-    path = sample_path(turn, ds, trailer_run_on(machine))
+    run_on = trailer_run_on(machine)
+    if step is None:
+        steps, run_step = segment_steps(turn, machine, tol)
+        ds = float(min(steps.min(), run_step if run_on > 0.0 else math.inf))
+        path = sample_path(turn, steps, run_on, run_step)
+    else:
+        ds = require_positive('step', step)
+        path = sample_path(turn, ds, run_on)
     b = machine.body
-    body = rectangle_corners(path.x, path.y, path.heading, 0.5 * (b.behind - b.ahead),
-                             b.width, b.ahead + b.behind)
+    c, s = np.cos(path.heading), np.sin(path.heading)
+    body = _corners_on(path.x, path.y, c, s, 0.5 * (b.behind - b.ahead), b.width,
+                       b.ahead + b.behind)
     imp = machine.implement
     trailer_heading, hitch_angle = None, 0.0
     if isinstance(imp, Mounted):
-        corners = rectangle_corners(path.x, path.y, path.heading, imp.offset, imp.width,
-                                    imp.depth)
+        corners = _corners_on(path.x, path.y, c, s, imp.offset, imp.width, imp.depth)
     elif isinstance(imp, Trailed):
         ax, ay, trailer_heading = _trailer_on(path, machine)
         corners = rectangle_corners(ax, ay, trailer_heading, 0.0, imp.width, imp.depth)
