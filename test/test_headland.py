@@ -33,7 +33,9 @@ import shapely
 
 from headland_turns.core import footprint as fp
 from headland_turns.core.boundary import (
-    Boundary, boundary_from_geojson, boundary_polygon_from_geojson)
+    Boundary, boundary_from_geojson, boundary_polygon_from_geojson, boundary_seen_from,
+    field_polygon_from_points, split_rings)
+from headland_turns.core.frames import Pose2D
 from headland_turns.core.headland import candidate_turns, fit_turn
 from headland_turns.core.limits import SteeringLimits
 from headland_turns.core.plan import plan_turn, TurnRequest
@@ -358,6 +360,98 @@ def test_auto_that_may_slow_down_offers_a_shallower_turn_for_a_fence_ahead():
                           for t in slower)
     fit = fit_turn(req, machine, boundary)
     assert fit.turn.speed < req.speed and fit.clearance.distance >= 0.1
+
+
+# --- field_boundary's points: outer ring, then obstacles --------------------------------
+
+def _points(polygon, close_outer=True):
+    """Write a polygon as field_boundary's points: every ring closed, the outer first."""
+    rings = [polygon.exterior, *polygon.interiors]
+    out = [xy for ring in rings for xy in ring.coords]
+    if not close_outer:
+        out = out[:len(polygon.exterior.coords) - 1]
+    return np.array(out)
+
+
+@st.composite
+def fields_with_obstacles(draw):
+    """Draw a field polygon: a random convex outer ring and up to 4 small disjoint obstacles."""
+    n = draw(st.integers(3, 12))
+    angles = np.sort(np.array(draw(st.lists(st.floats(0.0, 2 * math.pi), min_size=n,
+                                            max_size=n, unique=True))))
+    radii = np.array(draw(st.lists(st.floats(20.0, 200.0), min_size=n, max_size=n)))
+    cx, cy = draw(st.floats(-1e3, 1e3)), draw(st.floats(-1e3, 1e3))
+    outer = shapely.Polygon(np.column_stack((cx + radii * np.cos(angles),
+                                             cy + radii * np.sin(angles))))
+    assume(outer.is_valid and outer.area > 100.0)
+    holes = []
+    for _ in range(draw(st.integers(0, 4))):
+        at = shapely.Point(cx + draw(st.floats(-100.0, 100.0)),
+                           cy + draw(st.floats(-100.0, 100.0)))
+        hole = at.buffer(draw(st.floats(0.2, 5.0)), quad_segs=draw(st.integers(1, 4)))
+        if outer.buffer(-0.5).contains(hole) and all(hole.distance(h) > 0.5 for h in holes):
+            holes.append(hole)
+    return shapely.Polygon(outer.exterior.coords, [h.exterior.coords for h in holes])
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(polygon=fields_with_obstacles())
+def test_field_boundary_points_give_back_the_field_and_its_obstacles(polygon):
+    got = field_polygon_from_points(_points(polygon))
+    assert got.equals_exact(polygon, 0.0)
+    assert len(got.interiors) == len(polygon.interiors)
+    # Without obstacles the edge may stay open, as field_boundary always was.
+    if not polygon.interiors:
+        assert field_polygon_from_points(_points(polygon, close_outer=False)).equals_exact(
+            polygon, 0.0)
+    # Leaving the last obstacle open, or dropping a point of it, is refused.
+    if polygon.interiors:
+        with pytest.raises(ValueError, match='is not closed'):
+            field_polygon_from_points(_points(polygon)[:-1])
+
+
+def test_an_open_ring_is_the_edge_alone_and_its_closing_point_is_optional():
+    square = [(0, 0), (10, 0), (10, 10), (0, 10)]
+    open_, closed = (field_polygon_from_points(pts) for pts in (square, square + [(0, 0)]))
+    assert open_.equals(closed) and not open_.interiors
+    assert [len(r) for r in split_rings(square + [(0, 0), (2, 2), (3, 2), (3, 3), (2, 2)])] \
+        == [4, 3]
+
+
+@pytest.mark.parametrize('points, match', [
+    ([(0, 0), (10, 0)], '2 distinct points'),
+    ([(0, 0), (10, 0), (10, 0), (0, 0)], '2 distinct points'),
+    ([(0, 0), (10, 0), (0, 10), (10, 10)], r'ring 0 \(the outer ring.*crosses itself'),
+    ([(0, 0), (10, 0), (10, 10), (0, 10), (0, 0), (2, 2), (4, 4), (4, 2), (2, 4), (2, 2)],
+     r'ring 1 \(an obstacle.*crosses itself'),
+    ([(0, 0), (10, 0), (10, 10), (0, 10), (0, 0), (20, 20), (30, 20), (30, 30), (20, 20)],
+     r'ring 1 .*is not inside the outer ring'),
+    ([(0, 0), (10, 0), (10, 10), (0, 10), (0, 0), (8, 8), (12, 8), (12, 12), (8, 8)],
+     'not inside the outer ring'),
+    ([(0, 0), (10, 0), (10, 10), (0, 10), (0, 0), (2, 2), (5, 2), (5, 5), (2, 2),
+      (3, 2.5), (6, 2.5), (6, 6), (3, 2.5)], 'not a valid polygon'),
+    ([(0, 0), (10, 0), (10, 10), (0, 10), (0, 0), (2, 2), (3, 2), (3, 3)], 'not closed'),
+    ([(0, 0), (10, 0), (10, 10), (0, 10), (0, 0), (2, 2), (3, 2), (2, 2)],
+     'ring 1 .*2 distinct points'),
+    ([(0, 0), (10, 0), (math.nan, 10)], 'point 2 is not finite'),
+    ([(0, 0), (10, 0), (10, math.inf)], 'not finite'),
+    ([], 'no points'),
+])
+def test_bad_field_boundary_points_are_refused_saying_which_ring(points, match):
+    with pytest.raises(ValueError, match=match):
+        field_polygon_from_points(np.array(points, dtype=float).reshape(-1, 2))
+
+
+def test_a_field_with_obstacles_is_seen_from_the_pass_end():
+    field = shapely.Polygon([(-50, -50), (50, -50), (50, 50), (-50, 50)],
+                            [[(10, 10), (12, 10), (12, 12), (10, 12)]])
+    pass_end = Pose2D(5.0, 5.0, math.pi / 2)
+    b = boundary_seen_from(pass_end, field_polygon_from_points(_points(field)), 0.3)
+    assert len(b.polygon.interiors) == 1
+    # The obstacle 5..7 m ahead (world +y) and 5..7 m to the right (world +x).
+    x0, y0, x1, y1 = shapely.Polygon(b.polygon.interiors[0]).bounds
+    assert (x0, y0, x1, y1) == pytest.approx((5.0, -7.0, 7.0, -5.0), abs=1e-9)
+    assert b.polygon.area == pytest.approx(field.area, rel=1e-12)
 
 
 # --- the GeoJSON boundary ----------------------------------------------------------------

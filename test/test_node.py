@@ -23,6 +23,7 @@ from nav_msgs.srv import GetPlan
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+import shapely
 
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.plan import plan_turn, TurnRequest
@@ -471,7 +472,7 @@ def test_turns_fit_the_field_boundary_with_the_implement_or_are_refused_with_whe
     probe.clear()
     _fence(probe, [(-20.0, -50.0), (40.0, -50.0), (40.0, 3.0), (-20.0, 3.0)], pub=pub)
     # The planner holds the last boundary it received: wait until it has this one.
-    assert probe.wait_for(lambda: node._boundary is not None and node._boundary[1][2, 1] == 3.0)
+    assert probe.wait_for(lambda: node._boundary is not None and node._boundary[1].exterior.coords[2][1] == 3.0)
     time.sleep(0.25)  # past pass_end.min_interval (0.2 s) since the first pass end
     probe.send_pass_end(0.0, 0.0, math.pi / 2)
     rejected = probe.wait_for(lambda: [e for e in probe.events() if e['event'] == 'rejected'])
@@ -503,3 +504,55 @@ def test_a_next_pass_start_is_fitted_to_the_field_boundary_with_a_trailed_run_in
     assert math.remainder(math.atan2(run_in[1], run_in[0]) - gyaw, 2 * math.pi) == pytest.approx(
         0.0, abs=1e-6)
     assert xy[:, 1].max() < 30.0 - 0.3
+
+
+def test_an_obstacle_in_the_field_boundary_makes_the_planner_turn_round_it(planner):
+    # field_boundary's obstacles: the outer ring, closed by repeating its
+    # first point, then a pole's ring, closed the same way (interface.FIELD_BOUNDARY).
+    from headland_turns.core import footprint as fp
+    from headland_turns.core.boundary import Boundary
+    from headland_turns.core.config import request
+    from headland_turns.core.headland import candidate_turns, fit_turn
+    node, probe = planner(**{'turn.type': 'u', 'turn.width': 16.0,
+                             'implement.type': 'mounted', 'implement.width': 16.0,
+                             'implement.offset': 2.0})
+    s = node._settings
+    req, machine = request(s, 'left'), s.machine
+    pass_end = Pose2D(0.0, 0.0, math.pi / 2)
+    edge = [(-40.0, -50.0), (40.0, -50.0), (40.0, 40.0), (-40.0, 40.0)]
+    # The same field in the turn frame (x along the pass, y to the left).
+    field = shapely.Polygon([(-50.0, 40.0), (-50.0, -40.0), (40.0, -40.0), (40.0, 40.0)])
+    first = fit_turn(req, machine, Boundary(field, s.boundary_margin)).turn
+    # Without the pole the shortest candidate that fits is driven.
+    pub = _fence(probe, edge + edge[:1])
+    assert probe.wait_for(lambda: node._boundary is not None), 'no boundary'
+    probe.send_pass_end(pass_end.x, pass_end.y, pass_end.yaw)
+    planned = probe.wait_for(lambda: [e for e in probe.events() if e['event'] == 'planned'])
+    assert planned[-1]['turn'] == first.kind
+    # A pole where that turn's implement sweeps and a later candidate's does not.
+    turns = [t for t, _, _ in candidate_turns(req, machine, Boundary(field))]
+    later = turns[[t.kind for t in turns].index(first.kind) + 1]
+    only_first = shapely.union_all(fp.sweep(first, machine).pieces('implement')).difference(
+        shapely.union_all(fp.sweep(later, machine).pieces()).buffer(1.0)).intersection(
+        shapely.box(-50.0, -40.0, -3.0, 40.0))
+    assert not only_first.is_empty
+    spot = only_first.representative_point()
+    pole_here = shapely.Point(spot.x, spot.y).buffer(0.3, quad_segs=4)
+    expected = fit_turn(req, machine, Boundary(
+        shapely.Polygon(field.exterior.coords, [pole_here.exterior.coords]),
+        s.boundary_margin)).turn
+    assert expected.kind != first.kind
+    wx, wy, _ = (float(v) for v in pass_end.apply(spot.x, spot.y, 0.0))
+    pole = list(shapely.Point(wx, wy).buffer(0.3, quad_segs=4).exterior.coords)
+    probe.clear()
+    time.sleep(0.25)  # past pass_end.min_interval (0.2 s) since the first pass end
+    _fence(probe, edge + edge[:1] + pole, pub=pub)
+    assert probe.wait_for(lambda: node._boundary is not None
+                          and len(node._boundary[1].interiors) == 1), 'no obstacle heard'
+    probe.send_pass_end(pass_end.x, pass_end.y, pass_end.yaw)
+    planned = probe.wait_for(lambda: [e for e in probe.events() if e['event'] == 'planned'])
+    assert planned[-1]['turn'] == expected.kind
+    # A pole ring left open is refused, saying why, and the planner forgets the
+    # boundary rather than keep a stale one.
+    _fence(probe, edge + edge[:1] + pole[:-1], pub=pub)
+    assert probe.wait_for(lambda: node._boundary is None), 'a bad boundary was kept'

@@ -328,13 +328,93 @@ def boundary_from_geojson(obj, margin: float = 0.0) -> Boundary:
     return Boundary(boundary_polygon_from_geojson(obj), margin)
 
 
+def _xy(point) -> str:
+    return f'({float(point[0]):.6g}, {float(point[1]):.6g})'
+
+
+def split_rings(points) -> list:
+    """
+    Return the rings of a polygon given as one list of points, (N, 2) m, as (n, 2) arrays.
+
+    The convention of ``field_boundary`` (a ``geometry_msgs/PolygonStamped``
+    has no holes): the outer ring comes first; a ring is closed explicitly by
+    repeating its first point, and the points after that closing point are
+    the next ring (an obstacle, a hole), closed the same way.  Points whose
+    first never repeats are one ring, closed implicitly (a plain polygon).
+    The rings come back without their closing point.  Raises ValueError for
+    a non-finite coordinate, a ring left open after the first, or a ring of
+    fewer than 3 distinct points.
+    """
+    xy = np.asarray(points, dtype=float)
+    if xy.ndim != 2 or xy.shape[1] != 2:
+        raise ValueError(f'field boundary points must be (x, y) pairs, got shape {xy.shape}')
+    bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
+    if len(bad):
+        raise ValueError(f'field boundary point {bad[0]} is not finite: {tuple(xy[bad[0]])}')
+    rings, start = [], 0
+    while start < len(xy):
+        again = np.flatnonzero((xy[start + 1:] == xy[start]).all(axis=1))
+        if not len(again):
+            if rings:
+                raise ValueError(
+                    f'field boundary ring {len(rings)} (points {start}..{len(xy) - 1}) is not '
+                    f'closed: after the outer ring every ring must end by repeating its first '
+                    f'point {_xy(xy[start])}')
+            end = len(xy)
+        else:
+            end = start + 1 + int(again[0])
+        ring = xy[start:end]
+        if len(np.unique(ring, axis=0)) < 3:
+            raise ValueError(f'field boundary ring {len(rings)} (points {start}..'
+                             f'{min(end, len(xy) - 1)}) has {len(np.unique(ring, axis=0))} '
+                             'distinct points; a ring needs at least 3')
+        rings.append(ring)
+        start = end + 1
+    if not rings:
+        raise ValueError('the field boundary has no points; it needs at least 3')
+    return rings
+
+
+def field_polygon_from_points(points) -> shapely.Polygon:
+    """
+    Return the field polygon of one list of points (``split_rings``): outer ring, then holes.
+
+    Raises ValueError saying which ring is wrong: too few points, crossing
+    itself, an obstacle not inside the outer ring, or obstacles that
+    overlap (any other reason the polygon is not valid).
+    """
+    rings = split_rings(points)
+    for i, ring in enumerate(rings):
+        if not shapely.LinearRing(ring).is_simple:
+            what = 'the outer ring' if i == 0 else 'an obstacle'
+            raise ValueError(f'field boundary ring {i} ({what}, {len(ring)} points from '
+                             f'{_xy(ring[0])}) crosses itself')
+    outer = shapely.Polygon(rings[0])
+    for i, ring in enumerate(rings[1:], 1):
+        if not outer.contains(shapely.Polygon(ring)):
+            raise ValueError(f'field boundary ring {i} (an obstacle, first point '
+                             f'{_xy(ring[0])}) is not inside the outer ring')
+    polygon = shapely.Polygon(rings[0], rings[1:])
+    if not polygon.is_valid:
+        raise ValueError(f'the field boundary is not a valid polygon (do obstacles overlap or '
+                         f'touch?): {shapely.is_valid_reason(polygon)}')
+    return polygon
+
+
 def boundary_seen_from(pass_end, ring, margin: float = 0.0) -> Boundary:
     """
-    Return the boundary ``ring`` ((N, 2) m, a fixed frame) in ``pass_end``'s turn frame.
+    Return the field boundary (a fixed frame) in ``pass_end``'s turn frame.
 
-    ``pass_end`` is a ``frames.Pose2D`` in the same fixed frame; the ring is
-    the outer edge (closed or not).  ValueError as for ``Boundary``.
+    ``pass_end`` is a ``frames.Pose2D`` in the same fixed frame; ``ring``
+    is the field polygon (obstacles as holes, ``field_polygon_from_points``)
+    or its outer edge alone ((N, 2) m, closed or not).  ValueError as for
+    ``Boundary``.
     """
+    if isinstance(ring, shapely.Polygon):
+        def local(xy):
+            x, y, _ = pass_end.to_local(xy[:, 0], xy[:, 1], 0.0)
+            return np.column_stack((x, y))
+        return Boundary(shapely.transform(ring, local), margin)
     ring = np.asarray(ring, dtype=float)
     if ring.ndim != 2 or ring.shape[1] != 2 or len(ring) < 3:
         raise ValueError(f'a field boundary needs at least 3 points (x, y), got {len(ring)}')

@@ -32,8 +32,10 @@ the simulator projects it into ``field.frame_id`` (a local ENU frame centred
 on the field), lays swaths ``field.working_width`` apart along the AB line
 (``field.ab_line``, default the longest edge) clipped to the boundary shrunk
 by ``field.headland`` (``core.field_plan``), and drives them in turn, each as
-long as its swath.  It publishes the field's edge on ``field_boundary``
-(PolygonStamped, latched, once) and, as each pass begins, where the pass
+long as its swath.  It publishes the field's edge and its obstacles on
+``field_boundary`` (PolygonStamped, latched, once: the outer ring, then each
+obstacle's, every ring closed by repeating its first point; the planner
+keeps every turn's swept areas out of them) and, as each pass begins, where the pass
 after it starts on ``next_pass_start`` (latched: the planner turns to it at
 that pass's end).  Without a file the field is ``field.passes`` straight
 passes of ``field.pass_length``, as before.
@@ -719,13 +721,23 @@ class FieldSim(Node):
         self._status_pub.publish(interface.status_message(event))
 
     def _publish_boundary(self):
-        """Publish the field's edge (the exterior ring, m) in field.frame_id, latched."""
+        """
+        Publish the field (m, field.frame_id) on field_boundary, latched: its edge and obstacles.
+
+        interface.FIELD_BOUNDARY's convention: with obstacles, the outer ring
+        and then each obstacle's, every ring closed by repeating its first
+        point; without, the edge alone, open as before.
+        """
         cfg = self._cfg
         msg = PolygonStamped()
         msg.header.frame_id = cfg.frame_id
         msg.header.stamp = _time_msg(self._field.time_ns).clock
-        ring = cfg.plan.field.polygon.exterior.coords[:-1]
-        msg.polygon.points = [Point32(x=float(x), y=float(y)) for x, y in ring]
+        polygon = cfg.plan.field.polygon
+        if len(polygon.interiors):
+            points = [xy for ring in (polygon.exterior, *polygon.interiors) for xy in ring.coords]
+        else:
+            points = polygon.exterior.coords[:-1]
+        msg.polygon.points = [Point32(x=float(x), y=float(y)) for x, y in points]
         self._boundary_pub.publish(msg)
 
     def _publish_next_start(self, index: int):

@@ -47,6 +47,14 @@ NEXT_PASS_START = 'next_pass_start'
 GET_PLAN = 'plan_turn'
 #: Into the planner, latched (geometry_msgs/PolygonStamped): the field's boundary in
 #: the pass ends' fixed frame; every turn's swept areas are checked against the last one.
+#: A PolygonStamped has no holes, so obstacles (poles, ponds) ride in the same message:
+#: the outer ring first; a ring is closed explicitly by repeating its first point, and
+#: the points after that closing point are the next ring, an obstacle, closed the same
+#: way.  Points whose first never repeats are one ring (the field's edge alone, closed
+#: implicitly).  One message stays atomic and latched; the planner reads it with
+#: ``core.boundary.field_polygon_from_points`` and ignores (logs why) a bad one: a ring
+#: of fewer than 3 points, crossing itself, an obstacle outside the outer ring or
+#: overlapping another, a non-finite point, an obstacle ring left open.
 FIELD_BOUNDARY = 'field_boundary'
 #: Out of the planner, once a turn: its path, markers and whole-turn trajectory.
 TURN_PATH = 'turn_path'

@@ -103,7 +103,7 @@ class PlannerNode(Node):
         self._released = None     # the turn whose held stop reset released last
         self._next_side = 'left'
         self._next_start = None   # (frame_id, Pose2D) of next_pass_start, for one pass end
-        self._boundary = None     # (frame_id, (N, 2) ring) of the last field_boundary
+        self._boundary = None     # (frame_id, shapely Polygon) of the last field_boundary
 
         self._path_pub = self._publisher(Path, interface.TURN_PATH, interface.LATCHED)
         self._marker_pub = self._publisher(MarkerArray, interface.TURN_MARKERS, interface.LATCHED)
@@ -284,16 +284,25 @@ class PlannerNode(Node):
             self._reject(str(exc), msg.header.frame_id)
 
     def _on_field_boundary(self, msg: PolygonStamped):
-        ring = np.array([(p.x, p.y) for p in msg.polygon.points], dtype=float).reshape(-1, 2)
-        if not msg.header.frame_id.strip() or len(ring) < 3 or not np.isfinite(ring).all():
+        # The outer ring, then obstacles (holes), each closed by repeating its
+        # first point (interface.FIELD_BOUNDARY); read in the core.
+        from headland_turns.core.boundary import field_polygon_from_points
+        points = np.array([(p.x, p.y) for p in msg.polygon.points], dtype=float).reshape(-1, 2)
+        try:
+            if not msg.header.frame_id.strip():
+                raise ValueError('it needs a fixed frame_id')
+            polygon = field_polygon_from_points(points)
+        except ValueError as exc:
             self._boundary = None
             self.get_logger().error(
-                'field_boundary ignored: it needs a fixed frame_id and at least 3 finite '
-                f'points, got frame {msg.header.frame_id!r} and {len(ring)} points; turns '
-                'are not checked against a boundary until a good one comes')
+                f'field_boundary ignored ({len(points)} points in frame '
+                f'{msg.header.frame_id!r}): {exc}; turns are not checked against a boundary '
+                'until a good one comes')
             return
-        self._boundary = (msg.header.frame_id, ring)
-        self.get_logger().info(f'field_boundary: {len(ring)} points in {msg.header.frame_id}')
+        self._boundary = (msg.header.frame_id, polygon)
+        self.get_logger().info(
+            f'field_boundary: {len(polygon.exterior.coords) - 1} points, '
+            f'{len(polygon.interiors)} obstacle(s) in {msg.header.frame_id}')
 
     def _turn_to(self, s, side, pass_end: Pose2D, frame_id: str, goal) -> object:
         """Plan the turn at a pass end: to ``goal`` ((frame, Pose2D)) if given, else by width."""
@@ -361,11 +370,11 @@ class PlannerNode(Node):
         if self._boundary is None:
             return None
         from headland_turns.core.boundary import boundary_seen_from
-        boundary_frame, ring = self._boundary
+        boundary_frame, polygon = self._boundary
         if boundary_frame != frame_id:
             raise ValueError(f'field_boundary is in frame {boundary_frame!r} and the pass '
                              f'end in {frame_id!r}; give both in one fixed frame')
-        return boundary_seen_from(pass_end, ring, s.boundary_margin)
+        return boundary_seen_from(pass_end, polygon, s.boundary_margin)
 
     def _pose_turn_in_field(self, s, req, pass_end: Pose2D, frame_id: str, goal: Pose2D):
         """
