@@ -42,10 +42,11 @@ import pytest
 import shapely
 import yaml
 
+from headland_turns.core.boundary import field_polygon_from_points
 from headland_turns.core.field_plan import plan_field, read_field_file
 from headland_turns.core.footprint import default_body
 from headland_turns.core.steering import Vehicle
-from headland_turns.tools.whole_field import read_counts
+from headland_turns.tools.whole_field import read_counts, SETPOINT_TOPICS
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FIELD = ROOT / 'config' / 'fields' / 'lublin_oblique.geojson'
@@ -151,15 +152,20 @@ def test_the_bag_is_a_rosbag2_mcap_bag_with_every_topic(demo):
     sim = [json.loads(m.data)['event'] for m in _messages(bag, '/sim_status')]
     assert sim == ['ready'] + ['pass_end', 'turn'] * turns + ['pass_end', 'field_done']
     assert counts['turn_status'] == len(said) and counts['sim_status'] == len(sim)
-    # A setpoint per control period (50 Hz) of each planned turn, and model II steers
-    # all four wheels: one message per wheel per setpoint.
+    # Every setpoint the simulator received of each topic (it pairs the i-th of
+    # every one and reports each turn's count, none missed) is in the bag: the
+    # recorder keeps all, so none is lost to a bounded queue.  Model II steers all
+    # four wheels: one message per wheel per setpoint.
+    turned = [json.loads(m.data) for m in _messages(bag, '/sim_status')]
+    turned = [e for e in turned if e['event'] == 'turn']
+    assert [e['missed_setpoints'] for e in turned] == [0] * turns
+    sent = sum(e['setpoints'] for e in turned)
+    for topic in SETPOINT_TOPICS:
+        assert counts[topic] == sent, topic
+    # And that is a setpoint per control period (50 Hz) of each planned turn.
     planned = [json.loads(m.data) for m in _messages(bag, '/turn_status')]
     periods = sum(e['duration'] * 50.0 for e in planned if e['event'] == 'planned')
-    # A recorder that falls behind loses the oldest of the planner's 10 queued setpoints
-    # (its publishers keep the last 10): at most 1 % is allowed for, none more than sent.
-    for topic in ('reference', 'steering/commands', 'steering/front_left',
-                  'steering/front_right', 'steering/rear_left', 'steering/rear_right'):
-        assert 0.99 * periods - turns <= counts[topic] <= periods + 3 * turns, topic
+    assert periods - turns <= sent <= periods + 3 * turns
     assert counts['odom'] > 1000
 
 
@@ -167,11 +173,14 @@ def test_every_turn_keeps_the_machine_inside_the_field_checked_on_the_track(demo
     _, bag, _ = demo
     plan = plan_field(read_field_file(FIELD), WIDTH, HEADLAND, None, FIRST, SWATHS)
     field = plan.field.polygon
-    # The boundary the planner was told is the GeoJSON's edge in the same map frame.
+    # The boundary the planner was told is the GeoJSON's edge and its pole in the
+    # same map frame (the outer ring, then the pole's, each closed).
     (boundary,) = _messages(bag, '/field_boundary')
-    ring = np.array([(p.x, p.y) for p in boundary.polygon.points])
+    told = field_polygon_from_points([(p.x, p.y) for p in boundary.polygon.points])
     assert boundary.header.frame_id == 'map'
-    assert np.max(np.abs(ring - np.asarray(field.exterior.coords)[:-1])) < 1e-4
+    assert len(told.interiors) == len(field.interiors) == 1
+    for got, want in zip((told.exterior, *told.interiors), (field.exterior, *field.interiors)):
+        assert np.max(np.abs(np.asarray(got.coords) - np.asarray(want.coords))) < 1e-4
     x, y, yaw = _dense(_track(bag))
     body = default_body(Vehicle('II', 0.65, 0.8, 1.65, 0.8))
     parts = {'body': _rectangles(x, y, yaw, 0.5 * (body.behind - body.ahead), body.width,

@@ -68,6 +68,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import (  # noqa: E402
+    DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
@@ -506,6 +508,14 @@ def _cdr_stamp(data: bytes) -> int | None:
     return sec * 10**9 + nanosec
 
 
+#: The bag's subscriptions: reliable and keep-all, volatile for the streams, transient-local
+#: (a late joiner gets what was latched) for the latched topics and the events.
+_RECORD = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+_RECORD_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
 class _Observer:
     """The runner's node: the simulator's events, its track and the planned turns."""
 
@@ -531,19 +541,27 @@ class _Observer:
             self._record_topics()
 
     def _record_topics(self):
-        """Subscribe to what the bag keeps, each message as it came (serialized, raw)."""
+        """
+        Subscribe to what the bag keeps, each message as it came (serialized, raw).
+
+        Every subscription is reliable and keeps all (``_RECORD``,
+        ``_RECORD_LATCHED``): a recorder busy writing the bag queues what comes
+        meanwhile instead of dropping the oldest of a bounded history, so the
+        bag has every message it was sent (``whole_field`` checks the
+        setpoints against the simulator's count).
+        """
         from geometry_msgs.msg import PolygonStamped, TwistStamped
         from nav_msgs.msg import Odometry
         from std_msgs.msg import Float64, Float64MultiArray
-        latched, events = interface.LATCHED, interface.EVENTS
-        stream, odom = interface.RECORDER, interface.TRACK_RECORDER
+        latched = events = paths = _RECORD_LATCHED
+        stream = odom = _RECORD
         # (type, topic, its name in the bag, QoS, whether it starts with a Header)
         topics = [(PoseStamped, interface.PASS_END, 'geometry_msgs/msg/PoseStamped', stream, 1),
                   (PoseStamped, interface.NEXT_PASS_START, 'geometry_msgs/msg/PoseStamped',
                    latched, 1),
                   (PolygonStamped, interface.FIELD_BOUNDARY,
                    'geometry_msgs/msg/PolygonStamped', latched, 1),
-                  (Path, interface.TURN_PATH, 'nav_msgs/msg/Path', interface.PATH_RECORDER, 1),
+                  (Path, interface.TURN_PATH, 'nav_msgs/msg/Path', paths, 1),
                   (String, interface.TURN_STATUS_TOPIC, 'std_msgs/msg/String', events, 0),
                   (String, interface.SIM_STATUS_TOPIC, 'std_msgs/msg/String', events, 0),
                   (TwistStamped, interface.REFERENCE, 'geometry_msgs/msg/TwistStamped', stream,

@@ -385,6 +385,25 @@ class BagRecorder:
         self._writer.close()
 
 
+#: The planner's setpoint topics: the simulator counts what it received of each.
+SETPOINT_TOPICS = ('reference', 'steering/commands', 'steering/front_left',
+                   'steering/front_right', 'steering/rear_left', 'steering/rear_right')
+
+
+def recording_problems(counts: dict, results, namespace: str) -> tuple:
+    """
+    Return what the bag lost: setpoints the simulator received but the bag has not, per topic.
+
+    The simulator pairs the i-th message of every setpoint topic and reports
+    each turn's count (``SimTurn.setpoints``); the recorder subscribes to
+    the same publishers, so each topic's count in the bag must be their sum.
+    """
+    sent = sum(r.setpoints for r in results)
+    prefix = namespace.rstrip('/') + '/'
+    return tuple(f'the bag has {counts.get(prefix + t, 0)} messages of {t}, the simulator '
+                 f'received {sent}' for t in SETPOINT_TOPICS if counts.get(prefix + t, 0) != sent)
+
+
 def read_counts(path) -> dict:
     """Return the messages per topic of a rosbag2 bag, read back with rosbags' reader."""
     from rosbags.rosbag2 import Reader
@@ -517,6 +536,7 @@ def run_whole_field(args) -> int:
               f'{miss_lateral * 1e3:g} mm, {math.degrees(miss_heading):g} deg)')
     counts = read_counts(bag)
     print(f'bag {bag}: ' + ', '.join(f'{t} {n}' for t, n in sorted(counts.items())))
+    problems += recording_problems(counts, run.results, args.namespace)
     title = (f'{plan.field.name}: {len(plan.passes)} passes, {len(checks)} turns, implement '
              f'{args.implement}; ' + ('every turn inside, every next pass met' if not problems
                                       else f'{len(problems)} problem(s)'))
