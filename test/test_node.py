@@ -472,7 +472,8 @@ def test_turns_fit_the_field_boundary_with_the_implement_or_are_refused_with_whe
     probe.clear()
     _fence(probe, [(-20.0, -50.0), (40.0, -50.0), (40.0, 3.0), (-20.0, 3.0)], pub=pub)
     # The planner holds the last boundary it received: wait until it has this one.
-    assert probe.wait_for(lambda: node._boundary is not None and node._boundary[1].exterior.coords[2][1] == 3.0)
+    assert probe.wait_for(lambda: node._boundary is not None
+                          and node._boundary[1].exterior.coords[2][1] == 3.0)
     time.sleep(0.25)  # past pass_end.min_interval (0.2 s) since the first pass end
     probe.send_pass_end(0.0, 0.0, math.pi / 2)
     rejected = probe.wait_for(lambda: [e for e in probe.events() if e['event'] == 'rejected'])

@@ -351,7 +351,8 @@ def split_rings(points) -> list:
     bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
     if len(bad):
         raise ValueError(f'field boundary point {bad[0]} is not finite: {tuple(xy[bad[0]])}')
-    rings, start = [], 0
+    rings: list = []
+    start = 0
     while start < len(xy):
         again = np.flatnonzero((xy[start + 1:] == xy[start]).all(axis=1))
         if not len(again):

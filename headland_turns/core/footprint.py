@@ -70,9 +70,9 @@ exact), arcs two to three times the transitions' step; and their joints
 implement's points the hitch's own bound (b = a) is added to the same bound
 with the implement's heading rate, |d theta_t/ds| <= sqrt(1 + a^2 kappa^2) / L,
 and its rate's rate in place of the path's curvature and curvature rate, and
-its farthest point measured from the hitch (``chord_bounds``).  (The convex hull of consecutive footprints is exact for a
-translation but overfills by a first-order amount where a rectangle turns
-about a point near it: 13 cm at ds = 0.27 m for a 16 m implement in the
+its farthest point measured from the hitch (``chord_bounds``).  (The convex
+hull of consecutive footprints is exact for a translation but overfills by a
+first-order amount where a rectangle turns about a point near it: 13 cm at ds = 0.27 m for a 16 m implement in the
 paper's U-turn, hence the edge pieces.)  Building every piece is the costly
 part: the boundary measures the lines that hold the swept area's boundary
 instead (``outlines``), and ``pair_covers`` gives one conservative box per
@@ -86,7 +86,6 @@ import math
 import numpy as np
 import shapely
 
-from headland_turns.core.limits import peak_curvature, peak_curvature_rate
 from headland_turns.core.steering import PAPER_LTR, Vehicle
 from headland_turns.core.turn import Turn
 from headland_turns.core.validation import require_non_negative, require_positive
@@ -457,7 +456,8 @@ class Sweep:
     at the samples (the latter empty without an implement); ``path`` the
     samples; ``step`` the smallest sampling step (segments where the
     footprint moves less are sampled further apart) and ``tol`` the
-    chord-error bound the sampling keeps, m; ``trailer_heading`` the implement's heading at the samples
+    chord-error bound the sampling keeps, m; ``trailer_heading`` the implement's
+    heading at the samples
     (trailed only, else None) and ``peak_hitch_angle`` the largest
     |theta - theta_t| there, rad.  ``pieces`` and ``pair_pieces`` give the
     polygons whose union is each swept area.
