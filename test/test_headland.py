@@ -381,8 +381,9 @@ def fields_with_obstacles(draw):
                                             max_size=n, unique=True))))
     radii = np.array(draw(st.lists(st.floats(20.0, 200.0), min_size=n, max_size=n)))
     cx, cy = draw(st.floats(-1e3, 1e3)), draw(st.floats(-1e3, 1e3))
-    outer = shapely.Polygon(np.column_stack((cx + radii * np.cos(angles),
-                                             cy + radii * np.sin(angles))))
+    # A ring closes where its first point repeats: no vertex may repeat it before.
+    outer = shapely.remove_repeated_points(shapely.Polygon(np.column_stack((
+        cx + radii * np.cos(angles), cy + radii * np.sin(angles)))))
     assume(outer.is_valid and outer.area > 100.0)
     holes = []
     for _ in range(draw(st.integers(0, 4))):

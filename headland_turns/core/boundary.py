@@ -191,7 +191,14 @@ class Boundary:
 
     def _depth(self, outside) -> Clearance:
         """Return minus the deepest reach past the boundary of pieces that cross it."""
-        parts = shapely.get_parts(shapely.union_all(shapely.difference(outside, self.polygon)))
+        beyond = shapely.difference(outside, self.polygon)
+        try:
+            merged = shapely.union_all(beyond)
+        except shapely.errors.GEOSException:
+            # GEOS's floating overlay can fail on many nearly coincident
+            # slivers; snap rounding to 1e-9 m is robust and changes nothing here.
+            merged = shapely.union_all(beyond, grid_size=1e-9)
+        parts = shapely.get_parts(merged)
         parts = parts[~shapely.is_empty(parts) & (shapely.area(parts) > 0.0)]
         points = shapely.get_coordinates(shapely.segmentize(parts, DENSIFY))
         centres = shapely.get_point(shapely.maximum_inscribed_circle(parts, _INSCRIBED_TOL), 0)
@@ -339,8 +346,9 @@ def split_rings(points) -> list:
     The convention of ``field_boundary`` (a ``geometry_msgs/PolygonStamped``
     has no holes): the outer ring comes first; a ring is closed explicitly by
     repeating its first point, and the points after that closing point are
-    the next ring (an obstacle, a hole), closed the same way.  Points whose
-    first never repeats are one ring, closed implicitly (a plain polygon).
+    the next ring (an obstacle, a hole), closed the same way (so no ring may
+    pass through its first point before it closes).  Points whose first
+    never repeats are one ring, closed implicitly (a plain polygon).
     The rings come back without their closing point.  Raises ValueError for
     a non-finite coordinate, a ring left open after the first, or a ring of
     fewer than 3 distinct points.
@@ -368,7 +376,8 @@ def split_rings(points) -> list:
         if len(np.unique(ring, axis=0)) < 3:
             raise ValueError(f'field boundary ring {len(rings)} (points {start}..'
                              f'{min(end, len(xy) - 1)}) has {len(np.unique(ring, axis=0))} '
-                             'distinct points; a ring needs at least 3')
+                             'distinct points; a ring needs at least 3 (and ends where its '
+                             'first point repeats)')
         rings.append(ring)
         start = end + 1
     if not rings:

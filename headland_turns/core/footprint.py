@@ -628,6 +628,84 @@ def _trailer_on(path: PathSamples, machine: Machine):
     return trailer(hx, hy, float(path.heading[0]), imp.drawbar)
 
 
+def _trailed_path(turn: Turn, machine: Machine, tol: float) -> tuple:
+    """
+    Return (OT's samples, the implement's axle x, y and heading there, the smallest step).
+
+    Curved segments take ``segment_steps``.  On a straight (and the run-on)
+    OT and the hitch move straight, the tractrix is exact over any chord of
+    it, and the implement's heading rate is |sin psi| / L and its rate's
+    rate |sin psi cos psi| / L^2 with |psi| falling from where the straight
+    begins: so each straight is first one step, the implement followed
+    along every sample, and then the straight is cut into the steps the
+    bound (k + k^2) b_t / L^2, k = min(1, |psi| at the step's start), allows
+    (``_straight_fractions``; long where the implement has settled), OT and
+    the implement placed on them in closed form.
+    """
+    imp = machine.implement
+    assert isinstance(imp, Trailed), 'only a trailed implement follows a hitch'
+    steps, _ = segment_steps(turn, machine, tol)
+    straight = np.array([s.k1 == 0.0 and s.k2 == 0.0 for s in turn.segments])
+    path = sample_path(turn, np.where(straight, math.inf, steps), trailer_run_on(machine),
+                       math.inf)
+    ax, ay, th = _trailer_on(path, machine)
+    starts = turn.segment_starts
+    seg = np.searchsorted(starts, path.s[:-1], side='right') - 1
+    flat = np.append(straight, True)[np.minimum(seg, len(straight))]
+    flat &= np.diff(path.s) > 0.0
+    length, a = imp.drawbar, machine.hitch_offset
+    b_t = math.hypot(length + 0.5 * imp.depth, 0.5 * imp.width)
+    psi0 = np.abs(np.angle(np.exp(1j * (path.heading[:-1] - th[:-1]))))
+    fractions = [np.zeros(1)] * (len(path.s) - 1)
+    curved = steps[~straight]
+    ds = float(curved.min()) if len(curved) else math.inf
+    for j in np.flatnonzero(flat):
+        fractions[j], shortest = _straight_fractions(float(path.s[j + 1] - path.s[j]),
+                                                     float(psi0[j]), length, b_t, tol)
+        ds = min(ds, shortest)
+    if all(len(f) == 1 for f in fractions):
+        return path, (ax, ay, th), ds
+    # Sample at fraction u of step i, then the last sample.
+    i = np.repeat(np.arange(len(fractions)), [len(f) for f in fractions])
+    u = np.concatenate(fractions)
+    hx = path.x - a * np.cos(path.heading)
+    hy = path.y - a * np.sin(path.heading)
+    dx, dy = hx[i + 1] - hx[i], hy[i + 1] - hy[i]
+    psi = np.angle(np.exp(1j * (np.arctan2(dy, dx) - th[i])))
+    swing = psi - 2.0 * np.arctan(np.tan(0.5 * psi) * np.exp(-u * np.hypot(dx, dy) / length))
+    heading = np.append(th[i] + np.where(u > 0.0, swing, 0.0), th[-1])
+    gx, gy = np.append(hx[i] + u * dx, hx[-1]), np.append(hy[i] + u * dy, hy[-1])
+
+    def along(v):
+        return np.append(v[i] + u * (v[i + 1] - v[i]), v[-1])
+    out = PathSamples(along(path.s), along(path.x), along(path.y),
+                      np.append(path.heading[i], path.heading[-1]))
+    return out, (gx - length * np.cos(heading), gy - length * np.sin(heading), heading), ds
+
+
+def _straight_fractions(run: float, psi: float, drawbar: float, reach_t: float,
+                        tol: float) -> tuple:
+    """
+    Return (fractions of a straight ``run`` m where samples go, the step at its start), m.
+
+    The implement's angle to the straight falls as tan(|psi|/2) exp(-s/L)
+    from ``psi`` at its start; each step is the longest the chord bound
+    (k + k^2) b_t / L^2 allows with k = min(1, the angle at the step's start),
+    so the first is the shortest the bound asks for.
+    """
+    out, at, first = [0.0], 0.0, None
+    half = math.tan(0.5 * min(psi, math.pi - 1e-12))
+    while True:
+        k = min(1.0, 2.0 * math.atan(half * math.exp(-at / drawbar)))
+        bound = (k + k * k) * reach_t / drawbar ** 2
+        step = math.sqrt(8.0 * tol / bound) if bound > 0.0 else math.inf
+        first = step if first is None else first
+        if at + step >= run:
+            return np.array(out) / run, first
+        at += step
+        out.append(at)
+
+
 def trailer_end_angle(turn: Turn, machine: Machine, tol: float = SWEEP_TOL) -> float:
     """Return psi = theta - theta_t where ``turn`` ends, for a trailed implement, rad."""
     path = sample_path(turn, sampling_step(turn, machine, tol))
@@ -647,10 +725,13 @@ def sweep(turn: Turn, machine: Machine, tol: float = SWEEP_TOL,
     """
     tol = require_positive('swept-area tolerance', tol)
     run_on = trailer_run_on(machine)
-    if step is None:
-        steps, run_step = segment_steps(turn, machine, tol)
-        ds = float(min(steps.min(), run_step if run_on > 0.0 else math.inf))
-        path = sample_path(turn, steps, run_on, run_step)
+    trailed = None
+    if step is None and isinstance(machine.implement, Trailed):
+        path, trailed, ds = _trailed_path(turn, machine, tol)
+    elif step is None:
+        steps, _ = segment_steps(turn, machine, tol)
+        ds = float(steps.min())
+        path = sample_path(turn, steps)
     else:
         ds = require_positive('step', step)
         path = sample_path(turn, ds, run_on)
@@ -663,7 +744,7 @@ def sweep(turn: Turn, machine: Machine, tol: float = SWEEP_TOL,
     if isinstance(imp, Mounted):
         corners = _corners_on(path.x, path.y, c, s, imp.offset, imp.width, imp.depth)
     elif isinstance(imp, Trailed):
-        ax, ay, trailer_heading = _trailer_on(path, machine)
+        ax, ay, trailer_heading = _trailer_on(path, machine) if trailed is None else trailed
         corners = rectangle_corners(ax, ay, trailer_heading, 0.0, imp.width, imp.depth)
         hitch_angle = float(np.max(np.abs(path.heading - trailer_heading)))
     else:
