@@ -15,18 +15,46 @@
 """
 Benchmark of the footprint and boundary check (issue 14; target: under 5 ms a turn).
 
-Run: ``.venv/bin/python bench/bench_footprint.py``.  The paper's data (Rmin
-3.25 m, v = 2 pi / 3 m/s, model II) with the limits of config/planner.yaml
-(0.6 rad, 1 rad/s); the auto turns for W = 2 to 30 m in steps of 2 m, left.
-The field: a wavy fence of 200 vertices ahead of the turn and three poles,
-a clearance margin of 0.3 m; "roomy" puts the fence 3 m past the footprint's
-reach, "tight" 0.35 m past it (every step near the fence is checked piece by
-piece).  "check" is ``footprint.sweep`` plus ``Boundary.fits`` (what
-``headland.fit_turn`` does per candidate); "clearance" is the chosen turn's
-report on top (``Boundary.clearance`` of body and implement).  Wall-clock
-medians (timeit, perf_counter) and, beside them, CPU-time medians (process_time),
-which a shared machine's other load inflates less.  Figures are printed,
-never asserted in tests.
+Run: ``.venv/bin/python bench/bench_footprint.py [--baseline REV]``.  The
+paper's data (Rmin 3.25 m, v = 2 pi / 3 m/s, model II) with the limits of
+config/planner.yaml (0.6 rad, 1 rad/s); the auto turns for W = 2 to 30 m in
+steps of 2 m, left.  The fields, a clearance margin of 0.3 m: "roomy" and
+"tight", a wavy fence of 200 vertices ahead of the turn 3 m / 0.35 m past the
+footprint's reach, and three poles; "hug", the swept area itself grown by
+0.35 m (every step is near the fence: the worst case, not in the issue's
+table).  "check" is ``footprint.sweep`` plus ``Boundary.fits`` (what
+``headland.fit_turn`` does per candidate); "+clearance" is the chosen turn's
+report on top (``Boundary.clearance`` of body and implement; since the check
+measures the clearance, it adds nothing now).  "build" is ``Boundary(...)``,
+which the node and the whole-field demo make once per turn (in its frame).
+Wall-clock medians (timeit, perf_counter) and, beside them, CPU-time medians
+(process_time), which a shared machine's other load inflates less.
+``--baseline REV`` loads that revision's footprint and boundary modules
+(``git show``) and times them turn by turn beside today's, on the same turns
+and fields.  Figures are printed, never asserted in tests.
+
+One run, 2026-12-16, load average 10.0 before and 6.6 after on the 2 cores
+(other engineers' tests), ``--baseline 58595b8`` (before issue 14's speed-up),
+ms, median over the turns, "check + clearance" wall / CPU:
+
+    machine                     field  58595b8 (samples)      now (samples)
+    body only                   roomy   3.71 / 1.92  (95)     2.75 / 1.56  (41)
+    body only                   tight   8.52 / 4.08  (95)     2.02 / 1.54  (41)
+    mounted 6 m, 1.5 m behind   roomy   5.77 / 3.66 (133)     2.04 / 1.96  (51)
+    mounted 6 m, 1.5 m behind   tight   6.81 / 4.14 (133)     2.01 / 1.84  (51)
+    mounted 16 m, 2 m behind    roomy   4.42 / 3.83 (193)     1.86 / 1.93  (67)
+    mounted 16 m, 2 m behind    tight   7.07 / 5.17 (193)     1.88 / 1.94  (67)
+    trailed 6 m, drawbar 4 m    roomy   7.65 / 5.06 (200)     4.46 / 3.05 (102)
+    trailed 6 m, drawbar 4 m    tight   7.16 / 5.83 (200)     3.30 / 3.05 (102)
+    (hug: 10.0-57.6 / 7.3-28.2 before, 2.6-12.5 / 2.5-7.3 now; build 0.6-0.7
+    before, 0.2 now)
+
+The check alone ("check" column) costs about what check + clearance costs
+(1.4-3.1 ms CPU): a candidate that does not fit pays the measurement too.
+The worst single turn's check + clearance wall time was 6-18 ms in that run
+(the scheduler's, at that load; CPU medians are 1.5-3.1 ms).  An earlier run
+at load 16 gave 1.4-3.2 ms CPU and 1.4-7.3 ms wall (trailed rows over 5 ms
+wall) for now, 1.9-6.2 / 4.0-14.9 ms for 58595b8.
 """
 
 import argparse
