@@ -72,8 +72,9 @@ with the implement's heading rate, |d theta_t/ds| <= sqrt(1 + a^2 kappa^2) / L,
 and its rate's rate in place of the path's curvature and curvature rate, and
 its farthest point measured from the hitch (``chord_bounds``).  (The convex
 hull of consecutive footprints is exact for a translation but overfills by a
-first-order amount where a rectangle turns about a point near it: 13 cm at ds = 0.27 m for a 16 m implement in the
-paper's U-turn, hence the edge pieces.)  Building every piece is the costly
+first-order amount where a rectangle turns about a point near it: 13 cm at
+ds = 0.27 m for a 16 m implement in the paper's U-turn, hence the edge
+pieces.)  Building every piece is the costly
 part: the boundary measures the lines that hold the swept area's boundary
 instead (``outlines``), and ``pair_covers`` gives one conservative box per
 group of steps (the box around its rectangles, grown by ``tol``) so that
