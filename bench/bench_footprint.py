@@ -54,7 +54,12 @@ The check alone ("check" column) costs about what check + clearance costs
 The worst single turn's check + clearance wall time was 6-18 ms in that run
 (the scheduler's, at that load; CPU medians are 1.5-3.1 ms).  An earlier run
 at load 16 gave 1.4-3.2 ms CPU and 1.4-7.3 ms wall (trailed rows over 5 ms
-wall) for now, 1.9-6.2 / 4.0-14.9 ms for 58595b8.
+wall) for now, 1.9-6.2 / 4.0-14.9 ms for 58595b8.  A run 15 minutes after
+the table's (load 6.8 before, 9.1 after) was about twice as slow for both
+paths: now 1.5-5.7 ms CPU and 1.8-13.4 ms wall, 58595b8 3.4-8.9 / 8.4-21.7
+ms; there the mounted 16 m and trailed rows were over 5 ms (CPU 3.6 and
+4.2-5.7 ms).  The ratio to 58595b8 held in every run: 0.4-0.8 of its CPU
+time on these rows, 0.2-0.4 on hug.
 """
 
 import argparse
