@@ -55,6 +55,9 @@ from tractor_driver import drive_turn, follow_options, Machine  # noqa: E402
 RMIN, SPEED, RATE = 3.25, 2.0 * math.pi / 3.0, 50.0
 LIMITS = SteeringLimits(max_angle=0.6, max_rate=1.0)
 GOAL_LATERAL, GOAL_HEADING = 0.025, math.radians(0.3)
+#: Odometry-indexed is "not worse" than time-indexed within these (m, rad):
+#: a tenth of a millimetre and 0.005 deg, a sixtieth of the goal.
+SAME_LATERAL, SAME_HEADING = 1e-4, math.radians(0.005)
 #: The share of the rate limit turns are planned to: the node's default.
 DESIGN_RATE_FRACTION = config.DEFAULTS['turn.design_rate_fraction']
 #: The follower smooths its fixes over this long, s (the same in every case).
@@ -109,8 +112,7 @@ def _timed(width, model, machine):
 def row(label, width, model, machine, sensor):
     """Drive one case both ways; return its printed line and (ok, lateral, heading)."""
     turn = _turn(width, model)
-    line = (f'{label:<10} lag {machine.lag:.1f} x{machine.speed_scale:.1f} W {width:4.0f} '
-            f'{model:<2}')
+    line = _name(label, width, model, machine)
     out = []
     for odometry in (False, True):
         d = drive_turn(turn, follow(model, True), machine, sensor) if odometry else \
@@ -121,8 +123,11 @@ def row(label, width, model, machine, sensor):
                  f'{d.peak_rate:5.2f} rad/s{"" if d.crossed else " (never crossed)"}')
     (lt, ht, _), (lo, ho, d) = out
     ok = lo <= GOAL_LATERAL and ho <= GOAL_HEADING
-    worse = not (lo <= lt + 1e-4 and ho <= ht + 1e-6)
-    line += f' | {"ok" if ok else "MISS"}{" worse" if worse else ""}'
+    worse = not (lo <= lt + SAME_LATERAL and ho <= ht + SAME_HEADING)
+    line += f' | {"ok" if ok else "MISS"}'
+    # Odometry-indexed against time-indexed: the closing errors' differences.
+    line += (f' | odom - time {(lo - lt) * 1e3:+9.1f} mm {math.degrees(ho - ht):+7.3f} deg '
+             f'{"worse" if worse else "not worse"}')
     said = [sp.predicted_miss for sp in d.setpoints if sp.predicted_miss is not None]
     if len(said) > round(RATE):
         # What the follower expected a second before its stream ended.
@@ -149,10 +154,14 @@ def main(select=None, jobs=1):
             print(line, flush=True)
             results.append((r, line))
     oks = sum(r[0] for r, _ in results)
+    worse = sum(1 for r, _ in results
+                if not (r[1] <= r[3] + SAME_LATERAL and r[2] <= r[4] + SAME_HEADING))
     worst_lat = max(results, key=lambda x: x[0][1])
     worst_head = max(results, key=lambda x: x[0][2])
     print(f'\n{oks} of {len(results)} cases within {GOAL_LATERAL * 1e3:.0f} mm and '
-          f'{math.degrees(GOAL_HEADING):.1f} deg')
+          f'{math.degrees(GOAL_HEADING):.1f} deg; odometry-indexed worse than time-indexed '
+          f'(by over {SAME_LATERAL * 1e3:g} mm or {math.degrees(SAME_HEADING):g} deg) in '
+          f'{worse}')
     print(f'worst lateral: {worst_lat[1]}\nworst heading: {worst_head[1]}')
     print(f'total {time.perf_counter() - t0:.1f} s wall for {len(results)} cases')
 
@@ -175,12 +184,28 @@ def _arguments(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--jobs', type=int, default=1, help='processes driving cases')
     parser.add_argument('--only', help="a case label ('rtk', 'slip rtk', ...) or 'matrix'")
+    parser.add_argument('--match', help="the cases whose name holds this ('lag 0.2 x1.3 W    2')")
     return parser.parse_args(argv)
+
+
+def _selection(only, match):
+    """Return the case filter of --only and --match (None: every case)."""
+    if only is None and match is None:
+        return None
+
+    def select(label, width, model, machine, sensor):
+        if only is not None and not (label == '' if only == 'matrix' else
+                                     label.startswith(only)):
+            return False
+        return match is None or match in _name(label, width, model, machine)
+    return select
+
+
+def _name(label, width, model, machine):
+    return (f'{label:<10} lag {machine.lag:.1f} x{machine.speed_scale:.1f} W {width:4.0f} '
+            f'{model:<2}')
 
 
 if __name__ == '__main__':
     args = _arguments()
-    only = args.only
-    main(None if only is None else
-         (lambda label, *_: label == '') if only == 'matrix' else
-         (lambda label, *_: label.startswith(only)), max(1, args.jobs))
+    main(_selection(args.only, args.match), max(1, args.jobs))

@@ -54,7 +54,7 @@ from headland_turns.core.steering import (
 from headland_turns.core.tracking import (
     commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
     PathTable, predict_miss, PredictedMiss, predictive_curvature, project, Progress,
-    rate_limited, update_grip, wheel_curvature_of_angles)
+    rate_limited, rate_matched, update_grip, wheel_curvature_of_angles)
 from headland_turns.core.turn import Turn
 from headland_turns.core.validation import require_non_negative, require_positive
 
@@ -419,7 +419,7 @@ class Follower:
         o = self.options
         x, y, yaw, v, yaw_rate = read_odometry(sample, now_ns, self.frame_id, o)
         stamp = sample.stamp_ns or sample.received_ns
-        ident = self.identified or Identification(o.steering_lag)
+        ident = self.identified or Identification(o.steering_lag, max_rate=o.max_rate)
         fix = tuple(float(c) for c in self.pass_end.to_local(x, y, yaw)) + (stamp,)
         if v > MIN_GRIP_SPEED:
             ident = self._observed(ident, fix, v, yaw_rate)
@@ -508,6 +508,16 @@ class Follower:
         kappa_ff, dkappa_ff = feedforward(self.path, prog.s, v * lead)
         kappa = commanded_curvature(prog, o.gains, o.kappa_max * grip, kappa_ff)
         sp = setpoint(o, kappa, dkappa_ff * v, o.speed, grip, lag=lag)
+        angles = ident.wheel_angles_now(now_ns)
+        if o.max_rate is not None and angles is not None and self.commands:
+            # A rate-limited actuator ramps to each command: its wheels'
+            # mean over the period falls short of an unlimited one's, a lag
+            # the identification would see as a few ms and the feedback as a
+            # heading error (0.03 deg at nominal).  Make the shortfall up.
+            matched = rate_matched(angles, sp.commands + (sp.steer,), self.commands,
+                                   1.0 / o.control_rate, lag, o.max_rate)
+            sp = replace(sp, commands=tuple(float(c) for c in matched[:-1]),
+                         steer=float(matched[-1]))
         follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip)
         if o.max_rate is None:
             follower, sp = follower._rate_limited(now_ns, sp)
@@ -602,10 +612,10 @@ def predicted_pose(ident: Identification, vehicle: Vehicle, x: float, y: float, 
     if to_ns <= from_ns:
         return x, y, yaw
     cuts = [from_ns] + [t for t, _, _ in ident.history if from_ns < t < to_ns] + [to_ns]
-    kappas = ident.curvatures_at(vehicle, cuts).tolist()
-    for t0, t1, k0, k1 in zip(cuts[:-1], cuts[1:], kappas[:-1], kappas[1:]):
-        # The mean of the curvatures at the period's ends (curvature_between).
-        x, y, yaw = arc(x, y, yaw, 0.5 * (k0 + k1), speed * (t1 - t0) * 1e-9)
+    kappas = ident.mean_curvatures(vehicle, cuts).tolist()
+    for t0, t1, kappa in zip(cuts[:-1], cuts[1:], kappas):
+        # The wheels' mean over the period (Identification.mean_curvatures).
+        x, y, yaw = arc(x, y, yaw, kappa, speed * (t1 - t0) * 1e-9)
     return x, y, yaw
 
 

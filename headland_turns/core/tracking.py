@@ -453,12 +453,15 @@ class Identification:
     history: tuple = ()
     stamp_ns: int = -1
     s: float = 0.0
+    max_rate: float | None = None
 
     HISTORY = 64
 
     def __post_init__(self):
         require_non_negative('prior steering lag', self.prior_lag)
         require_positive('identification memory', self.memory)
+        if self.max_rate is not None:
+            require_positive('actuator max rate', self.max_rate)
         if self.lag < 0.0:
             object.__setattr__(self, 'lag', self.prior_lag)
 
@@ -468,7 +471,8 @@ class Identification:
             return None
         for t0, y0, u0 in reversed(self.history):
             if t0 <= t_ns:
-                return _lagged(y0[rows], u0, (t_ns - t0) * 1e-9, LAG_CANDIDATES[rows])
+                return _lagged(y0[rows], u0, (t_ns - t0) * 1e-9, LAG_CANDIDATES[rows],
+                               self.max_rate)
         t0, y0, _ = self.history[0]
         return y0[rows]
 
@@ -518,8 +522,39 @@ class Identification:
 
     def curvature_between(self, vehicle, t0_ns: int, t1_ns: int) -> float:
         """Return the mean curvature the machine drives from t0 to t1 by this estimate, 1/m."""
-        k0, k1 = self.curvatures_at(vehicle, [t0_ns, t1_ns])
-        return 0.5 * float(k0 + k1)
+        return float(self.mean_curvatures(vehicle, [t0_ns, t1_ns])[0])
+
+    def mean_curvatures(self, vehicle, times_ns) -> np.ndarray:
+        """
+        Return the mean curvature the machine drives between each two of ``times_ns``, 1/m.
+
+        ``times_ns`` increase, with every command change between them among
+        them (each interval holds one command).  The grip times the curvature
+        of the wheels' mean angle over the interval (``period_mean``: exact
+        for the rate limit's ramp, which a mean of the ends is not), the two
+        candidate lags about the identified one interpolated; 0 before any
+        command.
+        """
+        times = np.asarray(times_ns, dtype=np.int64)
+        if not self.history:
+            return np.zeros(len(times) - 1)
+        j, f = self._between()
+        stamps = np.array([t for t, _, _ in self.history], dtype=np.int64)
+        start, end = times[:-1], times[1:]
+        k = np.searchsorted(stamps, start, side='right') - 1
+        before = k < 0
+        k = np.maximum(k, 0)
+        y0 = np.stack([self.history[i][1][j:j + 2] for i in k])     # (n, 2, wheels)
+        u0 = np.stack([self.history[i][2] for i in k])[:, None, :]  # (n, 1, wheels)
+        # Before the first command the wheels are where it found them.
+        u0 = np.where(before[:, None, None], y0, u0)
+        dt = np.where(before, 0.0, (start - stamps[k]) * 1e-9)
+        tau = LAG_CANDIDATES[j:j + 2][None, :, None]
+        y = actuator_response(y0, u0, dt[:, None, None], tau, self.max_rate)
+        span = np.maximum((end - start) * 1e-9, 1e-12)[:, None, None]
+        mean = period_mean(y, u0, span, tau, self.max_rate)
+        kw = wheel_curvature_of_angles(vehicle, mean)
+        return self.grip * ((1.0 - f) * kw[:, 0] + f * kw[:, 1])
 
     def curvatures_at(self, vehicle, times_ns) -> np.ndarray:
         """
@@ -540,12 +575,8 @@ class Identification:
         u0 = np.stack([self.history[i][2] for i in k])[:, None, :]  # (n, 1, wheels)
         dt = np.where(before, 0.0, (times - stamps[k]) * 1e-9)
         tau = LAG_CANDIDATES[j:j + 2]
-        with np.errstate(divide='ignore'):
-            keep = np.where(tau > 0.0, np.exp(-dt[:, None] / np.where(tau > 0.0, tau, 1.0)),
-                            0.0)
-        # Before the first command the wheels are where it found them.
-        keep = np.where(before[:, None], 1.0, keep)
-        y = u0 + (y0 - u0) * keep[:, :, None]
+        # Before the first command the wheels are where it found them (dt 0).
+        y = actuator_response(y0, u0, dt[:, None, None], tau[None, :, None], self.max_rate)
         kw = wheel_curvature_of_angles(vehicle, y)
         return self.grip * ((1.0 - f) * kw[:, 0] + f * kw[:, 1])
 
@@ -558,26 +589,102 @@ class Identification:
         return (1.0 - f) * y[0] + f * y[1]
 
 
-def _lagged(y0, u0, t, lags=LAG_CANDIDATES):
-    """First-order lags of every candidate (``lags``), ``t`` s after y0 with u0 held."""
-    tau = lags[:, None]
-    with np.errstate(divide='ignore'):
-        keep = np.where(tau > 0.0, np.exp(-t / np.where(tau > 0.0, tau, 1.0)), 0.0)
-    return u0 + (y0 - u0) * keep
+def _lagged(y0, u0, t, lags=LAG_CANDIDATES, max_rate=None):
+    """Every candidate's actuator (``lags``), ``t`` s after y0 with u0 held."""
+    return actuator_response(y0, u0, t, lags[:, None], max_rate)
+
+
+def actuator_response(y0, u0, t, tau, max_rate=None):
+    """
+    Return the wheel angles ``t`` s after ``y0`` with the command ``u0`` held, rad.
+
+    The actuator of ``kinematic_model.Actuator``, vectorised (every argument
+    broadcast): d delta/dt = (u - delta) / tau clipped to ``max_rate`` (rad/s,
+    None: none), so at the rate limit while the error exceeds max_rate tau,
+    then exponentially; tau 0 with a rate limit steps at the rate limit.  A
+    rate-limited actuator without a lag takes a held step over a share of
+    the period: modelled as a lag it is a few milliseconds, and the wheels'
+    mean over the period falls short of the command in proportion to the
+    step (``rate_matched``).
+    """
+    y0, u0, t, tau = (np.asarray(a, dtype=float) for a in (y0, u0, t, tau))
+    error = u0 - y0
+    with np.errstate(divide='ignore', invalid='ignore'):
+        if max_rate is None:
+            keep = np.where(tau > 0.0, np.exp(-t / np.where(tau > 0.0, tau, 1.0)), 0.0)
+            return u0 - error * keep
+        size = np.abs(error)
+        t_linear = np.maximum(0.0, (size - max_rate * tau) / max_rate)
+        left = np.minimum(size, max_rate * tau)
+        keep = np.where(tau > 0.0, np.exp(-np.maximum(t - t_linear, 0.0)
+                                          / np.where(tau > 0.0, tau, 1.0)), 0.0)
+        ramp = y0 + np.sign(error) * max_rate * t
+        settle = u0 - np.sign(error) * left * keep
+        return np.where(t < t_linear, ramp, settle)
+
+
+def period_mean(y0, u0, period: float, tau, max_rate=None):
+    """
+    Return the wheels' mean angle over ``period`` s from ``y0`` with ``u0`` held, rad.
+
+    The actuator of ``actuator_response`` (vectorised), integrated exactly:
+    the ramp at the rate limit, then the exponential settling.
+    """
+    y0, u0, tau = (np.asarray(a, dtype=float) for a in (y0, u0, tau))
+    error = u0 - y0
+    sign, size = np.sign(error), np.abs(error)
+    if max_rate is None:
+        t_linear, left, ramp = np.zeros(size.shape), size, 0.0
+    else:
+        t_linear = np.minimum(period, np.maximum(0.0, (size - max_rate * tau) / max_rate))
+        left, ramp = np.minimum(size, max_rate * tau), max_rate * t_linear ** 2 / 2.0
+    rest = period - t_linear
+    with np.errstate(divide='ignore', invalid='ignore'):
+        settled = np.where(tau > 0.0, tau * (1.0 - np.exp(-rest / np.where(tau > 0.0, tau,
+                                                                             1.0))), 0.0)
+    area = y0 * t_linear + sign * ramp + u0 * rest - sign * left * settled
+    return area / period
+
+
+def rate_matched(y0, wanted, previous, period: float, tau, max_rate: float) -> np.ndarray:
+    """
+    Return the commands under which rate-limited wheels average what unlimited ones would.
+
+    ``wanted`` (rad) are the lag-inverted commands for an actuator without a
+    rate limit, ``y0`` the wheels now, ``previous`` the commands streamed
+    last: each command is moved (within ``max_rate`` * ``period`` of
+    ``previous``) until the wheels' mean over the period with the rate limit
+    (``period_mean``) is the mean they would have without.  Where the rate
+    limit is not met in the period this is ``wanted`` itself; otherwise the
+    step is made larger so that the ramp's shortfall is made up.  Bisection:
+    the mean grows with the command.
+    """
+    wanted = np.asarray(wanted, dtype=float)
+    target = period_mean(y0, wanted, period, tau)
+    step = max_rate * period
+    lo, hi = np.asarray(previous, dtype=float) - step, np.asarray(previous, dtype=float) + step
+    lo, hi = np.minimum(lo, wanted), np.maximum(hi, wanted)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        low = period_mean(y0, mid, period, tau, max_rate) < target
+        lo, hi = np.where(low, mid, lo), np.where(low, hi, mid)
+    return 0.5 * (lo + hi)
 
 
 def _refined_minimum(residual) -> tuple:
     """Return (lag, fractional index) at the least residual, by a parabola through three."""
     best = int(np.argmin(residual))
     i = float(best)
-    # At an end the parabola through the three last still finds a minimum
-    # inside the first cell (a rate-limited actuator lags a few ms).
-    j = min(max(best, 1), len(residual) - 2)
-    a, b, c = residual[j - 1], residual[j], residual[j + 1]
-    den = a - 2.0 * b + c
-    if den > 0.0:
-        i = min(max(j + 0.5 * (a - c) / den, best - 1.0), best + 1.0)
-    i = min(max(i, 0.0), len(residual) - 1.0)
+    # At an end the residual is not a parabola about its minimum (it rises
+    # from the end one-sided): a parabola through the three last put a lag
+    # of 4 ms on a machine with none.  The actuator's rate limit, which
+    # does lag a rate-limited machine by a few ms, is modelled instead
+    # (``actuator_response``).
+    if 0 < best < len(residual) - 1:
+        a, b, c = residual[best - 1], residual[best], residual[best + 1]
+        den = a - 2.0 * b + c
+        if den > 0.0:
+            i = min(max(best + 0.5 * (a - c) / den, best - 1.0), best + 1.0)
     return float(np.interp(i, np.arange(len(LAG_CANDIDATES)), LAG_CANDIDATES)), i
 
 
