@@ -77,6 +77,18 @@ MIN_TRACK_DISTANCE = 0.02
 #: How far ahead the rate limit looks at the commands the plan will want, s.
 ANTICIPATION = 1.0
 
+#: The identifying follower slows the machine where the plan ahead, at the
+#: speed it measures, would ask the lag-inverted commands for more than this
+#: share of follow.max_rate (the rest is the feedback's).  A machine faster
+#: than commanded, slipping or lagging asks more rate than the plan leaves
+#: (x1.3, 10 % slip and a 0.3 s lag: 2.9 times the limit on a 2 m turn's
+#: transitions); no command can make its wheels follow, a slower machine can.
+GOVERNED_RATE = 0.9
+#: The commanded speed stays within this share of the plan's, and changes by
+#: at most SPEED_FACTOR_RATE of it a second (within the 1 s the governor
+#: looks ahead, a 0.5 cut is made before the transition that needs it).
+MIN_SPEED_FACTOR, SPEED_FACTOR_RATE = 0.5, 0.5
+
 #: What a setpoint says of its turn.
 STREAMING, COMPLETED, ABORTED = 'streaming', 'completed', 'aborted'
 
@@ -252,7 +264,8 @@ class Follower:
     ``estimate`` is its smoothed pose (turn frame) at the last fix's instant.
     ``table`` is the turn's ``PathTable`` (odometry-indexed), ``faces`` the
     predictive step's last moves at the rate limit (its next warm start),
-    ``fix`` the last fix (turn frame, its stamp last).
+    ``fix`` the last fix (turn frame, its stamp last), ``speeds`` the last
+    ticks' (t_ns, commanded speed over the plan's) of the speed governor.
     """
 
     turn: Turn
@@ -275,6 +288,7 @@ class Follower:
     table: PathTable | None = field(default=None, repr=False, compare=False)
     faces: tuple | None = None
     fix: tuple | None = None
+    speeds: tuple = ()
 
     @property
     def path(self) -> PathTable:
@@ -526,9 +540,52 @@ class Follower:
                                                  kappa - kappa_ff, grip, lag)
         miss = predict_miss(self.path, prog, o.gains, o.kappa_max * grip,
                             (o.miss_lateral, o.miss_heading))
+        factor = self._governed(now_ns, prog.s + v * lead, v, kappa - kappa_ff, grip, lag)
         follower = replace(follower, identified=ident.commanded(now_ns, follower.commands),
-                           predicted_miss=miss)
-        return follower, replace(sp, predicted_miss=miss)
+                           predicted_miss=miss,
+                           speeds=(self.speeds + ((now_ns, factor),))[-ident.HISTORY:])
+        return follower, replace(sp, predicted_miss=miss, speed=o.speed * factor)
+
+    def _speed_factor_at(self, t_ns: int) -> float:
+        """Return the share of the plan's speed commanded before ``t_ns`` (1: none yet)."""
+        for t, factor in reversed(self.speeds):
+            if t < t_ns:
+                return factor
+        return 1.0
+
+    def _governed(self, now_ns, s, v, correction, grip, lag) -> float:
+        """
+        Return the share of the plan's speed to command: GOVERNED_RATE's governor.
+
+        The machine's speed over its command is measured at the last fix
+        (against the command then); the share is the largest (at most 1,
+        at least MIN_SPEED_FACTOR) at which the lag-inverted commands over
+        the next ANTICIPATION s ask no more than GOVERNED_RATE of
+        follow.max_rate, reached at SPEED_FACTOR_RATE a second.
+        """
+        o = self.options
+        last = self.speeds[-1][1] if self.speeds else 1.0
+        if o.max_rate is None or v <= MIN_GRIP_SPEED or self.fix is None:
+            return last
+        period = 1.0 / o.control_rate
+        scale = v / (o.speed * self._speed_factor_at(self.fix[3]))
+        limit = GOVERNED_RATE * o.max_rate * period
+
+        def fits(factor):
+            rows = self._wanted_ahead(s, scale * factor * o.speed, correction, grip, lag)
+            return float(np.max(np.abs(np.diff(rows, axis=0)))) <= limit
+        if fits(1.0):
+            wanted = 1.0
+        elif not fits(MIN_SPEED_FACTOR):
+            wanted = MIN_SPEED_FACTOR
+        else:
+            lo, hi = MIN_SPEED_FACTOR, 1.0
+            for _ in range(12):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+            wanted = lo
+        step = SPEED_FACTOR_RATE * period
+        return min(last + step, max(last - step, wanted))
 
     def _within_rate(self, now_ns, sp, s, v, correction, grip, lag):
         """
