@@ -444,14 +444,19 @@ class Follower:
         lx, ly, lh = predicted_pose(ident, o.vehicle, estimate[0], estimate[1], estimate[2], v,
                                     stamp, now_ns)
         prog = project(self.path, lx, ly, lh, self.s, SEARCH_WINDOW)
-        # Off the path is judged by the fix itself, not by the smoothed
-        # estimate, which would take follow.fix_smoothing to believe it.
-        off = prog if estimate[:3] == fix[:3] else project(
-            self.path, *predicted_pose(ident, o.vehicle, fix[0], fix[1], fix[2], v, stamp,
-                                       now_ns), self.s, SEARCH_WINDOW)
-        if max(prog.distance, off.distance) > o.max_offset:
-            distance = max(prog.distance, off.distance)
-            return self.abort(f'the machine is {distance:.3f} m from the path, '
+        # Off the path is judged by the fix itself where it was measured:
+        # neither by the smoothed estimate, which would take
+        # follow.fix_smoothing to believe it, nor by either driven on to now
+        # through the identified model, whose error grows with the fix's age
+        # (a fix up to follow.odom_timeout old, driven 2 s on through a lag
+        # and grip mis-identified from late, restamped fixes, was put 0.6 to
+        # 0.9 m off a path the machine was on: the flaky node test's abort).
+        # The fix is behind the progress by about what was driven since.
+        back = v * max(0.0, (now_ns - stamp) * 1e-9) + 0.5 * SEARCH_WINDOW
+        off = project(self.path, fix[0], fix[1], fix[2], max(0.0, self.s - back),
+                      back + SEARCH_WINDOW)
+        if off.distance > o.max_offset:
+            return self.abort(f'the machine is {off.distance:.3f} m from the path, '
                               f'over follow.max_offset {o.max_offset:g} m')
         moved = replace(self, s=prog.s, identified=ident, estimate=estimate, fix=fix)
         if prog.s >= self.turn.length - END_TOLERANCE:
@@ -569,21 +574,19 @@ class Follower:
             return last
         period = 1.0 / o.control_rate
         scale = v / (o.speed * self._speed_factor_at(self.fix[3]))
-        limit = GOVERNED_RATE * o.max_rate * period
-
-        def fits(factor):
-            rows = self._wanted_ahead(s, scale * factor * o.speed, correction, grip, lag)
-            return float(np.max(np.abs(np.diff(rows, axis=0)))) <= limit
-        if fits(1.0):
+        # One vectorised look ahead at every share on a grid, the crossing
+        # of the limit interpolated between the two about it.
+        factors = np.linspace(MIN_SPEED_FACTOR, 1.0, 9)
+        excess = self._steepest_steps(s, scale * factors * o.speed, correction, grip, lag) \
+            - GOVERNED_RATE * o.max_rate * period
+        if excess[-1] <= 0.0:
             wanted = 1.0
-        elif not fits(MIN_SPEED_FACTOR):
+        elif excess[0] > 0.0:
             wanted = MIN_SPEED_FACTOR
         else:
-            lo, hi = MIN_SPEED_FACTOR, 1.0
-            for _ in range(12):
-                mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if fits(mid) else (lo, mid)
-            wanted = lo
+            i = int(np.argmax(excess > 0.0))
+            wanted = float(factors[i - 1] + (factors[i] - factors[i - 1])
+                           * excess[i - 1] / (excess[i - 1] - excess[i]))
         step = SPEED_FACTOR_RATE * period
         return min(last + step, max(last - step, wanted))
 
@@ -622,6 +625,31 @@ class Follower:
         limited = tuple(float(c) for c in rate_limited(wanted, previous, period, o.max_rate))
         return (replace(self, commands=limited, tick_ns=now_ns, faces=faces),
                 replace(sp, commands=limited[:-1], steer=limited[-1]))
+
+    def _steepest_steps(self, s: float, speeds, correction: float, grip: float,
+                        lag: float) -> np.ndarray:
+        """
+        Return, at each of ``speeds`` (m/s), the largest step a period of the commands ahead.
+
+        The commands of ``_wanted_ahead`` (the lag inverted) over ANTICIPATION
+        s from ``s`` on, every speed in one vectorised pass, rad.
+        """
+        o = self.options
+        n = max(2, round(ANTICIPATION * o.control_rate))
+        speeds = np.asarray(speeds, dtype=float)
+        at = s + np.outer(speeds, np.arange(n) / o.control_rate)       # (m, n)
+        kappa, dkappa_ds = self.path.curvatures(at.ravel())
+        kappa = np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
+        kw = kappa / grip
+        dkw = (dkappa_ds.reshape(at.shape) * speeds[:, None]).ravel() / grip
+        angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
+        a = o.vehicle.ltf
+        steer = np.arctan(a * kw) + lag * a * dkw / (1.0 + (a * kw) ** 2)
+        wanted = np.column_stack([angles + lag * rates, steer])
+        if o.max_angle is not None:
+            wanted = np.clip(wanted, -o.max_angle, o.max_angle)
+        wanted = wanted.reshape(len(speeds), n, -1)
+        return np.max(np.abs(np.diff(wanted, axis=1)), axis=(1, 2))
 
     def _wanted_curvature(self, s: float, v: float, correction: float, grip: float):
         """Return the wheels' curvature wanted over ANTICIPATION s from ``s`` on, 1/m."""

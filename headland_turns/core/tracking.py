@@ -660,11 +660,20 @@ def rate_matched(y0, wanted, previous, period: float, tau, max_rate: float) -> n
     the mean grows with the command.
     """
     wanted = np.asarray(wanted, dtype=float)
+    y0 = np.asarray(y0, dtype=float)
+    if np.all(np.abs(wanted - y0) <= max_rate * tau):
+        return wanted   # no ramp: the rate limit is not met in the period
     target = period_mean(y0, wanted, period, tau)
     step = max_rate * period
+    if tau == 0.0:
+        # The ramp's mean, y0 + d - |d| d / (2 r T) for a step d within r T,
+        # inverted; a mean beyond the ramp's reach takes the whole step.
+        D = target - y0
+        d = np.sign(D) * step * (1.0 - np.sqrt(np.maximum(0.0, 1.0 - 2.0 * np.abs(D) / step)))
+        return np.where(np.abs(D) <= 0.5 * step, d + y0, y0 + np.sign(D) * step)
     lo, hi = np.asarray(previous, dtype=float) - step, np.asarray(previous, dtype=float) + step
     lo, hi = np.minimum(lo, wanted), np.maximum(hi, wanted)
-    for _ in range(40):
+    for _ in range(24):
         mid = 0.5 * (lo + hi)
         low = period_mean(y0, mid, period, tau, max_rate) < target
         lo, hi = np.where(low, mid, lo), np.where(low, hi, mid)
