@@ -438,11 +438,20 @@ class Follower:
         if v > MIN_GRIP_SPEED:
             ident = self._observed(ident, fix, v, yaw_rate)
         v = max(v, 0.0)
-        estimate = self._estimate(ident, fix, v)
+        # The speed governor changes the commanded speed: the machine's speed
+        # is its measured share of the command (at the fix's instant) times
+        # the command held at each instant since, not the fix's speed (as old
+        # as the fix: a GNSS latency of changing speed).
+        factor = self._speed_factor_at(stamp, strict=True)
+        scale = v / (o.speed * factor) if v > MIN_GRIP_SPEED else None
+
+        def speed_of(t_ns):
+            return v if scale is None else scale * o.speed * self._speed_factor_at(t_ns)
+        estimate = self._estimate(ident, fix, v, speed_of)
         # The fix is as old as its latency: drive it on to now through the
         # wheels the identified lag says the machine has had since.
         lx, ly, lh = predicted_pose(ident, o.vehicle, estimate[0], estimate[1], estimate[2], v,
-                                    stamp, now_ns)
+                                    stamp, now_ns, speed_of)
         prog = project(self.path, lx, ly, lh, self.s, SEARCH_WINDOW)
         # Off the path is judged by the fix itself where it was measured:
         # neither by the smoothed estimate, which would take
@@ -468,7 +477,7 @@ class Follower:
                     or (now_ns - ended) * 1e-9 >= ANTICIPATION):
                 return moved._complete()
             moved = replace(moved, ended_ns=ended)
-        return moved._steer_identified(prog, v, now_ns)
+        return moved._steer_identified(prog, speed_of(now_ns), now_ns)
 
     def _observed(self, ident, fix, v, yaw_rate):
         """
@@ -490,7 +499,7 @@ class Follower:
         kappa = wrap_angle(fix[2] - last[2]) / ds
         return ident.observed(self.options.vehicle, (fix[3] + last[3]) // 2, kappa, self.s)
 
-    def _estimate(self, ident, fix, v) -> tuple:
+    def _estimate(self, ident, fix, v, speed_of=None) -> tuple:
         """
         Return the pose (turn frame) at the fix's instant: the fix, smoothed.
 
@@ -508,7 +517,7 @@ class Follower:
         if stamp <= last[3]:
             return last
         px, py, ph = predicted_pose(ident, self.options.vehicle, last[0], last[1], last[2], v,
-                                    last[3], stamp)
+                                    last[3], stamp, speed_of)
         dt = (stamp - last[3]) * 1e-9
         k = 1.0 - math.exp(-dt / T)
         kh = 1.0 - math.exp(-dt / (HEADING_SMOOTHING * T))
@@ -551,10 +560,15 @@ class Follower:
                            speeds=(self.speeds + ((now_ns, factor),))[-ident.HISTORY:])
         return follower, replace(sp, predicted_miss=miss, speed=o.speed * factor)
 
-    def _speed_factor_at(self, t_ns: int) -> float:
-        """Return the share of the plan's speed commanded before ``t_ns`` (1: none yet)."""
+    def _speed_factor_at(self, t_ns: int, strict: bool = False) -> float:
+        """
+        Return the share of the plan's speed commanded at ``t_ns`` (1: none yet).
+
+        ``strict``: the one held until ``t_ns`` (a fix measured then drove
+        at it), not the one commanded at that very tick.
+        """
         for t, factor in reversed(self.speeds):
-            if t < t_ns:
+            if t < t_ns or (t == t_ns and not strict):
                 return factor
         return 1.0
 
@@ -573,7 +587,7 @@ class Follower:
         if o.max_rate is None or v <= MIN_GRIP_SPEED or self.fix is None:
             return last
         period = 1.0 / o.control_rate
-        scale = v / (o.speed * self._speed_factor_at(self.fix[3]))
+        scale = v / (o.speed * self._speed_factor_at(now_ns))
         # One vectorised look ahead at every share on a grid, the crossing
         # of the limit interpolated between the two about it.
         factors = np.linspace(MIN_SPEED_FACTOR, 1.0, 9)
@@ -687,12 +701,13 @@ class Follower:
 
 
 def predicted_pose(ident: Identification, vehicle: Vehicle, x: float, y: float, yaw: float,
-                   speed: float, from_ns: int, to_ns: int) -> tuple:
+                   speed: float, from_ns: int, to_ns: int, speed_of=None) -> tuple:
     """
     Return the pose (x, y, yaw) driven on from ``from_ns`` to ``to_ns`` at ``speed``.
 
     The curvature over each control period in between is the one ``ident``
-    expects of the wheels then (its lag and grip): exact arcs, one a period.
+    expects of the wheels then (its lag and grip): exact arcs, one a period;
+    ``speed_of`` (t_ns to m/s), if given, is the speed of the period from t_ns.
     """
     if to_ns <= from_ns:
         return x, y, yaw
@@ -700,7 +715,8 @@ def predicted_pose(ident: Identification, vehicle: Vehicle, x: float, y: float, 
     kappas = ident.mean_curvatures(vehicle, cuts).tolist()
     for t0, t1, kappa in zip(cuts[:-1], cuts[1:], kappas):
         # The wheels' mean over the period (Identification.mean_curvatures).
-        x, y, yaw = arc(x, y, yaw, kappa, speed * (t1 - t0) * 1e-9)
+        v = speed if speed_of is None else speed_of(t0)
+        x, y, yaw = arc(x, y, yaw, kappa, v * (t1 - t0) * 1e-9)
     return x, y, yaw
 
 
