@@ -84,6 +84,10 @@ def cases():
         yield 'all', width, model, Machine(0.3, LIMITS.max_rate, 1.3, 0.1, 0.3), rtk(seed=5)
 
 
+#: Whether the follower governs its speed (``--govern``; off as by default).
+GOVERN = {'on': False}
+
+
 def follow(model, odometry, wheel_limit=True):
     """
     Return the follower's options: told nothing of the machine.
@@ -93,7 +97,7 @@ def follow(model, odometry, wheel_limit=True):
     1/Rmin, as the node's follow options do now.
     """
     extra = {'odometry': True, 'max_offset': 3.0, 'identify': True,
-             'fix_smoothing': FIX_SMOOTHING} if odometry else {}
+             'fix_smoothing': FIX_SMOOTHING, 'govern_speed': GOVERN['on']} if odometry else {}
     if odometry and wheel_limit:
         extra['kappa_max'] = angle_curvature_limit(Vehicle(model), LIMITS.max_angle)
     return follow_options(model, SPEED, RATE, RMIN, LIMITS, max_rate=LIMITS.max_rate, **extra)
@@ -189,6 +193,8 @@ def _arguments(argv=None):
     parser.add_argument('--jobs', type=int, default=1, help='processes driving cases')
     parser.add_argument('--only', help="a case label ('rtk', 'slip rtk', ...), 'matrix' or "
                         "'extra' (every labelled case)")
+    parser.add_argument('--govern', action='store_true',
+                        help='the follower governs its speed (follow govern_speed)')
     parser.add_argument('--match', help="the cases whose name holds this ('lag 0.2 x1.3 W    2')")
     return parser.parse_args(argv)
 
@@ -213,4 +219,5 @@ def _name(label, width, model, machine):
 
 if __name__ == '__main__':
     args = _arguments()
+    GOVERN['on'] = args.govern
     main(_selection(args.only, args.match), max(1, args.jobs))

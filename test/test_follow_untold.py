@@ -19,9 +19,11 @@ The sensor model, the online identification of the steering lag and grip,
 the rate limit and its predictive step, and the closed loop in lockstep sim
 time (``tractor_driver.drive_turn``: the core's kinematic tractor at 200 Hz,
 the follower at 50 Hz): an unknown lag of 0.2 s at 70 % and 130 % of the
-planned speed and 10 % slip, each with RTK-like GNSS noise and latency,
-meet the next pass within 25 mm and 0.3 deg, and the streamed commands stay
-within the steering-rate limit.  bench/bench_follow_matrix.py prints the
+planned speed and 10 % slip, each with RTK-like GNSS noise and latency, on
+the 8 m turn, and (the speed governed, ideal fixes) the 2 m turn's corners
+at 130 % (a 0.2 s lag, and every disturbance at once) meet the next pass
+within 25 mm and 0.3 deg, and the streamed commands stay within the
+steering-rate limit.  bench/bench_follow_matrix.py prints the
 whole matrix.
 """
 
@@ -35,13 +37,14 @@ from scipy.optimize import lsq_linear
 from headland_turns.core import config
 from headland_turns.core.follow import ABORTED, COMPLETED, OdometrySample, start, STREAMING
 from headland_turns.core.frames import Pose2D
+from headland_turns.core.kinematic_model import Actuator
 from headland_turns.core.limits import angle_curvature_limit, SteeringLimits
 from headland_turns.core.plan import plan_turn, TurnRequest
 from headland_turns.core.sensors import Receiver, SensorModel
 from headland_turns.core.steering import Vehicle
 from headland_turns.core.tracking import (
-    _box_least_squares, _predictive_matrix, Identification, rate_limited,
-    wheel_curvature_of_angles)
+    _box_least_squares, _predictive_matrix, actuator_response, Identification, period_mean,
+    rate_limited, rate_matched, wheel_curvature_of_angles)
 from tractor_driver import drive_turn, follow_options, Machine
 
 RMIN, SPEED, RATE = 3.25, 2.0 * math.pi / 3.0, 50.0
@@ -126,6 +129,49 @@ def test_the_lag_and_the_grip_are_identified_from_commanded_against_measured_cur
     assert ident.grip == pytest.approx(grip, abs=0.003)
 
 
+@pytest.mark.parametrize('tau', [0.0, 0.005, 0.1])
+@pytest.mark.parametrize('max_rate', [None, 1.0])
+def test_the_follower_models_the_simulators_actuator_exactly(tau, max_rate):
+    # The identification's actuator is the simulator's (kinematic_model.Actuator),
+    # and period_mean its exact mean over a period (against a fine midpoint sum).
+    actuator = Actuator(tau, max_rate)
+    for y0, u0 in ((0.0, 0.016), (0.1, -0.2), (0.05, 0.05)):
+        for t in (0.003, 0.01, 0.02):
+            assert float(actuator_response(y0, u0, t, tau, max_rate)) == pytest.approx(
+                actuator.respond(y0, u0, t), abs=1e-12)
+        ts = (np.arange(20000) + 0.5) * 0.02 / 20000
+        mean = np.mean([actuator.respond(y0, u0, x) for x in ts])
+        assert float(period_mean(y0, u0, 0.02, tau, max_rate)) == pytest.approx(mean, abs=1e-8)
+
+
+@pytest.mark.parametrize('tau', [0.0, 0.05])
+def test_rate_matched_commands_make_rate_limited_wheels_average_unlimited_ones(tau):
+    y0, wanted = np.array([0.0, 0.01, -0.2]), np.array([0.006, 0.0, -0.19])
+    u = rate_matched(y0, wanted, y0, 0.02, tau, 1.0)
+    assert np.allclose(period_mean(y0, u, 0.02, tau, 1.0), period_mean(y0, wanted, 0.02, tau),
+                       atol=1e-7)
+    assert np.all(np.abs(u - y0) <= 0.02 + 1e-12)
+    # Where the rate limit is not met in the period the command is left alone.
+    assert rate_matched(y0, y0 + 1e-4, y0, 0.02, 0.1, 1.0) == pytest.approx(y0 + 1e-4)
+
+
+def test_a_rate_limited_actuator_without_a_lag_is_identified_without_one():
+    # Steps of 0.016 rad a period at 1 rad/s take 16 ms of the 20: a
+    # first-order lag alone would call that 4 ms; with the rate limit
+    # modelled it is none.
+    vehicle, actuator = Vehicle('I'), Actuator(0.0, 1.0)
+    ident, angle, period_ns = Identification(max_rate=1.0), 0.0, 20_000_000
+    for i in range(300):
+        t = i * period_ns
+        command = 0.016 * min(i, 300 - i, 25)
+        ident = ident.commanded(t, (command, command))
+        angle = actuator.respond(angle, command, 0.02)
+        kappa = float(wheel_curvature_of_angles(vehicle, np.array([angle, angle])))
+        ident = ident.observed(vehicle, t + period_ns, kappa, 0.04 * i)
+    assert ident.lag == 0.0
+    assert ident.grip == pytest.approx(1.0, abs=1e-9)
+
+
 def test_the_rate_limit_anticipates_a_step_it_cannot_take_at_once():
     future = np.array([[0.0]] * 4 + [[0.1]] * 20)
     # A 0.1 rad step 5 periods ahead, 0.01 rad a period allowed: start now.
@@ -149,44 +195,90 @@ def test_the_predictive_step_solves_its_bounded_least_squares_exactly():
 
 # -- the closed loop, told nothing --------------------------------------------------------
 
-def _options(model, kappa_max=None):
+def _options(model, kappa_max=None, govern=False):
     vehicle = Vehicle(model)
     return follow_options(model, SPEED, RATE, RMIN, LIMITS, odometry=True, max_offset=3.0,
                           identify=True, max_rate=LIMITS.max_rate, fix_smoothing=0.3,
-                          kappa_max=kappa_max or angle_curvature_limit(vehicle, 0.6))
+                          kappa_max=kappa_max or angle_curvature_limit(vehicle, 0.6),
+                          govern_speed=govern)
 
 
-def _drive(model, machine, sensor, kappa_max=None):
+def _turn(model, width=8.0):
     # Planned as the node plans (turn.design_rate_fraction): the rest of the
     # rate limit is the follower's.
-    turn = plan_turn(TurnRequest('auto', 8.0, RMIN, SPEED, 'left', vehicle=Vehicle(model),
+    return plan_turn(TurnRequest('auto', width, RMIN, SPEED, 'left', vehicle=Vehicle(model),
                                  limits=LIMITS, design_rate_fraction=DESIGN_RATE_FRACTION))
-    return turn, drive_turn(turn, _options(model, kappa_max), machine, sensor)
+
+
+def _drive(model, machine, sensor, kappa_max=None, width=8.0, govern=False):
+    turn = _turn(model, width)
+    return turn, drive_turn(turn, _options(model, kappa_max, govern), machine, sensor)
 
 
 UNTOLD = [('lag 0.2 x0.7', Machine(0.2, 1.0, 0.7)), ('lag 0.2 x1.3', Machine(0.2, 1.0, 1.3)),
           ('slip 0.1', Machine(0.1, 1.0, slip=0.1))]
 
 
-@pytest.mark.parametrize('model', ['I', 'II'])
-@pytest.mark.parametrize('name, machine', UNTOLD)
-def test_a_machine_the_planner_is_not_told_about_meets_the_next_pass(model, name, machine):
-    _, d = _drive(model, machine, SensorModel.rtk(seed=5))
+def _check(name, machine, d, heading_goal=GOAL_HEADING):
     lat, head = abs(d.error.lateral), abs(d.error.heading)
-    print(f'{name} {model}: {lat * 1e3:.2f} mm {math.degrees(head):.3f} deg, peak command '
-          f'rate {d.peak_rate:.3f} rad/s, lag {d.follower.identified.lag:.4f} s, '
-          f'grip {d.follower.identified.grip:.4f}')
+    speeds = [sp.speed for sp in d.setpoints[:-1]]
+    print(f'{name}: {lat * 1e3:.2f} mm {math.degrees(head):.3f} deg, peak command rate '
+          f'{d.peak_rate:.3f} rad/s, lag {d.follower.identified.lag:.4f} s, grip '
+          f'{d.follower.identified.grip:.4f}, speed {min(speeds):.2f} m/s at least')
     assert d.crossed and d.follower.status == COMPLETED
-    assert lat <= GOAL_LATERAL
-    # The goal, 0.3 deg, is not met with slip and noise together: measured
-    # 0.279 deg (I) and 0.309 deg (II) at this seed, 0.09 deg without the
-    # noise (the bench); the heading noise of the fixes is what is left (a
-    # known gap).
-    assert head <= (math.radians(0.35) if machine.slip else GOAL_HEADING)
+    assert lat <= GOAL_LATERAL and head <= heading_goal
     assert d.peak_rate <= LIMITS.max_rate * (1.0 + 1e-9)
     assert max(abs(c) for sp in d.setpoints for c in sp.commands) <= 0.6
     assert d.follower.identified.lag == pytest.approx(machine.lag, abs=0.02)
     assert d.follower.identified.grip == pytest.approx(1.0 - machine.slip, abs=0.02)
+    # A governor slows a machine only as far as it may, never speeds one up.
+    assert all(0.5 * SPEED - 1e-12 <= v <= SPEED for v in speeds)
+    return speeds
+
+
+@pytest.mark.parametrize('model', ['I', 'II'])
+@pytest.mark.parametrize('name, machine', UNTOLD)
+def test_a_machine_the_planner_is_not_told_about_meets_the_next_pass(model, name, machine):
+    _, d = _drive(model, machine, SensorModel.rtk(seed=5))
+    # The goal, 0.3 deg, is not met with slip and noise together: the
+    # heading noise of the fixes is what is left (a known gap; 0.09 deg
+    # without the noise, the bench).
+    speeds = _check(f'{name} {model}', machine, d,
+                    math.radians(0.35) if machine.slip else GOAL_HEADING)
+    assert all(v == SPEED for v in speeds)   # not governed by default
+
+
+@pytest.mark.parametrize('model', ['I', 'II'])
+@pytest.mark.parametrize('name, machine', [('lag 0.2 x1.3', Machine(0.2, 1.0, 1.3)),
+                                           ('all', Machine(0.3, 1.0, 1.3, 0.1, 0.3))])
+def test_a_governed_follower_takes_the_2_m_turns_corners_within_the_goal(model, name, machine):
+    # The 2 m turn's back-to-back transitions at 130 % ask the lag-inverted
+    # commands for 1.9 (a 0.2 s lag) and 2.9 times (every disturbance) the
+    # rate limit: ungoverned they missed (8.7 mm 0.308 deg, II; 64 mm 0.35
+    # deg).  Slowed where they would, the wheels can follow.  With ideal
+    # fixes: with RTK fixes the governor is off by default (GOVERNED_RATE).
+    _, d = _drive(model, machine, SensorModel(), width=2.0, govern=True)
+    speeds = _check(f'{name} W 2 {model} governed', machine, d)
+    assert min(speeds) < 0.8 * SPEED
+
+
+@pytest.mark.parametrize('model', ['I', 'II'])
+def test_odometry_indexed_is_not_worse_than_time_indexed_at_nominal(model):
+    # No disturbance: the plan's own stream is exact (by the turn's symmetry
+    # too: the delays of its hold and of the actuator's ramp cancel between
+    # the transitions in and out); the follower, the rate limit modelled, must
+    # not add more than a tenth of a millimetre or 0.01 deg (measured: 0.1 mm
+    # and 0.006 deg against 0.04 mm and 0.0006 deg, model I; it added 0.03
+    # deg while it saw the ramp as a lag and its feedback reacted to it), nor
+    # slow the machine.
+    turn, machine = _turn(model, 2.0), Machine(0.0, 1.0)
+    timed = drive_turn(turn, follow_options(model, SPEED, RATE, RMIN, LIMITS,
+                                            max_rate=LIMITS.max_rate), machine)
+    _, followed = _drive(model, machine, SensorModel(), width=2.0)
+    assert followed.follower.identified.lag == 0.0
+    assert abs(followed.error.lateral) <= abs(timed.error.lateral) + 1e-4
+    assert abs(followed.error.heading) <= abs(timed.error.heading) + math.radians(0.01)
+    assert all(sp.speed == SPEED for sp in followed.setpoints)
 
 
 def test_a_follower_that_cannot_make_the_next_pass_says_so_before_the_end():
@@ -246,6 +338,36 @@ def test_odometry_without_a_yaw_rate_is_identified_from_the_fix_track():
     f, _ = _identifying_drive(300, yaw_rate=0.0)
     assert f.identified.lag < 0.01
     assert f.identified.grip == pytest.approx(1.0, abs=0.01)
+
+
+@pytest.mark.parametrize('seed', [3, 8])
+def test_late_and_restamped_fixes_of_a_machine_on_the_path_do_not_abort_it(seed):
+    # A loaded node's odometry: the pose is on the path but may be older than
+    # its stamp (a publisher restamping the last pose) and arrive late (up to
+    # 1.9 s, within the 2 s timeout).  Such fixes mis-identify the lag and
+    # grip; driven on to now through them they were put up to 0.94 m off the
+    # path (these seeds aborted so), where the fix itself is on it.
+    turn = plan_turn(TurnRequest('u', 16.0, RMIN, 4.0, 'left'))
+    pass_end = Pose2D(10.0, -3.0, 0.6)
+    options = follow_options('II', 4.0, RATE, RMIN, SteeringLimits(0.6, 5.0), odometry=True,
+                             identify=True, fix_smoothing=0.3, odom_timeout=2.0,
+                             max_offset=0.5, max_rate=5.0)
+    rng = np.random.default_rng(seed)
+
+    def at(s, stamp, now):
+        return OdometrySample.level(*_on_path(turn, pass_end, s), 2.0, 0.0, 'map', stamp, now)
+    t0 = 100 * 10**9
+    f = start(turn, pass_end, 'map', t0, options, at(0.0, t0, t0))
+    now, s, stalled_until = t0, 0.0, 0
+    while f.status == STREAMING:
+        now += int(rng.uniform(0.02, 0.08) * 1e9)
+        if now >= stalled_until:
+            s = min(turn.length, 2.0 * (now - t0) * 1e-9)
+            if rng.random() < 0.05:
+                stalled_until = now + int(rng.uniform(0.1, 0.6) * 1e9)
+        late = rng.uniform(0.0, 1.9) if rng.random() < 0.02 else rng.uniform(0.0, 0.05)
+        f, _ = f.at_odometry(now, at(s, now - int(late * 1e9), now))
+    assert f.status == COMPLETED, f.reason
 
 
 def test_an_identifying_follower_aborts_off_the_path_at_once_and_holds_its_last_commands():

@@ -83,6 +83,11 @@ ANTICIPATION = 1.0
 #: than commanded, slipping or lagging asks more rate than the plan leaves
 #: (x1.3, 10 % slip and a 0.3 s lag: 2.9 times the limit on a 2 m turn's
 #: transitions); no command can make its wheels follow, a slower machine can.
+#: Off by default (follow.govern_speed): with ideal fixes it takes every
+#: case of the bench's matrix within the goal, but with RTK fixes (2 cm,
+#: 0.2 deg, 10 Hz, 0.1 s late) it made the 8 m turn worse (lag 0.2 s, seed
+#: 1: 0.37 deg governed, 0.13 not; every disturbance: 0.96 against 0.10):
+#: why is not found yet.
 GOVERNED_RATE = 0.9
 #: The commanded speed stays within this share of the plan's, and changes by
 #: at most SPEED_FACTOR_RATE of it a second (within the 1 s the governor
@@ -149,6 +154,8 @@ class FollowOptions:
     and ``miss_heading`` (rad) are the tolerance the predicted closing error
     is judged against.  ``fix_smoothing`` (s, 0: none) smooths noisy fixes
     against the identified model's prediction, with that time constant.
+    ``govern_speed`` (identifying only) slows the machine where the commands
+    ahead would ask more than GOVERNED_RATE of ``max_rate``.
     """
 
     vehicle: Vehicle
@@ -169,6 +176,7 @@ class FollowOptions:
     miss_lateral: float = 0.025
     miss_heading: float = math.radians(0.3)
     fix_smoothing: float = 0.0
+    govern_speed: bool = False
 
     def __post_init__(self):
         if not isinstance(self.vehicle, Vehicle):
@@ -584,7 +592,7 @@ class Follower:
         """
         o = self.options
         last = self.speeds[-1][1] if self.speeds else 1.0
-        if o.max_rate is None or v <= MIN_GRIP_SPEED or self.fix is None:
+        if not o.govern_speed or o.max_rate is None or v <= MIN_GRIP_SPEED or self.fix is None:
             return last
         period = 1.0 / o.control_rate
         scale = v / (o.speed * self._speed_factor_at(now_ns))
