@@ -640,8 +640,8 @@ def period_mean(y0, u0, period: float, tau, max_rate=None):
         left, ramp = np.minimum(size, max_rate * tau), max_rate * t_linear ** 2 / 2.0
     rest = period - t_linear
     with np.errstate(divide='ignore', invalid='ignore'):
-        settled = np.where(tau > 0.0, tau * (1.0 - np.exp(-rest / np.where(tau > 0.0, tau,
-                                                                             1.0))), 0.0)
+        safe = np.where(tau > 0.0, tau, 1.0)
+        settled = np.where(tau > 0.0, tau * (1.0 - np.exp(-rest / safe)), 0.0)
     area = y0 * t_linear + sign * ramp + u0 * rest - sign * left * settled
     return area / period
 
