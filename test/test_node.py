@@ -364,6 +364,10 @@ def test_ackermann_cmd_carries_the_bicycle_angle_and_speed(planner):
     node, probe = planner()
     probe.send_pass_end()
     assert probe.wait_for_event(TurnCompleted, timeout=15)
+    # The two topics are not ordered with turn_status: the last of each may
+    # still be on its way when the completion arrives.
+    probe.wait_for(lambda: len(probe.messages('ackermann_cmd'))
+                   == len(probe.messages('reference')) > 10)
     cmds = probe.messages('ackermann_cmd')
     refs = probe.messages('reference')
     assert len(cmds) == len(refs) > 10

@@ -18,12 +18,25 @@ scipy's scalar solvers and quadrature, imported when a turn is first solved for.
 ``import scipy.optimize`` (and ``scipy.integrate``, which imports it) costs
 about a second of CPU: it brings in scipy.linalg and scipy.sparse.  The
 simulator and the tools that never solve for a turn should not pay that at
-start-up; the planner pays it once, on its first plan.  These forward to
+start-up; the planner pays it once, as it starts (``load``).  These forward to
 scipy's ``brentq``, ``minimize_scalar`` and ``quad`` unchanged; the import
 inside costs well under a microsecond once the module is loaded.
 """
 
+import importlib
 from typing import Any
+
+
+def load() -> None:
+    """
+    Import scipy's solvers now: for a node that plans, before it is ready.
+
+    A process that will solve should pay the import at start-up, not in its
+    first pass end's callback (where it is a second's latency, and a Ctrl-C
+    that comes meanwhile waits for the import to finish).
+    """
+    for module in ('scipy.optimize', 'scipy.integrate', 'scipy.spatial.transform'):
+        importlib.import_module(module)
 
 
 def brentq(f: Any, a: float, b: float, **options: Any) -> Any:

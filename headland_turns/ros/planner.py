@@ -51,6 +51,7 @@ from visualization_msgs.msg import MarkerArray
 
 from headland_turns.ros import interface, messages
 from headland_turns.ros.entry import run_node
+from headland_turns.core import solvers
 from headland_turns.core.config import (
     follow_options, PLANNER_NODE, request, Settings, settings_from)
 from headland_turns.core.follow import (
@@ -91,6 +92,7 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(PLANNER_NODE, **kwargs)
+        solvers.load()   # here, not in the first pass end's callback
         declare_all(self)
         self._settings = settings_from(self._values())
         self._ahead = (None, {})  # (settings, {side: _Planned}): turns planned ahead
