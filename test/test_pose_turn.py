@@ -165,14 +165,14 @@ def test_the_length_is_close_to_dubins_and_never_below():
 
 
 def test_a_goal_near_the_aligned_one_is_continuous_with_it():
-    # Known gap: the aligned goal is auto's, whose transitions are sized by each
-    # candidate's exact peak wheel rate; the pose words still use the
-    # conservative sigma of limits.curvature_bounds, so a goal 1e-7 m off the
-    # aligned one is 0.19 m (0.9 %) longer at W = 16 m (20.7955 m against
-    # 20.6063 m).  Without limits both use the paper's sharpness: continuous.
+    # The aligned goal is auto's, whose transitions are sized by each
+    # candidate's exact peak wheel rate; the pose words' rises and falls go to
+    # the limit too (elementary_sigma), so a goal 1e-7 m off the aligned one
+    # is as long (within auto's aim 5e-6 below the limit; it was 0.9 % longer
+    # at the conservative sigma: 20.7955 m against 20.6063 m).
     aligned = plan_pose_turn(LIMITED, 0.0, 16.0, math.pi)
     near = plan_pose_turn(LIMITED, 1e-7, 16.0, math.pi)
-    assert aligned.length <= near.length <= aligned.length * 1.01
+    assert abs(near.length - aligned.length) <= 1e-5 * aligned.length
     # Without limits the free three-turn solve finds an L r L (a slight right
     # of 0.18 rad between two lefts) 3.9 mm shorter than the aligned u-arc
     # (24.4826 against 24.4865 m): the aligned goal keeps plan_turn's turn.

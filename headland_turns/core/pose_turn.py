@@ -46,6 +46,7 @@ it loops (crosses itself) and a longer candidate that fits does not.
 """
 
 from dataclasses import dataclass, replace
+from functools import lru_cache
 import math
 
 import numpy as np
@@ -53,11 +54,13 @@ import numpy as np
 from headland_turns.core.analysis import dubins_pose_length
 from headland_turns.core.auto import design_limits
 from headland_turns.core.frames import Pose2D
-from headland_turns.core.curves import arc, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
-from headland_turns.core.limits import curvature_bounds, CurvatureBounds, peak_curvature
+from headland_turns.core.steering import Vehicle
+from headland_turns.core.curves import arc, chord, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
+from headland_turns.core.limits import (
+    curvature_bounds, CurvatureBounds, peak_curvature, transition_rate_gains)
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.request import TurnRequest
-from headland_turns.core.solvers import brentq
+from headland_turns.core.solvers import brentq, minimize_scalar
 from headland_turns.core.turn import Candidate, chain, Turn, TurnInfo
 from headland_turns.core.validation import require_finite
 
@@ -123,16 +126,20 @@ class Elementary:
     lt: float
     d_lim: float
     omega: complex
+    #: Curvature rate of the dip words' transitions, 1/m^2: their fall p -> kd
+    #: runs between two curvatures of one sign, where a wheel's gain can be
+    #: higher than on a rise from 0, so they keep the bound valid everywhere.
+    dip_sigma: float = 0.0
 
     @classmethod
-    def of(cls, bounds: CurvatureBounds) -> 'Elementary':
-        """Build the elementary turns of ``bounds``."""
+    def of(cls, bounds: CurvatureBounds, dip_sigma: float | None = None) -> 'Elementary':
+        """Build the elementary turns of ``bounds`` (dips at ``dip_sigma``, default its sigma)."""
         k, sigma = bounds.kappa_max, bounds.sigma
         lt = bounds.transition_length(k)
         dx, dy = Segment(lt, 0.0, k).end_displacement()
         theta = 0.5 * k * lt
         omega = complex(dx - math.sin(theta) / k, dy + math.cos(theta) / k)
-        return cls(k, sigma, lt, 2.0 * theta, omega)
+        return cls(k, sigma, lt, 2.0 * theta, omega, sigma if dip_sigma is None else dip_sigma)
 
     def peak(self, d: float) -> float:
         """Return the peak |curvature| of the turn of deflection |d|, 1/m."""
@@ -624,7 +631,7 @@ def dip_half(d: float, kd: float, el: Elementary) -> tuple | None:
     p = min(kappa_max, sqrt((4 sigma d / pi + kd^2) / 2)) and the arc takes
     the rest.  None where p would fall below kd (d too small for the dip).
     """
-    sigma = el.sigma
+    sigma = el.dip_sigma
     p = min(el.kmax, math.sqrt((4.0 * sigma * d / math.pi + kd * kd) / 2.0))
     if p <= kd or d <= 0.0:
         return None
@@ -653,13 +660,66 @@ def dip_segments(word: str, d1: float, kd: float, d2: float, el: Elementary) -> 
     return segs if sign > 0 else tuple(seg.mirrored() for seg in segs)
 
 
+def _dip_pieces(d: float, kd: float, el: Elementary) -> tuple | None:
+    """
+    Return (peak, rise, arc, fall) lengths of ``dip_half``'s turn in plain floats, or None.
+
+    The same numbers as ``dip_half`` without building Segments: the dip's
+    Newton evaluates its end a few hundred times per goal.
+    """
+    sigma = el.dip_sigma
+    p = min(el.kmax, math.sqrt((4.0 * sigma * d / math.pi + kd * kd) / 2.0))
+    if p <= kd or d <= 0.0:
+        return None
+    rise, fall = p * math.pi / (2.0 * sigma), (p - kd) * math.pi / (2.0 * sigma)
+    rest = d - 0.5 * p * rise - 0.5 * (p + kd) * fall
+    return p, rise, max(0.0, rest / p), fall
+
+
+def _dip_end(d1: float, kd: float, d2: float, el: Elementary) -> complex | None:
+    """
+    Return the end of the left dip word (``dip_segments``) as a complex number, or None.
+
+    Its four transitions' ends by one Gauss-Legendre quadrature (one numpy
+    call; each turns by well under the quadrature's one-panel phase), its two
+    arcs by their chords, chained in plain floats.
+    """
+    first, second = _dip_pieces(d1, kd, el), _dip_pieces(d2, kd, el)
+    if first is None or second is None:
+        return None
+    p1, r1, a1, f1 = first
+    p2, r2, a2, f2 = second
+    # Driving order: rise 0 -> p1, arc p1, fall p1 -> kd, rise kd -> p2, arc p2, fall p2 -> 0.
+    pieces = ((r1, 0.0, p1), (a1, p1, p1), (f1, p1, kd), (f2, kd, p2), (a2, p2, p2),
+              (r2, p2, 0.0))
+    heads, rows, theta = [], [], 0.0
+    for length, k1, k2 in pieces:
+        heads.append(theta)
+        if k1 != k2:
+            rows.append((0.5 * (k1 + k2) * length, -0.5 * (k2 - k1) * length / math.pi, theta))
+        theta += 0.5 * (k1 + k2) * length
+    z = np.exp(1j * (np.array(rows) @ _DIP_BASIS)) @ GAUSS_WEIGHTS
+    end, t = 0j, 0
+    for (length, k1, k2), h in zip(pieces, heads):
+        if k1 != k2:
+            end += complex(z[t]) * (0.5 * length)
+            t += 1
+        elif length > 0.0:
+            end += chord(length, k1) * complex(math.cos(h + 0.5 * k1 * length),
+                                               math.sin(h + 0.5 * k1 * length))
+    return end
+
+
+#: Phase at the Gauss nodes of a transition = (mean turn, -(half change) L / pi, start) @ this.
+_DIP_BASIS = np.vstack((_U, np.sin(np.pi * _U), np.ones_like(_U)))
+
+
 def _dip_gap(word, x, total, goal, el):
     """Return the dip word's end minus the goal (complex), or None where it does not exist."""
-    segs = dip_segments(word, x[0], x[1], total - x[0], el)
-    if segs is None:
+    end = _dip_end(float(x[0]), float(x[1]), total - float(x[0]), el)
+    if end is None:
         return None
-    end = chain(segs)
-    return complex(end.x[-1], end.y[-1]) - goal
+    return (end if word == 'LDL' else end.conjugate()) - goal
 
 
 def solve_dip(word: str, goal: complex, psi: float, el: Elementary) -> list:
@@ -904,8 +964,15 @@ def loops(turn: Turn) -> bool:
         return False
     smp = turn.sample_spacing(LOOP_SPACING)
     z = smp.x + 1j * smp.y
-    return any(j > i + 1 and 0.0 < u < 1.0 and 0.0 < w < 1.0
-               for i, j, u, w in _polyline_crossings(z, z))
+    # Pieces i < j - 1 only (neighbours share a vertex), all pairs in one numpy pass.
+    i, j = np.triu_indices(len(z) - 1, 2)
+    da, r = np.diff(z), z[j] - z[i]
+    a, b = da[i], da[j]
+    den = a.real * b.imag - a.imag * b.real
+    with np.errstate(divide='ignore', invalid='ignore'):
+        u = (r.real * b.imag - r.imag * b.real) / den
+        w = (r.real * a.imag - r.imag * a.real) / den
+    return bool(np.any((den != 0.0) & (u > 0.0) & (u < 1.0) & (w > 0.0) & (w < 1.0)))
 
 
 def _check_goal(request: TurnRequest, x: float, y: float, yaw: float) -> float:
@@ -978,7 +1045,18 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     # Within the design rate (turn.design_rate_fraction of the machine's), as auto.
     limits = None if request.limits is None else design_limits(request)
     bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, limits)
-    el = Elementary.of(bounds)
+    # Rises and falls between 0 and kappa_max go to the rate limit itself, as
+    # auto's do: the conservative sigma is the worst wheel's gain at full lock
+    # held all along the transition, 0.82 of the limit on the paper's machine.
+    if limits is not None and limits.max_rate is not None:
+        sharp = elementary_sigma(request.vehicle or Vehicle(), bounds.kappa_max,
+                                 request.speed, limits.max_rate)
+        dip_sigma, bounds = bounds.sigma, replace(
+            bounds, sigma=max(sharp, bounds.sigma),
+            sigma_source='max steering rate on the rises from and falls to 0')
+        el = Elementary.of(bounds, dip_sigma)
+    else:
+        el = Elementary.of(bounds)
     tried: list = []
     looping = None
     for path in candidates(complex(x, y), psi, el):
@@ -1011,6 +1089,42 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
                      f'{yaw:.6g} rad) without crossing the crop edge or the headland depth'
                      + ('' if fits is None else ' or leaving the field') + ': '
                      + '; '.join(reasons))
+
+
+#: Peaks of the rises 0 -> p (fractions of kappa_max) whose gains are compared
+#: for ``elementary_sigma``: the largest is refined between its neighbours.
+_RISE_FRACTIONS = np.linspace(0.125, 1.0, 8)
+
+
+@lru_cache(maxsize=64)
+def elementary_sigma(vehicle: Vehicle, kappa_max: float, speed: float,
+                     max_rate: float) -> float:
+    """
+    Return the curvature rate (1/m^2) at which no rise 0 -> p <= kappa_max exceeds the rate limit.
+
+    A transition 0 -> p of curvature rate sigma peaks at the wheel steering
+    rate v sigma G(0, p) (``limits.transition_rate_gains``), so every rise and
+    fall of an elementary turn (peak p <= kappa_max) is within ``max_rate``
+    at max_rate / (v max_p G(0, p)).  The gains are compared on a grid of p
+    and the largest refined (bounded Brent) unless it is at kappa_max, where
+    G peaks for the paper's machine (the inner wheel's gain grows with the
+    curvature).  A plain function of the machine: cached, as the request's
+    invariant it is.
+    """
+    peaks = kappa_max * _RISE_FRACTIONS
+
+    def gain(p):
+        return float(transition_rate_gains(vehicle, [0.0], [float(p)])[0][0])
+    gains = transition_rate_gains(vehicle, np.zeros(len(peaks)), peaks)[0]
+    i = int(np.argmax(gains))
+    top = float(gains[i])
+    if i < len(peaks) - 1:
+        lo = 0.0 if i == 0 else float(peaks[i - 1])
+        res = minimize_scalar(lambda p: -gain(p), bounds=(lo, float(peaks[i + 1])),
+                              method='bounded', options={'xatol': 1e-10 * kappa_max})
+        top = max(top, -float(res.fun))
+    # A hair inside the limit, as auto's searches aim (limit_violations allows 1e-9).
+    return max_rate * (1.0 - 1e-10) / (speed * top)
 
 
 def _turn(path: PosePath, el: Elementary, speed: float, bounds) -> Turn:
