@@ -297,3 +297,42 @@ def test_the_loop_test_agrees_with_the_sweeps():
         turn = plan_pose_turn(LIMITED, *goal)
         smp = turn.sample_spacing(0.01)
         assert loops(turn) == self_intersects(smp.x, smp.y)
+
+
+@pytest.mark.parametrize('stagger', [-1.0, -0.5, 0.5, 1.0])
+def test_a_headland_edge_nearly_along_the_passes_is_planned_with_a_gentler_turn(stagger):
+    # W = 0.5 m, the next pass 0.5 to 1 Rmin ahead or behind: the crop edge
+    # runs 9 to 17 deg off the passes and every sharp word crossed it (the
+    # shortest, an RLR, by 0.2 to 0.35 m): refused before.  One turn of the
+    # RLR gentler (solve_ccc_edge) keeps off it at 1.06 times Dubins (a
+    # search over chains of transitions at the limit found 1.055 at best).
+    goal = (stagger * RMIN, 0.5, math.pi)
+    for request, worst in ((LIMITED, 1.07), (FREE, 1.35)):
+        turn = plan_pose_turn(request, *goal)
+        check_turn(turn, goal, request)
+        assert not loops(turn)
+        assert turn.length <= worst * dubins_length(*goal, RMIN)[0]
+
+
+def test_the_pose_words_rise_to_the_steering_rate_limit_itself():
+    # elementary_sigma: the rises 0 -> kappa_max peak at the limit (1 rad/s),
+    # not at the conservative sigma's 0.82 of it, and never above it.
+    from headland_turns.core.limits import peak_wheel_rate
+    for goal in [(3.0, 10.0, math.pi + 0.3), (-4.0, 7.0, math.pi - 0.6)]:
+        turn = plan_pose_turn(LIMITED, *goal)
+        rate = peak_wheel_rate(turn, LIMITED.vehicle)[0]
+        assert 1.0 - 1e-6 <= rate <= 1.0 + 1e-9
+
+
+def test_the_series_and_the_plain_dip_end_agree_with_the_quadrature_and_the_segments():
+    from headland_turns.core import pose_turn as pt
+    from headland_turns.core.curves import GAUSS_WEIGHTS
+    for a in np.linspace(1e-6, 3.0, 301):
+        terms = np.exp(1j * (0.5 * a) * pt._G) * GAUSS_WEIGHTS
+        f, df = pt._unit_rise(float(a))
+        assert abs(f - terms.sum()) < 1e-14 and abs(df - 0.5j * (terms * pt._G).sum()) < 1e-14
+    for request in (LIMITED, FREE):
+        el = Elementary.of(curvature_bounds(RMIN, SPEED, request.vehicle, request.limits))
+        for d1, kd, d2 in [(1.0, 0.1, 2.0), (0.3, 0.05, 2.5), (1.5, 0.25, 1.6), (0.2, 0.0, 0.4)]:
+            end = chain(pt.dip_segments('LDL', d1, kd, d2, el))
+            assert abs(complex(end.x[-1], end.y[-1]) - pt._dip_end(d1, kd, d2, el)) < 1e-14

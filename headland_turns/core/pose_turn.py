@@ -94,6 +94,34 @@ _G = _U - np.sin(np.pi * _U) / np.pi
 #: tabulated for the brackets of the solves (a constant of the quadrature).
 _SHAPE_A = np.linspace(0.0, 4.0 * math.pi, 2049)
 _UNIT_SHAPE = np.exp(1j * 0.5 * _SHAPE_A[:, None] * _G) @ GAUSS_WEIGHTS
+#: The quadrature above as a power series in a: sum w exp(i a/2 G) =
+#: sum_n (i a / 2)^n / n! M_n, M_n = sum w G^n (G in [0, 1]), and its
+#: derivative by a; _SERIES_TERMS terms are exact to rounding for a up to
+#: _SERIES_MAX ((a/2)^n / n! < 1e-23 there).  Plain floats: the root solves
+#: call it thousands of times per goal, where one small numpy call costs more.
+_SERIES_TERMS = 24
+_SERIES_MAX = 2.0
+_MOMENTS = [float(np.dot(GAUSS_WEIGHTS, _G ** n)) for n in range(_SERIES_TERMS + 1)]
+_F_COEF = [(0.5j) ** n / math.factorial(n) * _MOMENTS[n] for n in range(_SERIES_TERMS)]
+_DF_COEF = [0.5j * (0.5j) ** n / math.factorial(n) * _MOMENTS[n + 1]
+            for n in range(_SERIES_TERMS)]
+
+
+def _unit_rise(a: float) -> tuple:
+    """Return (sum w exp(i a/2 G), its derivative by a) for a rise of deflection a / 2."""
+    if a > _SERIES_MAX:
+        terms = np.exp(1j * (0.5 * a) * _G) * GAUSS_WEIGHTS
+        return complex(terms.sum()), complex((terms * _G).sum()) * 0.5j
+    # Up to a = 0.5 (the sharp turns' d_lim within steering limits) 12 terms
+    # leave (a/2)^12 / 12! < 1e-16 of the first.
+    n = 12 if a <= 0.5 else _SERIES_TERMS
+    f = df = 0j
+    for cf, cd in zip(reversed(_F_COEF[:n]), reversed(_DF_COEF[:n])):
+        f = f * a + cf
+        df = df * a + cd
+    return f, df
+
+
 #: Grid of the outer deflections of the CCC words.
 _CCC_GRID = 49
 #: Grid of the deflections of the free three-turn solve (rad), and its seeds per word.
@@ -172,8 +200,7 @@ class Elementary:
             z, dz = self.omega + rot * self.omega.conjugate(), 1j * rot * self.omega.conjugate()
         else:
             lt = math.sqrt(math.pi * a / (2.0 * self.sigma))
-            terms = np.exp(1j * (0.5 * a) * _G) * GAUSS_WEIGHTS
-            f, df = complex(terms.sum()), complex((terms * _G).sum()) * 0.5j
+            f, df = _unit_rise(a)
             z1 = f * (0.5 * lt)
             dz1 = f * (0.25 * lt / a) + df * (0.5 * lt)
             z = z1 + rot * z1.conjugate()
@@ -255,7 +282,9 @@ class PosePath:
 
     ``peaks`` caps the outer turns' curvature (1/m) where a turn-straight-turn
     word of opposite turns had to be gentler than kappa_max to exist
-    (``solve_gentle``); empty for sharp turns.
+    (``solve_gentle``), or all three turns' of a three-turn word one of whose
+    turns is gentler so as to keep off the crop edge (``solve_ccc_edge``);
+    empty for sharp turns.
     """
 
     word: str
@@ -534,6 +563,96 @@ def _newton_free(word, d1, d2, goal, psi, el):
         d1 -= (gap.real * j2.imag - gap.imag * j2.real) / det
         d2 -= (j1.real * gap.imag - j1.imag * gap.real) / det
     return None
+
+
+#: Peaks (fractions of kappa_max) a turn of ``solve_ccc_edge`` steps down through.
+_EDGE_PEAKS = (0.95, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2)
+#: ``solve_ccc_edge`` keeps this far inside the edge's tolerance (m), so that a
+#: dense sampling of its touch point never reads below -EDGE_TOL; its
+#: bisection stops at 1e-7 kappa_max (lengths within ~1e-6 m of the touch).
+_EDGE_AIM = 0.1 * EDGE_TOL
+
+
+def solve_ccc_edge(path: PosePath, goal: complex, psi: float, el: Elementary,
+                   into_of) -> PosePath | None:
+    """
+    Return an LRL or RLR like ``path`` that keeps off the crop edge, one turn gentler; or None.
+
+    A three-turn word's sharp solution is rigid (three unknowns, the goal's
+    three coordinates); capping one turn's peak at p < kappa_max frees one,
+    and as p falls the turn widens and the path moves.  Where the sharp word
+    crosses the crop edge (a headland edge nearly along the passes leaves an
+    Omega-like turn little room), p is stepped down (_EDGE_PEAKS) until the
+    solution (``_newton_2d`` on the first two deflections, continued from the
+    last) keeps off it, ``into_of(path)`` (m into the crop) <= _EDGE_AIM, and
+    then bisected back up to where it just touches: the shortest of the
+    family on the headland side.  Each of the three turns is tried as the
+    gentle one; the shortest wins.
+    """
+    best = None
+    for which in range(3):
+        found = _edge_continuation(path, which, goal, psi, el, into_of)
+        if found is not None and (best is None or found.length < best.length):
+            best = found
+    return best
+
+
+def _gentle_ccc(word, which, d1, d2, offset, p, el):
+    """Return the three deflections and peaks of a gentle three-turn word, or None off its signs."""
+    d = (d1, d2, offset - d1 - d2)
+    if not all(0.0 < s * x < _TWO_PI for s, x in zip(_CCC_SIGNS[word], d)):
+        return None
+    return d, tuple(p if i == which else el.kmax for i in range(3))
+
+
+def _gentle_ccc_gap(word, which, v, offset, p, goal, el):
+    """Return the gentle three-turn word's end minus the goal, or None off its signs."""
+    got = _gentle_ccc(word, which, float(v[0]), float(v[1]), offset, p, el)
+    if got is None:
+        return None
+    (d1, d2, d3), peaks = got
+    e = [el.gentle_end(d, q) for d, q in zip((d1, d2, d3), peaks)]
+    return (e[0] + complex(math.cos(d1), math.sin(d1)) * e[1]
+            + complex(math.cos(d1 + d2), math.sin(d1 + d2)) * e[2] - goal)
+
+
+def _edge_continuation(path, which, goal, psi, el, into_of):
+    """Step turn ``which``'s peak down until off the edge, then bisect up (``solve_ccc_edge``)."""
+    word = path.word
+    offset = sum(path.pieces)  # d1 + d2 + d3 of the sharp solution: the turn count kept
+
+    def solve(p, seed):
+        x = _newton_2d(lambda v: _gentle_ccc_gap(word, which, v, offset, p, goal, el),
+                       np.array(seed), np.array([1e-7, 1e-7]), 20, inside=lambda v: True,
+                       better=lambda new, old: abs(new) < abs(old) or abs(new) < 1e-12)
+        if x is None:
+            return None
+        got = _gentle_ccc(word, which, float(x[0]), float(x[1]), offset, p, el)
+        if got is None:
+            return None
+        d, peaks = got
+        length = sum(el.gentle_length(a, q) for a, q in zip(d, peaks))
+        return PosePath(word, d, float(length), peaks)
+
+    seed, bad, good = path.pieces[:2], el.kmax, None
+    for f in _EDGE_PEAKS:
+        got = solve(f * el.kmax, seed)
+        if got is None:
+            return None
+        if into_of(got) <= _EDGE_AIM:
+            good = (f * el.kmax, got)
+            break
+        bad, seed = f * el.kmax, got.pieces[:2]
+    if good is None:
+        return None
+    while bad - good[0] > 1e-7 * el.kmax:
+        mid = 0.5 * (bad + good[0])
+        got = solve(mid, good[1].pieces[:2])
+        if got is not None and into_of(got) <= _EDGE_AIM:
+            good = (mid, got)
+        else:
+            bad = mid
+    return good[1]
 
 
 def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
@@ -852,6 +971,9 @@ def path_segments(path: PosePath, el: Elementary) -> tuple:
         assert segs is not None
         return segs
     middle = (straight(mid),) if WORDS[path.word][1] is None else el.segments(mid)
+    if len(path.peaks) == 3:
+        return tuple(seg for d, p in zip(path.pieces, path.peaks)
+                     for seg in el.gentle_segments(d, p))
     if path.peaks:
         return (el.gentle_segments(a, path.peaks[0]) + middle
                 + el.gentle_segments(b, path.peaks[1]))
@@ -960,11 +1082,22 @@ def loops(turn: Turn) -> bool:
     pi.  Otherwise the path sampled every LOOP_SPACING m is tested for a
     crossing of two pieces that are not neighbours.
     """
-    if sum(abs(seg.heading_change) for seg in turn.segments) <= math.pi * (1.0 + 1e-12):
+    s = _loop_samples(turn)
+    if s.size == 0:
         return False
-    smp = turn.sample_spacing(LOOP_SPACING)
-    z = smp.x + 1j * smp.y
-    # Pieces i < j - 1 only (neighbours share a vertex), all pairs in one numpy pass.
+    smp = turn.at_s(s)
+    return _self_crosses(smp.x + 1j * smp.y)
+
+
+def _loop_samples(turn: Turn) -> np.ndarray:
+    """Return the arc lengths ``loops`` tests (none where the path turns by at most pi)."""
+    if sum(abs(seg.heading_change) for seg in turn.segments) <= math.pi * (1.0 + 1e-12):
+        return np.empty(0)
+    return np.linspace(0.0, turn.length, max(2, math.ceil(turn.length / LOOP_SPACING) + 1))
+
+
+def _self_crosses(z: np.ndarray) -> bool:
+    """Tell whether the polyline z (complex) crosses itself, pieces i < j - 1, in one pass."""
     i, j = np.triu_indices(len(z) - 1, 2)
     da, r = np.diff(z), z[j] - z[i]
     a, b = da[i], da[j]
@@ -973,6 +1106,25 @@ def loops(turn: Turn) -> bool:
         u = (r.real * b.imag - r.imag * b.real) / den
         w = (r.real * a.imag - r.imag * a.real) / den
     return bool(np.any((den != 0.0) & (u > 0.0) & (u < 1.0) & (w > 0.0) & (w < 1.0)))
+
+
+def _checks(turn: Turn, edge: CropEdge) -> tuple:
+    """
+    Return (headland depth, how far into the crop, whether it loops) of a candidate.
+
+    As ``depth_and_incursion`` and ``loops``, from one evaluation of the turn
+    (its fixed cost is most of a small one's price).
+    """
+    direction = math.atan2(edge.by - edge.ay, edge.bx - edge.ax)
+    at_x = extreme_points(turn, 0.5 * math.pi)
+    at_edge = extreme_points(turn, direction)
+    at_loop = _loop_samples(turn)
+    smp = turn.at_s(np.concatenate((at_x, at_edge, at_loop)))
+    n, m = len(at_x), len(at_x) + len(at_edge)
+    depth = max(0.0, float(np.max(smp.x[:n])))
+    into = max(0.0, -float(np.min(edge.side(smp.x[n:m], smp.y[n:m]))))
+    crossed = at_loop.size > 0 and _self_crosses(smp.x[m:] + 1j * smp.y[m:])
+    return depth, into, crossed
 
 
 def _check_goal(request: TurnRequest, x: float, y: float, yaw: float) -> float:
@@ -1058,14 +1210,17 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     else:
         el = Elementary.of(bounds)
     tried: list = []
+    crossing: list = []
     looping = None
     for path in candidates(complex(x, y), psi, el):
         turn = _turn(path, el, request.speed, bounds)
-        depth, into = depth_and_incursion(turn, edge)
+        depth, into, looped = _checks(turn, edge)
         tried.append(Candidate(path.word, path.length, depth))
         if into > EDGE_TOL:
             reasons.append(f'{path.word} {path.length:.4g} m crosses the crop edge by '
                            f'{into:.3g} m')
+            if path.word in _CCC_SIGNS and not path.peaks:
+                crossing.append(path)
             continue
         if request.max_depth is not None and depth > request.max_depth * (1.0 + 1e-12):
             reasons.append(f'{path.word} {path.length:.4g} m needs a headland depth of '
@@ -1077,10 +1232,16 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
             reasons.append(f'{path.word} {path.length:.4g} m: {why}')
             continue
         # A loop only where no candidate is loop-free, even a longer one.
-        if loops(turn):
+        if looped:
             looping = looping or turn
             continue
         return replace(turn, info=replace(turn.info, candidates=tuple(tried)))
+    # No sharp word keeps off the crop edge: a three-turn word one of whose
+    # turns is gentler may (solve_ccc_edge), shortest first.
+    for path in crossing:
+        turn = _edge_turn(path, complex(x, y), psi, el, request, bounds, edge, fits, tried)
+        if turn is not None:
+            return turn
     if looping is not None:
         return replace(looping, info=replace(looping.info, candidates=tuple(tried)))
     if not tried:
@@ -1089,6 +1250,23 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
                      f'{yaw:.6g} rad) without crossing the crop edge or the headland depth'
                      + ('' if fits is None else ' or leaving the field') + ': '
                      + '; '.join(reasons))
+
+
+def _edge_turn(path, goal, psi, el, request, bounds, edge, fits, tried) -> Turn | None:
+    """Return the turn of ``solve_ccc_edge`` for a word that crossed the edge if it fits, or None."""
+    def into_of(q):
+        return _checks(_turn(q, el, request.speed, bounds), edge)[1]
+    gentle = solve_ccc_edge(path, goal, psi, el, into_of)
+    if gentle is None:
+        return None
+    turn = _turn(gentle, el, request.speed, bounds)
+    depth, into, looped = _checks(turn, edge)
+    tried.append(Candidate(f'{gentle.word}-edge', gentle.length, depth))
+    if (into > EDGE_TOL or looped
+            or (request.max_depth is not None and depth > request.max_depth * (1.0 + 1e-12))
+            or (fits is not None and fits(turn) is not None)):
+        return None
+    return replace(turn, info=replace(turn.info, candidates=tuple(tried)))
 
 
 #: Peaks of the rises 0 -> p (fractions of kappa_max) whose gains are compared
