@@ -15,9 +15,18 @@
 """
 Benchmark of the pose-to-pose planner (issue 13): length against Dubins, rates, loops, time.
 
-Run: ``.venv/bin/python bench/bench_pose_turn.py [--grid | --timing]`` (both
-by default; ``--grid`` is the table of issue 13's note, ``--timing`` the
-planning times side by side with the aligned auto turn).  The paper's data (Rmin
+Run: ``.venv/bin/python bench/bench_pose_turn.py [--grid | --timing |
+--search W,X,DEG ...]`` (grid and timing by default; ``--grid`` is the table
+of issue 13's note, ``--timing`` the planning times side by side with the
+aligned auto turn; ``--search`` the references of the rows over 1.20, goals
+given as width m, stagger in Rmin, angle in deg).  Two references, the crop
+edge kept: the shortest chain of the paper's trigonometric transitions at the
+exact wheel-rate limit found by a multi-start search over knots (curvatures
+joined by transitions, arcs at each; the planner's words are such chains),
+checked exactly with limits.limit_violations; and the shortest path with any
+rate-limited curvature (piecewise linear, the rate bound taken at the
+piece's smallest |kappa|: a relaxation, clothoid-like) found likewise, which
+no drivable turn can undercut (up to the search being local).  The paper's data (Rmin
 3.25 m, v = 2 pi / 3 m/s, Vehicle(): model II, LTF 0.65, LTR 0.8, BTF 1.65,
 BTR 0.8), with the limits of config/planner.yaml (0.6 rad, 1 rad/s) and with
 none (the paper's transition sharpness).  A grid of next-pass poses in the
@@ -39,14 +48,22 @@ import sys
 import timeit
 
 import numpy as np
+from scipy.interpolate import RegularGridInterpolator
+from scipy.optimize import minimize
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / 'test'))
 
 from dubins_support import dubins_length  # noqa: E402
+from headland_turns.core import pose_turn as pt  # noqa: E402
+from headland_turns.core.analysis import _dubins_words, drive_word  # noqa: E402
+from headland_turns.core.curves import Segment  # noqa: E402
 from headland_turns.core.limits import (  # noqa: E402
-    limit_violations, peak_wheel_rate, SteeringLimits)
+    curvature_bounds, limit_violations, peak_wheel_rate, SteeringLimits,
+    transition_rate_gains)
+from headland_turns.core.steering import _dangle_dkappa, _wheel_terms  # noqa: E402
+from headland_turns.core.turn import Turn  # noqa: E402
 from headland_turns.core.plan import plan_turn, TurnRequest  # noqa: E402
 from headland_turns.core.pose_turn import plan_pose_turn  # noqa: E402
 from headland_turns.core.steering import Vehicle  # noqa: E402
@@ -165,9 +182,14 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--grid', action='store_true', help='the table only')
     parser.add_argument('--timing', action='store_true', help='the timings only')
+    parser.add_argument('--search', nargs='+', metavar='W,X,DEG',
+                        help='references for these goals (width m, stagger Rmin, deg) only')
     args = parser.parse_args()
     limited = TurnRequest('auto', 16.0, RMIN, SPEED, vehicle=Vehicle(), limits=LIMITS)
     free = TurnRequest('auto', 16.0, RMIN, SPEED)
+    if args.search:
+        search_rows(limited, [tuple(float(v) for v in a.split(',')) for a in args.search])
+        return
     if not args.timing:
         grid(limited, free)
     if not args.grid:
@@ -184,6 +206,241 @@ def grid(limited, free):
     print()
     verdict(rows_l, 'paper limits', 1.0)
     verdict(rows_f, 'no limits', 1.0)
+
+
+#: Gauss-Legendre rule and sub-pieces per piece of the searches' geometry.
+_XG, _WG = np.polynomial.legendre.leggauss(6)
+_UG = 0.5 * (_XG + 1.0)
+_SUB = 8
+#: Random seeds per goal of the knot search (besides the planner's and Dubins's words).
+_RANDOM_SEEDS = 30
+
+
+class KnotChains:
+    """Chains of trigonometric transitions at the wheel-rate limit between knot curvatures."""
+
+    def __init__(self, request, n=41):
+        """Tabulate the transitions' gains G(k1, k2) (max of each cell's corners)."""
+        b = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
+        self.kmax, self.speed, self.request = b.kappa_max, request.speed, request
+        k = np.linspace(-self.kmax, self.kmax, n)
+        a, c = np.meshgrid(k, k, indexing='ij')
+        g = np.zeros_like(a)
+        off = a != c
+        g[off] = transition_rate_gains(request.vehicle, a[off], c[off])[0]
+        for i in range(n):
+            g[i, i] = max(g[i, j] for j in (i - 1, i + 1) if 0 <= j < n)
+        g[:-1, :-1] = np.maximum.reduce([g[:-1, :-1], g[1:, :-1], g[:-1, 1:], g[1:, 1:]])
+        self.gain = RegularGridInterpolator((k, k), g, bounds_error=False, fill_value=None)
+
+    def pieces(self, knots, arcs):
+        """Return (length, k1, k2) of the chain's pieces in driving order."""
+        ks = np.concatenate(([0.0], knots, [0.0]))
+        rate = self.request.limits.max_rate / (
+            self.speed * self.gain(np.stack([ks[:-1], ks[1:]], -1)))
+        lengths = np.abs(np.diff(ks)) * math.pi / (2.0 * rate)
+        out = []
+        for i in range(len(knots) + 1):
+            out.append((lengths[i], ks[i], ks[i + 1]))
+            if i < len(knots):
+                out.append((arcs[i], knots[i], knots[i]))
+        return out
+
+    def turn(self, knots, arcs):
+        """Return the chain as a Turn (exact evaluation)."""
+        # The search's knots within 1e-9 kappa_max of 0 or of their neighbour are
+        # those: a transition of 1e-13 m would otherwise be dropped as a jump.
+        knots = np.where(np.abs(knots) < 1e-9 * self.kmax, 0.0, np.array(knots, dtype=float))
+        for i in range(1, len(knots)):
+            if abs(knots[i] - knots[i - 1]) < 1e-9 * self.kmax:
+                knots[i] = knots[i - 1]
+        segs = tuple(Segment(float(n), float(a), float(b)) for n, a, b in
+                     self.pieces(knots, arcs) if n > 1e-12)
+        total = float(sum(seg.length for seg in segs))
+        return Turn('search', segs, {'P0': 0.0, 'E': total}, self.speed)
+
+
+def _geometry(lengths, k1, k2):
+    """Return (points as complex, total heading, length) of trigonometric pieces, sub-sampled."""
+    mean, half = 0.5 * (k1 + k2), 0.5 * (k2 - k1)
+    turned = mean * lengths
+    th0 = np.concatenate(([0.0], np.cumsum(turned)))[:-1]
+    frac = (np.arange(_SUB)[:, None] + _UG[None, :]).ravel() / _SUB
+    u = lengths[:, None] * frac[None, :]
+    span = np.where(lengths > 0.0, lengths, 1.0)[:, None]
+    th = th0[:, None] + mean[:, None] * u - (half[:, None] * span / math.pi) * np.sin(
+        math.pi * u / span)
+    steps = (np.exp(1j * th).reshape(len(lengths), _SUB, len(_WG)) @ _WG
+             * (0.5 * lengths / _SUB)[:, None])
+    return (np.concatenate(([0j], np.cumsum(steps.ravel()))), float(np.sum(turned)),
+            float(np.sum(lengths)))
+
+
+def _solve(length_of, geometry, goal, target, z0, bounds, edge):
+    """Minimise length_of(z) with the goal reached and the edge kept (SLSQP); (L, z) or None."""
+    def eq(z):
+        pts, heading, _ = geometry(z)
+        return np.array([pts[-1].real - goal[0], pts[-1].imag - goal[1], heading - target])
+
+    def keep(z):
+        pts = geometry(z)[0]
+        return edge.side(pts.real, pts.imag)
+    res = minimize(length_of, z0, method='SLSQP', bounds=bounds,
+                   constraints=[{'type': 'eq', 'fun': eq}, {'type': 'ineq', 'fun': keep}],
+                   options={'maxiter': 300, 'ftol': 1e-12})
+    if (not np.all(np.isfinite(res.x)) or np.max(np.abs(eq(res.x))) > 1e-7
+            or np.min(keep(res.x)) < -1e-6):
+        return None
+    return float(res.fun), res.x
+
+
+def _seeds(request, goal, rng):
+    """Return (heading to reach, knots, arcs): the planner's candidates, Dubins's words, random."""
+    b = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
+    el = pt.Elementary.of(b)
+    psi = goal[2] % (2.0 * math.pi)
+    out = []
+    for path in list(pt.candidates(complex(goal[0], goal[1]), psi, el))[:10]:
+        knots, arcs = [], []
+        for seg in pt.path_segments(path, el):
+            if seg.length > 0.0 and seg.k1 == seg.k2:
+                knots.append(seg.k1)
+                arcs.append(seg.length)
+            elif seg.length > 0.0 and seg.k2 != 0.0:
+                knots.append(seg.k2)
+                arcs.append(0.0)
+        heading = sum(seg.heading_change for seg in pt.path_segments(path, el))
+        out.append((heading, np.array(knots), np.array(arcs)))
+    d, th = math.hypot(goal[0], goal[1]) / RMIN, math.atan2(goal[1], goal[0])
+    for word, t, p, q in _dubins_words(d, -th % (2 * math.pi), (psi - th) % (2 * math.pi)):
+        pieces = np.array([t, p, q]) * RMIN
+        ex, ey, eh = drive_word(word, pieces, RMIN)
+        if math.hypot(ex - goal[0], ey - goal[1]) < 1e-6:
+            knots = [0.0 if c == 'S' else (1.0 if c == 'L' else -1.0) * b.kappa_max for c in word]
+            out.append((eh, np.array(knots), np.maximum(pieces - 1.0, 0.0)))
+    for _ in range(_RANDOM_SEEDS):
+        m = int(rng.integers(2, 5))
+        knots = rng.uniform(-b.kappa_max, b.kappa_max, m)
+        knots[rng.random(m) < 0.3] = 0.0
+        out.append((psi + 2.0 * math.pi * int(rng.integers(-1, 1)), knots,
+                    rng.uniform(0.0, 4.0, m)))
+    return out
+
+
+def knot_search(chains, goal, seeds, edge):
+    """Return the shortest knot chain found to the goal (length, knots, arcs) or None."""
+    best = None
+    for target, knots, arcs in seeds:
+        m = len(knots)
+
+        def geometry(z, m=m):
+            lengths, k1, k2 = (np.array(v) for v in zip(*chains.pieces(z[:m], z[m:])))
+            return _geometry(lengths, k1, k2)
+        z0 = np.concatenate((np.clip(knots, -chains.kmax, chains.kmax), arcs))
+        got = _solve(lambda z, g=geometry: g(z)[2], geometry, goal, target, z0,
+                     [(-chains.kmax, chains.kmax)] * m + [(0.0, None)] * m, edge)
+        if got is not None and (best is None or got[0] < best[0]):
+            best = (got[0], got[1][:m], got[1][m:])
+    return best
+
+
+def relaxed_search(request, goal, seeds, edge, n=60):
+    """Return the shortest path found with any rate-limited piecewise-linear curvature, m."""
+    b = curvature_bounds(request.rmin, request.speed, request.vehicle, request.limits)
+    kmax, v = b.kappa_max, request.speed
+    best = None
+    for target, knots, arcs in seeds[:12]:
+        def geometry(z):
+            k = np.concatenate(([0.0], z[1:], [0.0]))
+            h = np.full(n, z[0] / n)
+            return _geometry(h, k[:-1], k[1:])
+
+        def rate_kept(z):
+            k = np.concatenate(([0.0], z[1:], [0.0]))
+            low = np.where(k[:-1] * k[1:] <= 0.0, 0.0,
+                           np.where(np.abs(k[:-1]) < np.abs(k[1:]), k[:-1], k[1:]))
+            cap = request.limits.max_rate / (v * _slope(request.vehicle, low)) * z[0] / n
+            return np.concatenate((cap - np.diff(k), cap + np.diff(k)))
+        lengths = [seg[0] for seg in _knot_pieces_plain(knots, arcs, b.sigma)]
+        total = float(sum(lengths))
+        s = np.linspace(0.0, total, n + 1)
+        k0 = np.interp(s, *_knot_profile(knots, arcs, b.sigma))
+        z0 = np.concatenate(([total], k0[1:-1]))
+
+        def eq(z, target=target):
+            pts, heading, _ = geometry(z)
+            return np.array([pts[-1].real - goal[0], pts[-1].imag - goal[1], heading - target])
+        res = minimize(lambda z: z[0], z0, method='SLSQP',
+                       bounds=[(0.1, None)] + [(-kmax, kmax)] * (n - 1),
+                       constraints=[{'type': 'eq', 'fun': eq},
+                                    {'type': 'ineq', 'fun': rate_kept},
+                                    {'type': 'ineq', 'fun': lambda z: edge.side(
+                                        geometry(z)[0].real, geometry(z)[0].imag)}],
+                       options={'maxiter': 300, 'ftol': 1e-10})
+        ok = (np.all(np.isfinite(res.x)) and np.max(np.abs(eq(res.x))) < 1e-6
+              and np.min(rate_kept(res.x)) > -1e-6)
+        if ok and (best is None or res.x[0] < best):
+            best = float(res.x[0])
+    return best
+
+
+def _slope(vehicle, kappa):
+    """Return the largest |d delta / d kappa| over the steered wheels at each curvature, m."""
+    out = np.zeros_like(kappa)
+    for terms in _wheel_terms(vehicle):
+        if terms is not None:
+            out = np.maximum(out, np.abs(_dangle_dkappa(terms[1], terms[2], kappa)))
+    return out
+
+
+def _knot_pieces_plain(knots, arcs, sigma):
+    """Return (length, k1, k2) of a knot chain at one curvature rate (a seed's shape)."""
+    ks = np.concatenate(([0.0], knots, [0.0]))
+    out = []
+    for i in range(len(knots) + 1):
+        out.append((abs(ks[i + 1] - ks[i]) * math.pi / (2.0 * sigma), ks[i], ks[i + 1]))
+        if i < len(knots):
+            out.append((arcs[i], knots[i], knots[i]))
+    return out
+
+
+def _knot_profile(knots, arcs, sigma):
+    """Return (s, kappa) breakpoints of a seed's curvature profile (piecewise linear)."""
+    s, k = [0.0], [0.0]
+    for length, _, k2 in _knot_pieces_plain(knots, arcs, sigma):
+        s.append(s[-1] + length)
+        k.append(k2)
+    return np.array(s), np.array(k)
+
+
+def search_rows(request, rows):
+    """Print, for each (W, stagger Rmin, deg), the planner's length and both references."""
+    chains = KnotChains(request)
+    rng = np.random.default_rng(1)
+    print(f'load average {os.getloadavg()[0]:.2f}')
+    for w, x, a in rows:
+        goal = (x * RMIN, w, math.pi + math.radians(a))
+        shortest, word = dubins_length(*goal, RMIN)
+        try:
+            ours = f'{plan_pose_turn(request, *goal).length / shortest:.4f}'
+        except ValueError:
+            ours = 'refused'
+        edge = pt.edge_through(goal[0], goal[1])
+        seeds = _seeds(request, goal, rng)
+        best = knot_search(chains, goal, seeds, edge)
+        if best is None:
+            knot = 'none found'
+        else:
+            turn = chains.turn(best[1], best[2])
+            ex, ey, _ = turn.end_pose
+            rate = peak_wheel_rate(turn, request.vehicle)[0]
+            knot = (f'{best[0] / shortest:.4f} (peak rate {rate:.6f} rad/s, end off by '
+                    f'{math.hypot(ex - goal[0], ey - goal[1]):.1e} m)')
+        relaxed = relaxed_search(request, goal, seeds, edge)
+        relaxed = 'none found' if relaxed is None else f'{relaxed / shortest:.4f}'
+        print(f'W {w:g} m, x {x:+g} Rmin, {a:+g} deg: Dubins {word} {shortest:.3f} m; '
+              f'planned {ours}; trigonometric chains at the limit {knot}; '
+              f'any rate-limited curvature {relaxed}')
 
 
 if __name__ == '__main__':

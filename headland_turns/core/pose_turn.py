@@ -61,7 +61,7 @@ from headland_turns.core.limits import (
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.request import TurnRequest
 from headland_turns.core.solvers import brentq, minimize_scalar
-from headland_turns.core.turn import Candidate, chain, Turn, TurnInfo
+from headland_turns.core.turn import Candidate, Turn, TurnInfo
 from headland_turns.core.validation import require_finite
 
 #: Largest departure of the relative heading from pi, rad (45 deg).
@@ -598,7 +598,7 @@ def solve_ccc_edge(path: PosePath, goal: complex, psi: float, el: Elementary,
 
 
 def _gentle_ccc(word, which, d1, d2, offset, p, el):
-    """Return the three deflections and peaks of a gentle three-turn word, or None off its signs."""
+    """Return the deflections and peaks of a gentle three-turn word, or None off its signs."""
     d = (d1, d2, offset - d1 - d2)
     if not all(0.0 < s * x < _TWO_PI for s, x in zip(_CCC_SIGNS[word], d)):
         return None
@@ -1239,9 +1239,9 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     # No sharp word keeps off the crop edge: a three-turn word one of whose
     # turns is gentler may (solve_ccc_edge), shortest first.
     for path in crossing:
-        turn = _edge_turn(path, complex(x, y), psi, el, request, bounds, edge, fits, tried)
-        if turn is not None:
-            return turn
+        kept = _edge_turn(path, complex(x, y), psi, el, request, bounds, edge, fits, tried)
+        if kept is not None:
+            return kept
     if looping is not None:
         return replace(looping, info=replace(looping.info, candidates=tuple(tried)))
     if not tried:
@@ -1253,7 +1253,7 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
 
 
 def _edge_turn(path, goal, psi, el, request, bounds, edge, fits, tried) -> Turn | None:
-    """Return the turn of ``solve_ccc_edge`` for a word that crossed the edge if it fits, or None."""
+    """Return ``solve_ccc_edge``'s turn for a word that crossed the edge if it fits, or None."""
     def into_of(q):
         return _checks(_turn(q, el, request.speed, bounds), edge)[1]
     gentle = solve_ccc_edge(path, goal, psi, el, into_of)
