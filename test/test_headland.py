@@ -183,6 +183,30 @@ def test_a_pole_the_u_turns_implement_sweeps_makes_it_take_the_semicircle():
     assert fit.tried[0].clearance.distance < 0.0
     assert fit.clearance.distance >= 0.2
     assert _dense_clearance(fit.turn, machine, field) >= 0.2 - fp.SWEEP_TOL
+    # Without the report (the node's way) the same turn, the same clearance;
+    # the U-turn's reach past the boundary is simply not searched for.
+    quiet = fit_turn(req, machine, Boundary(field, 0.2), report=False)
+    assert quiet.turn.segments == fit.turn.segments and quiet.clearance == fit.clearance
+    assert [(t.kind, t.fits, t.clearance) for t in quiet.tried] == [
+        ('u', False, None), ('auto:semicircle', True, fit.clearance)]
+
+
+@pytest.mark.parametrize('fit', ['width', 'pose'])
+def test_a_refusal_without_the_report_still_says_how_far_out_and_where(fit):
+    from headland_turns.core.headland import fit_pose_turn
+    field = Boundary(shapely.box(-50.0, -20.0, 6.0, 40.0), 0.2)
+    machine = _mounted(16.0)
+    req = TurnRequest('auto', 16.0, RMIN, SPEED)
+    messages = []
+    for report in (True, False):
+        with pytest.raises(ValueError) as err:
+            if fit == 'width':
+                fit_turn(req, machine, field, report=report)
+            else:
+                fit_pose_turn(req, (-2.0, 16.0, math.pi), machine, field, report=report)
+        messages.append(str(err.value))
+    assert messages[0] == messages[1]
+    assert re.search(r'\d+\.\d+ m outside the boundary at \(', messages[0]), messages[0]
 
 
 def test_the_refusal_says_how_far_out_and_where():

@@ -256,35 +256,50 @@ def _parts_clearance(boundary: Boundary, swept: Sweep, fitted: bool = False) -> 
 
 
 def fit_turn(request: TurnRequest, machine: Machine, boundary: Boundary | None,
-             tol: float = SWEEP_TOL) -> Fit:
+             tol: float = SWEEP_TOL, report: bool = True) -> Fit:
     """
     Return the shortest candidate whose swept areas keep the margin inside the boundary.
 
     Raises ValueError if none fits, naming the candidate that came closest,
     how far its footprint reaches outside (or into the margin) and where.
     Without a boundary it is plan_turn's turn (with a trailed implement's
-    run-in) and what it sweeps, its clearances None.
+    run-in) and what it sweeps, its clearances None.  With ``report`` false
+    (a node that only drives the turn) the candidates that did not fit
+    before the one returned keep clearance None: how far they reach out is
+    a search of its own (tens of ms), measured only for a refusal.
     """
     if boundary is None:
         return _unbounded(request, machine, tol)
-    tried, best = [], None
+    tried, failed = [], []
     for turn, d, psi in candidate_turns(request, machine, boundary, tol):
         swept = sweep(turn, machine, tol)
         if boundary.fits(swept):
+            if report:
+                tried = [_tried(boundary, *f) for f in failed]
             worst, body, imp = _parts_clearance(boundary, swept, fitted=True)
             tried.append(Tried(turn.kind, turn.length, turn.headland_depth, d, worst, True))
             return Fit(turn, swept, worst, body, imp, d, alignment(psi, d, machine),
                        tuple(tried))
+        failed.append((turn, d, swept))
+        tried.append(Tried(turn.kind, turn.length, turn.headland_depth, d, None, False))
+    tried, best = [], None
+    for turn, d, swept in failed:
         worst, body, imp = _parts_clearance(boundary, swept)
-        part = 'body' if worst is body else 'implement'
         tried.append(Tried(turn.kind, turn.length, turn.headland_depth, d, worst, False))
         if best is None or worst.distance > best[1].distance:
-            best = (turn, worst, part)
+            best = (turn, worst, 'body' if worst is body else 'implement')
     raise _refusal(boundary, tried, best)
 
 
+def _tried(boundary: Boundary, turn: Turn, d: float, swept: Sweep) -> Tried:
+    """Return a candidate that did not fit, with how far its footprint reaches out."""
+    worst = _parts_clearance(boundary, swept)[0]
+    return Tried(turn.kind, turn.length, turn.headland_depth, d, worst, False)
+
+
 def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
-                  boundary: Boundary | None, tol: float = SWEEP_TOL) -> Fit:
+                  boundary: Boundary | None, tol: float = SWEEP_TOL,
+                  report: bool = True) -> Fit:
     """
     Return the shortest turn to the next-pass pose ``goal`` whose swept areas fit the boundary.
 
@@ -295,6 +310,8 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
     is plan_pose_turn's turn and what it sweeps.  With a trailed implement
     the turn carries the straight run-out and run-in d that put the
     implement on the next pass where it starts (``_pose_with_run_in``).
+    ``report`` as for ``fit_turn``: without it a refusal is planned once
+    more, with it, to say how far out and where.
     """
     from headland_turns.core.pose_turn import plan_pose_turn
     tried: list = []
@@ -304,6 +321,9 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
         assert boundary is not None   # only given as a check with a boundary
         swept = sweep(turn, machine, tol)
         ok = boundary.fits(swept)
+        if not (ok or report):
+            tried.append(Tried(turn.kind, turn.length, turn.headland_depth, 0.0, None, False))
+            return 'the footprint does not fit the boundary'
         parts = _parts_clearance(boundary, swept, fitted=ok)
         tried.append(Tried(turn.kind, turn.length, turn.headland_depth, 0.0, parts[0], ok))
         if ok:
@@ -311,13 +331,19 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
             return None
         return f'the footprint is {_where(parts[0], boundary.margin)}'
     check = None if boundary is None else fits
-    if machine.trailed:
-        turn, d, psi = _pose_with_run_in(request, goal, machine, tol, check)
-        _require_depth(request, turn, d)
-        aligned = alignment(psi, d, machine)
-    else:
-        x, y, yaw = goal
-        turn, d, aligned = plan_pose_turn(request, x, y, yaw, fits=check), 0.0, None
+    try:
+        if machine.trailed:
+            turn, d, psi = _pose_with_run_in(request, goal, machine, tol, check)
+            _require_depth(request, turn, d)
+            aligned = alignment(psi, d, machine)
+        else:
+            x, y, yaw = goal
+            turn, d, aligned = plan_pose_turn(request, x, y, yaw, fits=check), 0.0, None
+    except ValueError:
+        if report or boundary is None:
+            raise
+        # Refused: once more, measuring how far each footprint reaches out.
+        return fit_pose_turn(request, goal, machine, boundary, tol, report=True)
     if boundary is None:
         return Fit(turn, sweep(turn, machine, tol), None, None, None, d, aligned, ())
     # plan_pose_turn returns only a turn the check passed, the last one it passed.

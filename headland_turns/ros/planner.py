@@ -390,7 +390,7 @@ class PlannerNode(Node):
         x, y, yaw = pass_end.to_local(goal.x, goal.y, goal.yaw)
         machine = s.machine if s.machine is not None else machine_for(s.vehicle)
         return fit_pose_turn(req, (float(x), float(y), float(yaw)), machine,
-                             self._field_boundary(s, pass_end, frame_id)).turn
+                             self._field_boundary(s, pass_end, frame_id), report=False).turn
 
     def _turn_in_field(self, s, side, pass_end: Pose2D, frame_id: str):
         """
@@ -404,7 +404,7 @@ class PlannerNode(Node):
         from headland_turns.core.headland import fit_turn
         machine = s.machine if s.machine is not None else machine_for(s.vehicle)
         return fit_turn(request(s, side), machine,
-                        self._field_boundary(s, pass_end, frame_id)).turn
+                        self._field_boundary(s, pass_end, frame_id), report=False).turn
 
     def _on_get_plan(self, req, response):
         """Answer GetPlan: the turn from req.start to req.goal as a Path; empty if refused."""
