@@ -408,8 +408,9 @@ def test_plan_to_a_pose_honours_the_field_boundary(tmp_path, capsys):
     assert fenced['clearance'] == pytest.approx(22.0 - swept['body']['max_x'], abs=1e-6)
     assert swept['tried'][-1]['fits'] and swept['tried'][-1]['turn'] == free['turn']
     assert fenced['end_pose'][:2] == pytest.approx([3.0, 10.0], abs=1e-9)
-    # A fence 9 m ahead: every candidate's footprint leaves the field, by how much said.
-    assert main(['plan', *to, '--boundary', _field(tmp_path, 9.0, 'tight.geojson')]) == 2
+    # A fence 8.5 m ahead (the body reaches 8.96 m): every candidate's
+    # footprint leaves the field, by how much said.
+    assert main(['plan', *to, '--boundary', _field(tmp_path, 8.5, 'tight.geojson')]) == 2
     err = capsys.readouterr().err
     assert 'leaving the field' in err and 'outside the boundary at (' in err
 
