@@ -270,7 +270,8 @@ def fit_turn(request: TurnRequest, machine: Machine, boundary: Boundary | None,
     """
     if boundary is None:
         return _unbounded(request, machine, tol)
-    tried, failed = [], []
+    tried: list = []
+    failed: list = []
     for turn, d, psi in candidate_turns(request, machine, boundary, tol):
         swept = sweep(turn, machine, tol)
         if boundary.fits(swept):
