@@ -459,7 +459,7 @@ def test_the_demo_fails_with_the_planners_reason(tmp_path):
 
 @pytest.mark.ros
 def test_the_demo_compares_time_and_odometry_indexed_setpoints_side_by_side(tmp_path):
-    res = _demo(tmp_path, '--compare', '--passes', '2', '--pass-length', '6',
+    res = _demo(tmp_path, '--compare', '--passes', '2', '--pass-length', '3', '--width', '8',
                 '--speed-scale', '0.7', '--lag', '0.2', '--compensate')
     assert res.returncode == 0, res.stdout + res.stderr
     out = res.stdout
