@@ -488,12 +488,9 @@ class Sweep:
 
 def reach(machine: Machine) -> float:
     """Return the distance from OT (trailed: the hitch) of the footprint's farthest point, m."""
-    b = machine.body
-    out = math.hypot(max(b.ahead, b.behind), 0.5 * b.width)
+    out = _rigid_reach(machine)
     imp = machine.implement
-    if isinstance(imp, Mounted):
-        out = max(out, math.hypot(abs(imp.offset) + 0.5 * imp.depth, 0.5 * imp.width))
-    elif isinstance(imp, Trailed):
+    if isinstance(imp, Trailed):
         out = max(out, machine.hitch_offset,
                   math.hypot(imp.drawbar + 0.5 * imp.depth, 0.5 * imp.width))
     return out
