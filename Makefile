@@ -40,7 +40,7 @@ run: $(STAMP)
 
 ## test: the whole test suite (unit, property, node through real topics, colcon)
 test: $(STAMP)
-	$(PY) -m pytest -q -n 4 --dist loadfile --no-loadscope-reorder --durations=15 test
+	$(PY) -m pytest -q -n 3 --dist loadfile --no-loadscope-reorder --durations=15 test
 
 ## bench: timing figures, measured side by side (never asserted in tests)
 bench: $(STAMP)
