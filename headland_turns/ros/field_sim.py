@@ -42,11 +42,13 @@ passes of ``field.pass_length``, as before.
 
 Two clocks:
 
-- ``sim.publish_clock: true`` (sim time): the simulator owns time.  It steps
-  ``/clock`` by ``sim.rate`` and, at every control period of the planner
-  (``stream.control_rate``, which a shared parameter file keeps equal), waits
-  until it holds the setpoint stamped for that instant before integrating on
-  (publishing ``odom`` first, for a planner that follows it), so the closed
+- ``sim.publish_clock: true`` (sim time): the simulator owns time.  It
+  integrates at ``sim.rate`` and publishes ``/clock`` at every control period,
+  with every message it stamps and at the field's end (not at the silent steps
+  in between, where nothing on sim time is due).  At every control period of
+  the planner (``stream.control_rate``, which a shared parameter file keeps
+  equal), it waits until it holds the setpoint stamped for that instant before
+  integrating on (publishing ``odom`` first, for a planner that follows it), so the closed
   loop is deterministic and runs as fast as the two processes answer
   (``sim.real_time_factor`` can slow it).  The turn ends with the planner's
   ``completed`` event and its straight-ahead setpoint, whichever comes last,
@@ -403,35 +405,31 @@ class FieldSim(Node):
         self._asked_wall = None               # wall time the last pass end was sent
         self._pace = None                     # (wall, sim ns) the real-time factor counts from
 
-        self._odom_pub = self.create_publisher(Odometry, interface.ODOM, interface.BUFFERED)
+        self._odom_pub = self._publisher(Odometry, interface.ODOM, interface.BUFFERED)
         # odom through a GNSS-like receiver (noise, rate, latency), unless ideal.
         self._receiver = None if cfg.sensor.ideal else Receiver(cfg.sensor)
         self._last_fix_ns = None
-        self._joint_pub = (self.create_publisher(JointState, interface.JOINT_STATES,
-                                                 interface.BUFFERED)
+        self._joint_pub = (self._publisher(JointState, interface.JOINT_STATES, interface.BUFFERED)
                            if cfg.joint_states else None)
-        self._pose_pub = self.create_publisher(PoseStamped, interface.SIM_POSE,
-                                               interface.BUFFERED)
-        self._pass_end_pub = self.create_publisher(PoseStamped, interface.PASS_END,
-                                                   interface.DEFAULT)
-        self._status_pub = self.create_publisher(String, interface.SIM_STATUS_TOPIC,
-                                                 interface.EVENTS)
-        self._clock_pub = (self.create_publisher(ClockMsg, interface.CLOCK, interface.DEFAULT)
+        self._pose_pub = self._publisher(PoseStamped, interface.SIM_POSE, interface.BUFFERED)
+        self._pass_end_pub = self._publisher(PoseStamped, interface.PASS_END, interface.DEFAULT)
+        self._status_pub = self._publisher(String, interface.SIM_STATUS_TOPIC, interface.EVENTS)
+        self._clock_pub = (self._publisher(ClockMsg, interface.CLOCK, interface.DEFAULT)
                            if cfg.publish_clock else None)
         # A whole field: its edge and, pass by pass, where the next pass starts.
         self._boundary_pub = self._next_start_pub = None
         if cfg.plan is not None:
-            self._boundary_pub = self.create_publisher(
+            self._boundary_pub = self._publisher(
                 PolygonStamped, interface.FIELD_BOUNDARY, interface.LATCHED)
-            self._next_start_pub = self.create_publisher(
+            self._next_start_pub = self._publisher(
                 PoseStamped, interface.NEXT_PASS_START, interface.LATCHED)
         self._wheel_subs = [
-            self.create_subscription(Float64, interface.WHEEL_TOPICS[w], self._buffer(w),
-                                     interface.BUFFERED)
+            self._subscription(Float64, interface.WHEEL_TOPICS[w], self._buffer(w),
+                               interface.BUFFERED)
             for w in cfg.vehicle.steered_wheels]
-        self._ref_sub = self.create_subscription(TwistStamped, interface.REFERENCE,
-                                                 self._buffer('reference'), interface.BUFFERED)
-        self._status_sub = self.create_subscription(
+        self._ref_sub = self._subscription(TwistStamped, interface.REFERENCE,
+                                           self._buffer('reference'), interface.BUFFERED)
+        self._status_sub = self._subscription(
             String, interface.TURN_STATUS_TOPIC, self._on_turn_status, interface.EVENTS)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._watchdog = self.create_timer(0.01, self._on_watchdog, clock=self._steady)
@@ -454,6 +452,12 @@ class FieldSim(Node):
     def results(self) -> list:
         """Return the per-turn results so far, as published on sim_status."""
         return [turn_event(r) for r in self._field.results]
+
+    def _publisher(self, msg_type, topic, qos):
+        return interface.quiet_publisher(self, msg_type, topic, qos)
+
+    def _subscription(self, msg_type, topic, callback, qos):
+        return interface.quiet_subscription(self, msg_type, topic, callback, qos)
 
     # -- parameters -------------------------------------------------------
 
@@ -657,8 +661,14 @@ class FieldSim(Node):
         if moved.control_tick:
             # Odometry for this instant before the clock that fires the planner.
             self._publish_pose(moved.reading, force=True)
-        self._publish_clock()
-        self._publish_pose(moved.reading)
+            self._publish_clock()
+        elif self._has_news(moved.reading):
+            self._publish_clock()
+            self._publish_pose(moved.reading)
+        # Otherwise a silent step: nothing on sim time is due before the next
+        # control tick, so /clock waits for it.  At 200 steps a second against
+        # 50 control ticks, that spares three of every four clock messages and
+        # the wake-ups they cost every node on sim time.
 
     def _on_pass_end(self, reached: PassEndReached):
         cfg, r = self._cfg, reached.reading
@@ -697,6 +707,7 @@ class FieldSim(Node):
             f'{math.degrees(result.heading_error):+.5f} deg')
 
     def _on_done(self, done: FieldDone):
+        self._publish_clock()   # the field's end, which a silent step may not have said
         self._status(interface.SimFieldDone(
             passes=done.passes, turns=done.turns, worst_lateral_error=done.worst_lateral_error,
             worst_heading_error=done.worst_heading_error, sim_time=done.sim_time,
@@ -707,6 +718,7 @@ class FieldSim(Node):
         self._stop_stepping()
 
     def _on_failed(self, failed: Failed):
+        self._publish_clock()
         self.get_logger().error(failed.reason)
         self._status(failed_event(failed))
         self._stop_stepping()
@@ -753,6 +765,15 @@ class FieldSim(Node):
         if self._clock_pub is not None:
             self._clock_pub.publish(_time_msg(self._field.time_ns))
             self._clock_sent_wall = time.monotonic()
+
+    def _has_news(self, reading: Reading) -> bool:
+        """Whether this step publishes odometry or a pose (so /clock goes out first)."""
+        if reading.t_ns >= self._next_pose_ns:
+            return True
+        if self._receiver is None or self._cfg.sensor.rate is None:
+            return False
+        fix = self._receiver.latest()
+        return fix is not None and fix.stamp_ns != self._last_fix_ns
 
     def _publish_pose(self, reading: Reading, force=False):
         cfg = self._cfg

@@ -22,6 +22,7 @@ pure Python, and are re-exported here).  Every topic name is relative, so a
 namespace and remapping work, except the two that ROS makes global.
 """
 
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
@@ -114,6 +115,31 @@ TRACK_RECORDER = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
 #: A recorder of every turn's path: the latest on joining, then each new one.
 PATH_RECORDER = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+# -- quiet endpoints ----------------------------------------------------------------
+
+def quiet_publisher(node, msg_type, topic: str, qos: QoSProfile):
+    """
+    Create a publisher without rclpy's default QoS event handlers.
+
+    Those handlers (incompatible QoS, incompatible type) are two waitables
+    per endpoint that the executor walks at every wake-up, for events that
+    come at discovery: in lockstep sim time, hundreds of wake-ups a second.
+    Every publisher here is reliable, so only a durability mismatch can be
+    incompatible, and the subscriber's own node reports that; the planner
+    also reports it from the ROS graph (``_check_publishers``).
+    """
+    return node.create_publisher(
+        msg_type, topic, qos,
+        event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
+def quiet_subscription(node, msg_type, topic: str, callback, qos: QoSProfile):
+    """Create a subscription without rclpy's default QoS event handlers (as above)."""
+    return node.create_subscription(
+        msg_type, topic, callback, qos,
+        event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
 
 # -- events as messages -------------------------------------------------------------

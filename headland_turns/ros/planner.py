@@ -34,7 +34,6 @@ import numpy as np
 import rclpy
 import rclpy.time
 from rclpy.clock import ROSClock
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import qos_check_compatible, QoSCompatibility
 from rclpy.serialization import serialize_message
@@ -148,21 +147,12 @@ class PlannerNode(Node):
             f'{self._settings.control_rate:g} Hz')
 
     def _publisher(self, msg_type, topic, qos):
-        # Every publisher here is reliable, and the latched ones transient-local:
-        # no subscriber QoS can be incompatible with them, so the default QoS
-        # event handlers could never fire.  Without them the executor has far
-        # fewer entities to walk at every wake-up (3 % of a core at 100 Hz).
-        quiet = PublisherEventCallbacks(use_default_callbacks=False)
-        return self.create_publisher(msg_type, topic, qos, event_callbacks=quiet)
+        return interface.quiet_publisher(self, msg_type, topic, qos)
 
     def _subscription(self, msg_type, topic, callback, qos):
-        # rclpy's default event handlers (incompatible QoS, incompatible type)
-        # are two waitables per subscription that the executor walks at every
-        # wake-up, 200 times a second while streaming at 100 Hz, for events
-        # that come at discovery.  The same warnings come from
+        # The warnings rclpy's default event handlers would give come from
         # _check_publishers instead, once a second, from the ROS graph.
-        quiet = SubscriptionEventCallbacks(use_default_callbacks=False)
-        return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=quiet)
+        return interface.quiet_subscription(self, msg_type, topic, callback, qos)
 
     def _on_timer(self):
         """Stream the turn's setpoint if one streams; once a second, diagnostics."""
