@@ -116,35 +116,98 @@ def marker_array(turn, pass_end: Pose2D, header, spacing: float, samples=None) -
     """
     Build markers: the path coloured by curvature and the labelled characteristic points.
 
-    ``samples`` is ``turn.sample_spacing(spacing)``, if the caller has it.
+    Each marker's points are in the turn frame and its pose places it at
+    ``pass_end`` (RViz draws a marker's points in its pose), so the markers
+    of a turn planned ahead differ from one pass end to the next only in
+    their stamps and poses (``PlacedMarkers``).  ``samples`` is
+    ``turn.sample_spacing(spacing)``, if the caller has it.
     """
+    markers, local = _turn_markers(turn, spacing, samples)
+    for marker, (x, y, z, qx, qy, qz, qw) in zip(markers, _placed(pass_end, local)):
+        marker.header = header
+        marker.pose.position = Point(x=x, y=y, z=z)
+        marker.pose.orientation = Quaternion(x=qx, y=qy, z=qz, w=qw)
+    return MarkerArray(markers=markers)
+
+
+def _turn_markers(turn, spacing: float, samples=None) -> tuple:
+    """Return the markers without header or pose, and each one's (x, y, z) in the turn frame."""
     smp = turn.sample_spacing(spacing) if samples is None else samples
-    x, y, _ = pass_end.apply(smp.x, smp.y, smp.heading)
     kmax = max(float(np.max(np.abs(smp.kappa))), 1e-12)
-    line = Marker(header=header, ns='turn_path', id=0, type=Marker.LINE_STRIP,
-                  action=Marker.ADD)
-    line.pose.orientation.w = 1.0
+    line = Marker(ns='turn_path', id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
     line.scale.x = 0.08
-    line.points = [_point(a, b) for a, b in zip(x.tolist(), y.tolist())]
+    line.points = [_point(a, b) for a, b in zip(smp.x.tolist(), smp.y.tolist())]
     # Blue on straights, red at full curvature: where the steering works hardest.
     line.colors = [ColorRGBA(r=float(abs(k) / kmax), g=0.2, b=float(1 - abs(k) / kmax), a=1.0)
                    for k in smp.kappa]
     # DELETEALL first, so that the previous turn's labels do not linger.
-    clear = Marker(header=header, ns='turn_points', id=0, action=Marker.DELETEALL)
-    markers = [clear, line]
+    clear = Marker(ns='turn_points', id=0, action=Marker.DELETEALL)
+    markers, local = [clear, line], [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
     for i, name in enumerate(sorted(turn.points, key=turn.points.get)):
         px, py, _ = turn.point(name)
-        wx, wy, _ = pass_end.apply(px, py, 0.0)
-        for kind, offset in ((Marker.SPHERE, 0), (Marker.TEXT_VIEW_FACING, 0.4)):
-            m = Marker(header=header, ns='turn_points', id=2 * i + (kind == Marker.SPHERE),
-                       type=kind, action=Marker.ADD)
-            m.pose.position = Point(x=float(wx), y=float(wy), z=float(offset))
-            m.pose.orientation.w = 1.0
+        for kind, offset in ((Marker.SPHERE, 0.0), (Marker.TEXT_VIEW_FACING, 0.4)):
+            m = Marker(ns='turn_points', id=2 * i + (kind == Marker.SPHERE), type=kind,
+                       action=Marker.ADD)
             m.scale.x = m.scale.y = m.scale.z = 0.25 if kind == Marker.SPHERE else 0.4
             m.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
             m.text = name if kind == Marker.TEXT_VIEW_FACING else ''
             markers.append(m)
-    return MarkerArray(markers=markers)
+            local.append((float(px), float(py), offset))
+    return markers, local
+
+
+def _placed(pass_end: Pose2D, local) -> list:
+    """Return the poses (x, y, z, qx, qy, qz, qw) of markers at ``local`` in the turn frame."""
+    c, s = math.cos(pass_end.yaw), math.sin(pass_end.yaw)
+    qz, qw = math.sin(0.5 * pass_end.yaw), math.cos(0.5 * pass_end.yaw)
+    return [(pass_end.x + c * x - s * y, pass_end.y + s * x + c * y, z, 0.0, 0.0, qz, qw)
+            for x, y, z in local]
+
+
+class PlacedMarkers:
+    """
+    A turn's markers serialized once, placed at any pass end by rewriting bytes.
+
+    Building and serializing the markers' few hundred Python objects costs
+    some 25 ms, on the thread that streams the turn's setpoints; a turn
+    planned ahead is placed at a pass end by writing each marker's stamp and
+    pose (``marker_array``'s layout) into its CDR, some microseconds.  The
+    offsets are found by serializing once with a distinct stamp and pose per
+    marker; ``test_messages`` holds the result byte for byte to rclpy's
+    serialization of ``marker_array``.
+    """
+
+    def __init__(self, turn, frame_id: str, spacing: float, samples=None):
+        from builtin_interfaces.msg import Time
+        from rclpy.serialization import serialize_message
+        from std_msgs.msg import Header
+        markers, self._local = _turn_markers(turn, spacing, samples)
+        stamps = [(2_000_000_011 + 7919 * i, 999_999_937 - 104_729 * i)
+                  for i in range(len(markers))]
+        poses = [tuple(1e-300 * (1 + i) + j * 1e-250 for j in range(7))
+                 for i in range(len(markers))]
+        for marker, (sec, nanosec), pose in zip(markers, stamps, poses):
+            marker.header = Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=frame_id)
+            marker.pose.position = Point(x=pose[0], y=pose[1], z=pose[2])
+            marker.pose.orientation = Quaternion(x=pose[3], y=pose[4], z=pose[5], w=pose[6])
+        self._cdr = serialize_message(MarkerArray(markers=markers))
+        self._stamp_at = [self._find(struct.pack('<iI', *stamp)) for stamp in stamps]
+        self._pose_at = [self._find(struct.pack('<7d', *pose)) for pose in poses]
+
+    def _find(self, pattern: bytes) -> int:
+        at = self._cdr.find(pattern)
+        if at < 0 or self._cdr.find(pattern, at + 1) >= 0:
+            raise ValueError('the markers\' CDR does not hold each stamp and pose once')
+        return at
+
+    def cdr(self, pass_end: Pose2D, stamp) -> bytes:
+        """Return the markers placed at ``pass_end`` and stamped ``stamp``, serialized."""
+        out = bytearray(self._cdr)
+        poses = _placed(pass_end, self._local)
+        for stamp_at, pose_at, pose in zip(self._stamp_at, self._pose_at, poses):
+            struct.pack_into('<iI', out, stamp_at, stamp.sec, stamp.nanosec)
+            struct.pack_into('<7d', out, pose_at, *pose)
+        return bytes(out)
 
 
 def joint_trajectory(joint_names, times, angles, rates, header) -> JointTrajectory:

@@ -27,7 +27,7 @@ Trigger), after which it is idle, streaming nothing, as before any turn.
 While it holds, ``/diagnostics`` says ERROR with the abort's reason.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 import math
 
 import numpy as np
@@ -74,6 +74,7 @@ class _Planned:
     turn: object
     samples: object
     trajectory: bytes | None = None  # serialized at its first pass end
+    markers: dict = field(default_factory=dict)  # {frame_id: messages.PlacedMarkers}
 
 
 @dataclass
@@ -250,8 +251,7 @@ class PlannerNode(Node):
         self._start(follower, settings, now_ns)
         if replaced is not None and replaced.follower.status == ABORTED:
             self._publish_diagnostics()   # OK again at once, not at the next second
-        self._marker_pub.publish(messages.marker_array(turn, pass_end, header, spacing,
-                                                       self._samples_ahead(turn, settings)))
+        self._publish_markers(turn, pass_end, header, settings)
         # Stamped with the stream's start, so a joint_trajectory_controller
         # and the streamed setpoints agree on when the turn began.
         start = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg())
@@ -442,6 +442,19 @@ class PlannerNode(Node):
         self._event(interface.TurnRejected(reason=reason, frame_id=frame_id))
 
     # -- publishing -------------------------------------------------------
+
+    def _publish_markers(self, turn, pass_end: Pose2D, header, s):
+        ahead = self._ahead_of(turn, s)
+        if ahead is None:
+            self._marker_pub.publish(messages.marker_array(turn, pass_end, header,
+                                                           s.path_spacing))
+            return
+        # Planned ahead: serialized once per frame, placed by rewriting bytes.
+        placed = ahead.markers.get(header.frame_id)
+        if placed is None:
+            placed = ahead.markers[header.frame_id] = messages.PlacedMarkers(
+                turn, header.frame_id, s.path_spacing, ahead.samples)
+        self._marker_pub.publish(placed.cdr(pass_end, header.stamp))
 
     def _publish_trajectory(self, turn, s, header):
         ahead = self._ahead_of(turn, s)
