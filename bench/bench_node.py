@@ -26,7 +26,9 @@ probe process:
   process wake-ups set.  Each latency is split at the path's header stamp
   (the planner stamps it after planning, the echo at callback entry): send
   to stamp is delivery, wake-up and planning, stamp to receipt serializing,
-  publishing and delivery back;
+  publishing and delivery back.  The receipt is taken twice: by the probe's
+  middleware (rmw's received timestamp: what a C++ consumer would see) and
+  in its rclpy callback (after the probe's own Python wake-up);
 - the achieved stream rate and its period jitter at 50 and 100 Hz, from the
   setpoints' header stamps (the node's clock) and from their arrival times;
 - the planner process's CPU share while streaming, from /proc.
@@ -163,13 +165,15 @@ class PathClient(Node):
         self.raw = raw
         self.create_subscription(Path, 'turn_path', self._on_path, LATCHED, raw=raw)
 
-    def _on_path(self, msg):
+    def _on_path(self, msg, info):
         now = time.time()
         if self.raw:
             sec, nanosec = struct.unpack_from('<iI', msg, 4)
         else:
             sec, nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
-        self.arrivals.append((now, sec + nanosec * 1e-9))
+        # The middleware's own receipt time (the system clock, as time.time):
+        # when the path reached this process, before its executor woke.
+        self.arrivals.append((now, sec + nanosec * 1e-9, info['received_timestamp'] * 1e-9))
         self.arrived.set()
 
     def wait_matched(self, timeout=30.0):
@@ -181,9 +185,10 @@ class PathClient(Node):
 
     def send(self, i):
         """
-        Publish pass end ``i`` and wait for its path; return (send, stamp, receipt) or None.
+        Publish pass end ``i`` and wait for its path; return its times, or None.
 
-        Wall-clock times (time.time, the clock ROS stamps with), s.  The pass
+        (send, stamp, receipt in the callback, receipt by the middleware):
+        wall-clock times (time.time, the clock ROS stamps with), s.  The pass
         end's own stamp is zero, so the planner stamps the path itself.
         """
         before = len(self.arrivals)
@@ -198,8 +203,8 @@ class PathClient(Node):
         # that the executor thread needs to deliver the path.
         self.arrived.wait(timeout=5)
         if len(self.arrivals) > before:
-            received, stamp = self.arrivals[-1]
-            return t0, stamp, received
+            received, stamp, taken = self.arrivals[-1]
+            return t0, stamp, received, taken
         return None
 
 
@@ -265,13 +270,22 @@ def measure_latency(clients, n, period=0.1):
 
 
 def describe_latency(name, times):
-    """Print the latency's percentiles and its split at the path's stamp."""
-    total = times[:, 2] - times[:, 0]
-    inward, outward = times[:, 1] - times[:, 0], times[:, 2] - times[:, 1]
-    print(f'  {name:<26} p50 {pct(total, 50):5.2f}  p95 {pct(total, 95):5.2f}  '
-          f'p99 {pct(total, 99):5.2f}  max {pct(total, 100):5.2f} ms  (n={len(total)}); '
-          f'send->stamp p50 {pct(inward, 50):.2f} p99 {pct(inward, 99):.2f}, '
-          f'stamp->receipt p50 {pct(outward, 50):.2f} p99 {pct(outward, 99):.2f}')
+    """
+    Print the latency's percentiles and its split at the path's stamp.
+
+    Two receipts: by the receiving process's middleware (rmw's received
+    timestamp, which a C++ consumer such as Nav2 would see within tens of
+    microseconds) and in its rclpy callback (after this Python executor's own
+    wake-up, the bench's cost, not the planner's).
+    """
+    total, taken = times[:, 2] - times[:, 0], times[:, 3] - times[:, 0]
+    inward, outward = times[:, 1] - times[:, 0], times[:, 3] - times[:, 1]
+    print(f'  {name:<18} received p50 {pct(taken, 50):5.2f}  p95 {pct(taken, 95):5.2f}  '
+          f'p99 {pct(taken, 99):5.2f}  max {pct(taken, 100):5.2f} ms;  in the callback '
+          f'p50 {pct(total, 50):5.2f}  p95 {pct(total, 95):5.2f}  p99 {pct(total, 99):5.2f} '
+          f'ms  (n={len(total)}); send->stamp p50 {pct(inward, 50):.2f} '
+          f'p99 {pct(inward, 99):.2f}, stamp->received p50 {pct(outward, 50):.2f} '
+          f'p99 {pct(outward, 99):.2f}')
 
 
 def latency_round(executors, n, rate=50.0):
