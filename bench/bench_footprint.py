@@ -165,8 +165,10 @@ def figures(turn, mach, boundary, fpm):
 
     def report():
         swept = fpm.sweep(turn, mach)
-        fitted = boundary.fits(swept)
-        return [boundary.clearance(swept, part, fitted) for part, _ in swept.parts]
+        boundary.fits(swept)
+        # Without ``fitted=`` (dead since the check measures the clearance):
+        # older revisions accept the call as well.
+        return [boundary.clearance(swept, part) for part, _ in swept.parts]
 
     def build():
         return type(boundary)(boundary.polygon, boundary.margin)

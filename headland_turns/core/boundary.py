@@ -28,9 +28,10 @@ and ``clearance`` (``_assess``):
   rings' prepared edge index to all parts at once.  It is the swept area's
   clearance when the swept area is inside, and it is inside when that
   distance is > 0, one of its points is inside the polygon and no ring lies
-  wholly inside it (one vertex of each ring tested against the swept area:
-  a bounding box, then the covers of groups of steps, ``footprint.pair_covers``,
-  then the exact pieces, ``footprint.pair_pieces``, of a cover that holds one);
+  wholly inside it (only a ring whose bounding box is inside the swept area's
+  can be; one vertex of each such ring is tested against the swept area: the
+  covers of groups of steps, ``footprint.pair_covers``, then the exact
+  pieces, ``footprint.pair_pieces``, of a cover that holds one);
 - ``fits``: every part inside, its clearance at least the margin;
 - ``clearance``: the signed distance of a turn's swept areas to the
   boundary and its worst point.  Inside, the distance above.  Outside,
@@ -90,6 +91,7 @@ class Boundary:
     _rings: shapely.Geometry = field(init=False, repr=False, compare=False)
     _field: shapely.Geometry = field(init=False, repr=False, compare=False)
     _ring_points: np.ndarray = field(init=False, repr=False, compare=False)
+    _ring_boxes: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         poly = self.polygon
@@ -118,6 +120,10 @@ class Boundary:
         # has this vertex inside the swept area (``_assess``).
         object.__setattr__(self, '_ring_points', np.array(
             [poly.exterior.coords[0]] + [hole.coords[0] for hole in poly.interiors]))
+        # Each ring's bounding box (x0, y0, x1, y1): a ring wholly inside a
+        # swept area has its box inside the swept area's (``_holds``).
+        object.__setattr__(self, '_ring_boxes', shapely.bounds(
+            [poly.exterior] + list(poly.interiors)).reshape(-1, 4))
 
     def fits(self, swept: Sweep) -> bool:
         """
@@ -129,14 +135,12 @@ class Boundary:
         """
         return all(a.inside and a.distance >= self.margin for a in self._assess(swept))
 
-    def clearance(self, swept: Sweep, part: str | None = None,
-                  fitted: bool = False) -> Clearance:
+    def clearance(self, swept: Sweep, part: str | None = None) -> Clearance:
         """
         Return the signed clearance of every swept area, or of one part's (``Clearance``).
 
         A part inside the boundary takes the distance ``_assess`` measured
-        (shared with ``fits``; ``fitted`` is accepted from callers that know
-        and changes nothing).  For a part that reaches outside, the pieces
+        (shared with ``fits``).  For a part that reaches outside, the pieces
         of the steps whose cover is not inside are measured for how far they
         reach past the boundary.
         """
@@ -173,7 +177,7 @@ class Boundary:
         start = np.array([corners[0, 0] for corners in parts])
         inside = (dist > 0.0) & shapely.contains_xy(self._field, start[:, 0], start[:, 1])
         out = tuple(_Assessed(float(d), float(e[1, 0]), float(e[1, 1]), bool(
-            ok and not _holds(corners, swept.tol, self._ring_points)))
+            ok and not _holds(corners, swept.tol, self._ring_points, self._ring_boxes)))
             for d, e, ok, corners in zip(dist, ends, inside, parts))
         cache[id(self)] = (self, out)
         return out
@@ -224,16 +228,24 @@ class _Assessed:
     inside: bool
 
 
-def _holds(corners, tol: float, points) -> bool:
+def _holds(corners, tol: float, points, boxes) -> bool:
     """
     Tell whether any of ``points`` (k, 2) is in the area the rectangle ``corners`` sweeps.
 
-    The corners' bounding box grown by tol holds the swept area, and so does
-    each group of steps' cover (``footprint.pair_covers``, a convex box):
-    only the steps of a cover that holds a point are built as pieces.
+    Point i is a vertex of a ring whose bounding box is ``boxes[i]`` (x0,
+    y0, x1, y1), and the question is whether that ring lies wholly inside
+    the swept area: so a ring whose box is not inside the corners' bounding
+    box grown by tol (which holds the swept area) is not, whatever its
+    vertex (the field's own edge around the turn, always).  Each group of
+    steps' cover (``footprint.pair_covers``, a convex box) holds its steps'
+    swept area: only the steps of a cover that holds a point are built as
+    pieces.
     """
-    lo, hi = corners.min(axis=(0, 1)) - tol, corners.max(axis=(0, 1)) + tol
-    points = points[((points >= lo) & (points <= hi)).all(axis=1)]
+    xs, ys = corners[..., 0], corners[..., 1]
+    # Per coordinate: numpy's reductions over a short last axis are slow.
+    x0, x1, y0, y1 = xs.min() - tol, xs.max() + tol, ys.min() - tol, ys.max() + tol
+    points = points[(boxes[:, 0] >= x0) & (boxes[:, 1] >= y0) & (boxes[:, 2] <= x1)
+                    & (boxes[:, 3] <= y1)]
     if not len(points):
         return False
     if len(corners) < 2:

@@ -248,9 +248,9 @@ def candidate_turns(request: TurnRequest, machine: Machine, boundary: Boundary,
     return tuple(sorted(out, key=lambda c: c[0].length))
 
 
-def _parts_clearance(boundary: Boundary, swept: Sweep, fitted: bool = False) -> tuple:
-    body = boundary.clearance(swept, 'body', fitted)
-    imp = boundary.clearance(swept, 'implement', fitted) if len(swept.parts) > 1 else None
+def _parts_clearance(boundary: Boundary, swept: Sweep) -> tuple:
+    body = boundary.clearance(swept, 'body')
+    imp = boundary.clearance(swept, 'implement') if len(swept.parts) > 1 else None
     worst = body if imp is None or body.distance <= imp.distance else imp
     return worst, body, imp
 
@@ -277,7 +277,7 @@ def fit_turn(request: TurnRequest, machine: Machine, boundary: Boundary | None,
         if boundary.fits(swept):
             if report:
                 tried = [_tried(boundary, *f) for f in failed]
-            worst, body, imp = _parts_clearance(boundary, swept, fitted=True)
+            worst, body, imp = _parts_clearance(boundary, swept)
             tried.append(Tried(turn.kind, turn.length, turn.headland_depth, d, worst, True))
             return Fit(turn, swept, worst, body, imp, d, alignment(psi, d, machine),
                        tuple(tried))
@@ -325,7 +325,7 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
         if not (ok or report):
             tried.append(Tried(turn.kind, turn.length, turn.headland_depth, 0.0, None, False))
             return 'the footprint does not fit the boundary'
-        parts = _parts_clearance(boundary, swept, fitted=ok)
+        parts = _parts_clearance(boundary, swept)
         tried.append(Tried(turn.kind, turn.length, turn.headland_depth, 0.0, parts[0], ok))
         if ok:
             passed[:] = [turn.segments, swept, parts]
@@ -352,7 +352,7 @@ def fit_pose_turn(request: TurnRequest, goal: tuple, machine: Machine,
         _, swept, (worst, body, imp) = passed
     else:
         swept = sweep(turn, machine, tol)
-        worst, body, imp = _parts_clearance(boundary, swept, fitted=True)
+        worst, body, imp = _parts_clearance(boundary, swept)
     return Fit(turn, swept, worst, body, imp, d, aligned, tuple(tried))
 
 
