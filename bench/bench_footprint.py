@@ -196,7 +196,7 @@ def main():
           f'{min(t.length for t in turns):.1f}..{max(t.length for t in turns):.1f} m; '
           f'median over {REPEAT} runs per turn, then over the turns; ms\n')
     print(f'{"machine":<27}{"field":<6}{"code":<8}{"samples":>7}{"check wall":>11}{"cpu":>6}'
-          f'{"+clearance wall":>16}{"cpu":>6}{"max wall":>9}{"build cpu":>10}')
+          f'{"+clearance wall":>16}{"cpu":>6}{"max wall":>9}{"cpu":>6}{"build cpu":>10}')
     for name in IMPLEMENTS:
         for label, gap in FIELDS:
             rows = {code: [] for code, _, _ in paths}
@@ -211,7 +211,8 @@ def main():
                 r = np.array(rows[code])
                 med = np.median(r, axis=0) * np.array([1, 1e3, 1e3, 1e3, 1e3, 1e3])
                 print(f'{name:<27}{label:<6}{code:<8}{med[0]:7.0f}{med[1]:11.2f}{med[2]:6.2f}'
-                      f'{med[3]:16.2f}{med[4]:6.2f}{r[:, 3].max() * 1e3:9.2f}{med[5]:10.2f}')
+                      f'{med[3]:16.2f}{med[4]:6.2f}{r[:, 3].max() * 1e3:9.2f}'
+                      f'{r[:, 4].max() * 1e3:6.2f}{med[5]:10.2f}')
     print(f'\nload average {", ".join(f"{v:.2f}" for v in os.getloadavg())} (after)')
 
 
