@@ -515,8 +515,12 @@ def chord_bounds(kappa, sigma, machine: Machine) -> np.ndarray:
     + kappa^2) b.  A trailed implement's point, b_t from the hitch (a behind
     OT): the hitch's own kappa + (sigma + kappa^2) a plus (sigma_t + k_t^2)
     b_t, with k_t = sqrt(1 + a^2 kappa^2) / L and sigma_t = (a sigma +
-    (1 + a kappa)(kappa + k_t)) / L its heading's rate and rate's rate: the
-    hitch moves and the implement turns about it, so the two add.
+    sqrt(1 + a^2 kappa^2)(kappa + k_t)) / L its heading's rate and rate's
+    rate: the hitch moves and the implement turns about it, so the two add.
+    (d theta_t/ds = (sin psi - a kappa cos psi) / L differentiated is
+    ((cos psi + a kappa sin psi) psi' - a kappa' cos psi) / L; the factor of
+    psi' is at most sqrt(1 + a^2 kappa^2) by Cauchy-Schwarz, and |psi'| =
+    |kappa - d theta_t/ds| <= kappa + k_t.)
     """
     kappa, sigma = np.abs(np.asarray(kappa, float)), np.abs(np.asarray(sigma, float))
     bound = kappa + (sigma + kappa * kappa) * _rigid_reach(machine)
@@ -525,7 +529,7 @@ def chord_bounds(kappa, sigma, machine: Machine) -> np.ndarray:
         a, length = machine.hitch_offset, imp.drawbar
         b_t = math.hypot(length + 0.5 * imp.depth, 0.5 * imp.width)
         k_t = np.sqrt(1.0 + (a * kappa) ** 2) / length
-        sigma_t = (a * sigma + (1.0 + a * kappa) * (kappa + k_t)) / length
+        sigma_t = a * sigma / length + k_t * (kappa + k_t)
         bound = np.maximum(bound, kappa + (sigma + kappa * kappa) * a
                            + (sigma_t + k_t * k_t) * b_t)
     return bound
