@@ -371,8 +371,9 @@ def outlines(parts) -> np.ndarray:
     """
     Return ``outline`` of each rectangle's corners in ``parts`` (all sampled alike), one array.
 
-    Every part's four lines are made in one shapely call and gathered into
-    one multi-line per part in a second: making geometries costs per
+    Every part's four lines are made in one ``from_ragged_array`` call, the
+    multi-lines directly from the coordinates (a third of the time of
+    making lines and then gathering them): making geometries costs per
     geometry, and GEOS indexes a long line's segments in short runs anyway.
     """
     corners = np.stack(parts)                           # (p, n, 4, 2)
@@ -381,9 +382,9 @@ def outlines(parts) -> np.ndarray:
     paths = corners[:, :, 1:].transpose(0, 2, 1, 3).reshape(k, 3 * n, 2)
     coords = np.concatenate((rounds, paths), axis=1).reshape(-1, 2)
     # Line j of part i: the round, then corners 1, 2, 3 (n points each).
-    sizes = np.tile(np.array([5 * n, n, n, n]), k)
-    lines = shapely.linestrings(coords, indices=np.repeat(np.arange(4 * k), sizes))
-    return shapely.multilinestrings(lines, indices=np.repeat(np.arange(k), 4))
+    ends = np.cumsum(np.tile(np.array([5 * n, n, n, n]), k))
+    return shapely.from_ragged_array(shapely.GeometryType.MULTILINESTRING, coords,
+                                     (np.concatenate(([0], ends)), np.arange(0, 4 * k + 1, 4)))
 
 
 # --- the trailer ---------------------------------------------------------------------
