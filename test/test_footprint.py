@@ -170,6 +170,23 @@ def test_swept_pieces_match_a_twenty_times_denser_union(make, implement):
         assert _directed(union, dense, 0.03) <= swept.tol
 
 
+@pytest.mark.parametrize('make, implement', [
+    (_u, fp.Trailed(12.0, 2.0, 1.5, 1.0)), (_omega, fp.Trailed(6.0, 4.0, 0.5, 1.5))])
+def test_trailed_corners_keep_within_the_tolerance_of_their_chords(make, implement):
+    # The trailed implement's sampling (chord_bounds on the turn, the
+    # tractrix's bound on the straights after it): every corner's path,
+    # followed twenty times finer, stays within tol of its chords (0.66 and
+    # 0.77 cm here, the worst on the run-on; a quarter of chord_bounds'
+    # bound would give 1.7 cm on the omega turn).
+    turn, machine = make(), fp.machine_for(None, implement)
+    swept = fp.sweep(turn, machine)
+    fine = fp.sweep(turn, machine, step=swept.step / 20)
+    for j in range(4):
+        chords = shapely.LineString(swept.implement_corners[:, j])
+        gap = shapely.distance(chords, shapely.points(fine.implement_corners[:, j]))
+        assert gap.max() <= swept.tol
+
+
 def test_hulls_of_consecutive_footprints_would_overfill():
     # Why the edge pieces: the hull of two footprints fills in where the
     # implement turns about a point near it (its inner tip at a U-turn).
