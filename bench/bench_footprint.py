@@ -28,38 +28,46 @@ report on top (``Boundary.clearance`` of body and implement; since the check
 measures the clearance, it adds nothing now).  "build" is ``Boundary(...)``,
 which the node and the whole-field demo make once per turn (in its frame).
 Wall-clock medians (timeit, perf_counter) and, beside them, CPU-time medians
-(process_time), which a shared machine's other load inflates less.
-``--baseline REV`` loads that revision's footprint and boundary modules
-(``git show``) and times them turn by turn beside today's, on the same turns
-and fields.  Figures are printed, never asserted in tests.
+(process_time), which a shared machine's other load inflates less; "max" is
+the slowest turn's check + clearance (its median over the runs), wall and
+CPU.  ``--baseline REV`` loads that revision's footprint and boundary
+modules (``git show``) and times them turn by turn beside today's, on the
+same turns and fields.  Figures are printed, never asserted in tests.
 
-One run, 2026-12-16, load average 10.0 before and 6.6 after on the 2 cores
-(other engineers' tests), ``--baseline 58595b8`` (before issue 14's speed-up),
-ms, median over the turns, "check + clearance" wall / CPU:
+One run, 2026-12-16 23:57, load average 5.6 before and 4.2 after on the 2
+cores (other engineers' tests and benches), ``--baseline c181a5d``, ms,
+check + clearance, median over the turns / the slowest turn, CPU (wall):
 
-    machine                     field  58595b8 (samples)      now (samples)
-    body only                   roomy   3.71 / 1.92  (95)     2.75 / 1.56  (41)
-    body only                   tight   8.52 / 4.08  (95)     2.02 / 1.54  (41)
-    mounted 6 m, 1.5 m behind   roomy   5.77 / 3.66 (133)     2.04 / 1.96  (51)
-    mounted 6 m, 1.5 m behind   tight   6.81 / 4.14 (133)     2.01 / 1.84  (51)
-    mounted 16 m, 2 m behind    roomy   4.42 / 3.83 (193)     1.86 / 1.93  (67)
-    mounted 16 m, 2 m behind    tight   7.07 / 5.17 (193)     1.88 / 1.94  (67)
-    trailed 6 m, drawbar 4 m    roomy   7.65 / 5.06 (200)     4.46 / 3.05 (102)
-    trailed 6 m, drawbar 4 m    tight   7.16 / 5.83 (200)     3.30 / 3.05 (102)
-    (hug: 10.0-57.6 / 7.3-28.2 before, 2.6-12.5 / 2.5-7.3 now; build 0.6-0.7
-    before, 0.2 now)
+    machine                     field  c181a5d             now
+    body only                   roomy  2.22 / 3.04 (7.3)   1.94 / 2.61 (6.4)
+    body only                   tight  2.09 / 3.27 (6.6)   1.83 / 2.32 (5.8)
+    body only                   hug    4.69 / 5.52 (12.7)  3.00 / 3.70 (7.8)
+    mounted 6 m, 1.5 m behind   roomy  3.03 / 3.45 (10.5)  2.65 / 3.45 (14.9)
+    mounted 6 m, 1.5 m behind   tight  3.08 / 3.58 (7.1)   2.80 / 3.32 (5.2)
+    mounted 6 m, 1.5 m behind   hug    4.21 / 5.02 (25.9)  3.92 / 4.43 (14.0)
+    mounted 16 m, 2 m behind    roomy  2.91 / 3.74 (7.5)   2.61 / 3.29 (7.6)
+    mounted 16 m, 2 m behind    tight  3.17 / 3.53 (7.5)   2.77 / 4.21 (7.7)
+    mounted 16 m, 2 m behind    hug    5.08 / 6.33 (12.6)  4.30 / 5.29 (9.1)
+    trailed 6 m, drawbar 4 m    roomy  4.16 / 5.23 (10.1)  3.23 / 4.86 (8.4)
+    trailed 6 m, drawbar 4 m    tight  4.69 / 5.27 (15.0)  3.95 / 4.82 (10.3)
+    trailed 6 m, drawbar 4 m    hug    5.92 / 12.1 (23.8)  5.06 / 7.31 (14.0)
 
-The check alone ("check" column) costs about what check + clearance costs
-(1.4-3.1 ms CPU): a candidate that does not fit pays the measurement too.
-The worst single turn's check + clearance wall time was 6-18 ms in that run
-(the scheduler's, at that load; CPU medians are 1.5-3.1 ms).  An earlier run
-at load 16 gave 1.4-3.2 ms CPU and 1.4-7.3 ms wall (trailed rows over 5 ms
-wall) for now, 1.9-6.2 / 4.0-14.9 ms for 58595b8.  A run 15 minutes after
-the table's (load 6.8 before, 9.1 after) was about twice as slow for both
-paths: now 1.5-5.7 ms CPU and 1.8-13.4 ms wall, 58595b8 3.4-8.9 / 8.4-21.7
-ms; there the mounted 16 m and trailed rows were over 5 ms (CPU 3.6 and
-4.2-5.7 ms).  The ratio to 58595b8 held in every run: 0.4-0.8 of its CPU
-time on these rows, 0.2-0.4 on hug.
+At that load wall time is about twice CPU time (half a core each).  What
+"now" changed: the swept-over test skips a ring whose box is not inside the
+swept area's (the hug field's edge had its first vertex in the box: covers
+and pieces built every check, up to 2.5 ms for the body); the trailed
+implement's chord bound is tighter (96 samples median, was 102); the
+outlines are made in one ``from_ragged_array``.  What is left, about half
+each: ``sweep`` (``Turn.at_s`` is half of it; a few hundred numpy calls of a
+few microseconds each on this machine) and GEOS's ``shortest_line`` from
+the rings to the outlines, about 1.5-2.5 us a segment when every step is
+near the fence (hug) and 0.3 us when few are.  Tried and dropped (slower
+here): an exact numpy point-segment search over boxes of steps (2-3 times
+GEOS's time: numpy's per-call cost, and temporaries of 100 kB and more
+were several times slower per element than small ones),
+leaving out lines inside the swept area (a tenth to two fifths fewer
+segments, but finding them cost more than GEOS saved), the outlines cut
+into chunks or their edges split or reordered (GEOS was no faster).
 """
 
 import argparse
