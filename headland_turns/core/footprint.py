@@ -371,8 +371,9 @@ def outlines(parts) -> np.ndarray:
     """
     Return ``outline`` of each rectangle's corners in ``parts`` (all sampled alike), one array.
 
-    Every part's four lines are made in one shapely call and gathered into
-    one multi-line per part in a second: making geometries costs per
+    Every part's four lines are made in one ``from_ragged_array`` call, the
+    multi-lines directly from the coordinates (a third of the time of
+    making lines and then gathering them): making geometries costs per
     geometry, and GEOS indexes a long line's segments in short runs anyway.
     """
     corners = np.stack(parts)                           # (p, n, 4, 2)
@@ -381,9 +382,9 @@ def outlines(parts) -> np.ndarray:
     paths = corners[:, :, 1:].transpose(0, 2, 1, 3).reshape(k, 3 * n, 2)
     coords = np.concatenate((rounds, paths), axis=1).reshape(-1, 2)
     # Line j of part i: the round, then corners 1, 2, 3 (n points each).
-    sizes = np.tile(np.array([5 * n, n, n, n]), k)
-    lines = shapely.linestrings(coords, indices=np.repeat(np.arange(4 * k), sizes))
-    return shapely.multilinestrings(lines, indices=np.repeat(np.arange(k), 4))
+    ends = np.cumsum(np.tile(np.array([5 * n, n, n, n]), k))
+    return shapely.from_ragged_array(shapely.GeometryType.MULTILINESTRING, coords,
+                                     (np.concatenate(([0], ends)), np.arange(0, 4 * k + 1, 4)))
 
 
 # --- the trailer ---------------------------------------------------------------------
@@ -515,8 +516,12 @@ def chord_bounds(kappa, sigma, machine: Machine) -> np.ndarray:
     + kappa^2) b.  A trailed implement's point, b_t from the hitch (a behind
     OT): the hitch's own kappa + (sigma + kappa^2) a plus (sigma_t + k_t^2)
     b_t, with k_t = sqrt(1 + a^2 kappa^2) / L and sigma_t = (a sigma +
-    (1 + a kappa)(kappa + k_t)) / L its heading's rate and rate's rate: the
-    hitch moves and the implement turns about it, so the two add.
+    sqrt(1 + a^2 kappa^2)(kappa + k_t)) / L its heading's rate and rate's
+    rate: the hitch moves and the implement turns about it, so the two add.
+    (d theta_t/ds = (sin psi - a kappa cos psi) / L differentiated is
+    ((cos psi + a kappa sin psi) psi' - a kappa' cos psi) / L; the factor of
+    psi' is at most sqrt(1 + a^2 kappa^2) by Cauchy-Schwarz, and |psi'| =
+    |kappa - d theta_t/ds| <= kappa + k_t.)
     """
     kappa, sigma = np.abs(np.asarray(kappa, float)), np.abs(np.asarray(sigma, float))
     bound = kappa + (sigma + kappa * kappa) * _rigid_reach(machine)
@@ -525,7 +530,7 @@ def chord_bounds(kappa, sigma, machine: Machine) -> np.ndarray:
         a, length = machine.hitch_offset, imp.drawbar
         b_t = math.hypot(length + 0.5 * imp.depth, 0.5 * imp.width)
         k_t = np.sqrt(1.0 + (a * kappa) ** 2) / length
-        sigma_t = (a * sigma + (1.0 + a * kappa) * (kappa + k_t)) / length
+        sigma_t = a * sigma / length + k_t * (kappa + k_t)
         bound = np.maximum(bound, kappa + (sigma + kappa * kappa) * a
                            + (sigma_t + k_t * k_t) * b_t)
     return bound
