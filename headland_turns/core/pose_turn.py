@@ -55,13 +55,14 @@ from headland_turns.core.analysis import dubins_pose_length
 from headland_turns.core.auto import design_limits
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.steering import Vehicle
-from headland_turns.core.curves import arc, chord, GAUSS_NODES, GAUSS_WEIGHTS, Segment, straight
+from headland_turns.core.curves import (
+    arc, chord, GAUSS_NODES, GAUSS_WEIGHTS, MAX_PANEL_PHASE, Segment, straight)
 from headland_turns.core.limits import (
     curvature_bounds, CurvatureBounds, peak_curvature, transition_rate_gains)
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.request import TurnRequest
 from headland_turns.core.solvers import brentq, minimize_scalar
-from headland_turns.core.turn import Candidate, Turn, TurnInfo
+from headland_turns.core.turn import Candidate, chain, Joints, Turn, TurnInfo
 from headland_turns.core.validation import require_finite
 
 #: Largest departure of the relative heading from pi, rad (45 deg).
@@ -338,23 +339,30 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     lengths = el.length(d).reshape(4, _GRID)
     d = d.reshape(4, _GRID)
     rot = np.exp(1j * phi)
-    out = []
-    for word in ('LSL', 'RSR', 'LSR', 'RSL'):
-        s1, _, s2 = WORDS[word]
-        i1, i2 = (0 if s1 > 0 else 1), (2 if s2 > 0 else 3)
-        v = (goal - ends[i1] - rot * ends[i2]) * np.conj(rot)
-        r = v.imag
-        # A sign change counts only where neither deflection wraps round, and
-        # a straight well below zero at both ends of a bracket is no path.
-        ok = (np.abs(np.diff(d[i1])) < math.pi) & (np.abs(np.diff(d[i2])) < math.pi)
-        # Opposite turns keep theirs: a gentler turn may close the gap (solve_gentle).
-        if s1 == s2:
-            ok &= np.maximum(v.real[:-1], v.real[1:]) > -_NEGATIVE_STRAIGHT
-        total = lengths[i1] + np.maximum(v.real, 0.0) + lengths[i2]
-        for i in np.flatnonzero(ok & (np.sign(r[:-1]) != np.sign(r[1:]))):
-            out.append(Bracket(float(min(total[i], total[i + 1])), word, float(phi[i]),
-                               float(phi[i + 1])))
-    return out
+    # The four words at once, rows in _CSC_WORDS order: their first and last
+    # turns' rows of the grid above.
+    first, last = _CSC_FIRST, _CSC_LAST
+    v = (goal - ends[first] - rot * ends[last]) * np.conj(rot)
+    r = v.imag
+    # A sign change counts only where neither deflection wraps round, and
+    # a straight well below zero at both ends of a bracket is no path.
+    ok = ((np.abs(np.diff(d[first], axis=1)) < math.pi)
+          & (np.abs(np.diff(d[last], axis=1)) < math.pi))
+    # Opposite turns keep theirs: a gentler turn may close the gap (solve_gentle).
+    ok[:2] &= np.maximum(v.real[:2, :-1], v.real[:2, 1:]) > -_NEGATIVE_STRAIGHT
+    total = lengths[first] + np.maximum(v.real, 0.0) + lengths[last]
+    rows, i = np.nonzero(ok & (np.sign(r[:, :-1]) != np.sign(r[:, 1:])))
+    approx = np.minimum(total[rows, i], total[rows, i + 1]).tolist()
+    return [Bracket(a, _CSC_WORDS[w], lo, hi) for a, w, lo, hi in
+            zip(approx, rows.tolist(), phi[i].tolist(), phi[i + 1].tolist())]
+
+
+#: The turn-straight-turn words in csc_brackets' order (the same-way ones first)
+#: and their first and last turns' rows of its grid (left, right by phi; left,
+#: right by psi - phi).
+_CSC_WORDS = ('LSL', 'RSR', 'LSR', 'RSL')
+_CSC_FIRST = np.array([0, 1, 0, 1])
+_CSC_LAST = np.array([2, 3, 3, 2])
 
 
 def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary):
@@ -377,8 +385,7 @@ def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary):
     elif (f_lo < 0.0) == (f_hi < 0.0):
         return None  # the table's bracket was not one of the exact residual
     else:
-        p = brentq(lambda q: gap(q).imag, br.lo, br.hi, xtol=1e-15,
-                   rtol=4.0 * np.finfo(float).eps)
+        p = _csc_root(goal, psi, s1, s2, el, br.lo, br.hi, f_lo)
     a, b = _wrap1(p, s1), _wrap1(psi - p, s2)
     length = gap(p).real
     if length < -1e-12:
@@ -389,6 +396,47 @@ def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary):
         return Bracket(float(el.length(a) + el.length(b) - length), br.word, p, p, gentle=True)
     length = max(0.0, length)
     return PosePath(br.word, (a, length, b), float(el.length(a) + length + el.length(b)))
+
+
+def _csc_root(goal: complex, psi: float, s1: int, s2: int, el: Elementary, lo: float,
+              hi: float, f_lo: float) -> float:
+    """
+    Return the straight's heading in [lo, hi] where the gap's normal component vanishes.
+
+    Newton's method on the exact ends and slopes (``Elementary.end_and_slope``):
+    with e = exp(i phi), gap = (goal - E1(a) - e E2(b)) conj(e), a and b
+    the turns' deflections (da/dphi = 1, db/dphi = -1), so
+    d gap / d phi = -E1'(a) conj(e) + E2'(b) - i E2(b) - i gap.  Every step
+    narrows the bracket and one that would leave it bisects instead, so it
+    converges to rounding like the Brent's method it replaces, in a few
+    plain-float steps.
+    """
+    p = 0.5 * (lo + hi)
+    for _ in range(100):
+        e = complex(math.cos(p), math.sin(p))
+        e1, de1 = el.end_and_slope(_wrap1(p, s1))
+        e2, de2 = el.end_and_slope(_wrap1(psi - p, s2))
+        gap = (goal - e1 - e * e2) * e.conjugate()
+        f = gap.imag
+        if f == 0.0:
+            return p
+        if (f < 0.0) == (f_lo < 0.0):
+            lo = p
+        else:
+            hi = p
+        slope = (-de1 * e.conjugate() + de2 - 1j * e2 - 1j * gap).imag
+        step = p - f / slope if slope != 0.0 else 0.5 * (lo + hi)
+        # Brent's tolerance (1e-15 + 4 eps |phi|): a step this small is rounding,
+        # even one that would leave the bracket by it.
+        tol = 1e-15 + 8.9e-16 * abs(p)
+        if abs(step - p) <= tol:
+            return step if lo <= step <= hi else p
+        if not lo < step < hi:
+            step = 0.5 * (lo + hi)
+        if hi - lo <= tol:
+            return step
+        p = step
+    return p
 
 
 def _gentle_gap(word: str, which: int, phi: float, p: float, goal: complex, psi: float,
@@ -463,11 +511,13 @@ def _newton_2d(gap_of, x, h, steps, inside, better):
             if moved is None:
                 return None
             cols.append((moved - gap) / h[i])
-        jac = np.array([[cols[0].real, cols[1].real], [cols[0].imag, cols[1].imag]])
-        try:
-            dx = -np.linalg.solve(jac, np.array([gap.real, gap.imag]))
-        except np.linalg.LinAlgError:
+        # The 2 x 2 system by Cramer's rule: np.linalg's call costs more than the solve.
+        c0, c1 = cols
+        det = c0.real * c1.imag - c1.real * c0.imag
+        if det == 0.0:
             return None
+        dx = -np.array([(gap.real * c1.imag - c1.real * gap.imag) / det,
+                        (c0.real * gap.imag - gap.real * c0.imag) / det])
         for _ in range(8):
             trial = x + dx
             if inside(trial):
@@ -668,19 +718,21 @@ def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     t = np.linspace(1e-9, _TWO_PI - 1e-9, _CCC_GRID)
     left = el.ends(t)
     length = el.length(t)
+    # Both words at once, LRL then RLR: their first turn's sign, their middle
+    # turn's centre from its start.
+    s1 = np.array([1.0, -1.0])[:, None]
+    om2 = np.array([el.omega.conjugate(), el.omega])[:, None]
+    e = np.where(s1 > 0.0, left, np.conj(left))
+    d = s1 * t
+    a = e + np.exp(1j * d) * om2
+    b = goal - np.exp(1j * (psi - d)) * (e + np.conj(om2))
     out = []
-    for word in ('LRL', 'RLR'):
-        s1, s2, s3 = _CCC_SIGNS[word]
-        om2 = el.omega if s2 > 0 else el.omega.conjugate()
-        e = left if s1 > 0 else np.conj(left)
-        d1 = d3 = s1 * t
-        a = e + np.exp(1j * d1) * om2
-        b = goal - np.exp(1j * (psi - d3)) * (e + np.conj(om2))
-        for i, j, u, w in _polyline_crossings(a, b):
-            p, q = d1[i] + u * (d1[i + 1] - d1[i]), d3[j] + w * (d3[j + 1] - d3[j])
-            mid = _wrap1(psi - q - p, s2)
-            approx = float(length[i] + length[j] + el.length(mid))
-            out.append(Bracket(approx, word, float(p), float(q)))
+    for w, i, j, u, v in _polyline_crossings(a, b):
+        word = ('LRL', 'RLR')[w]
+        p, q = d[w, i] + u * (d[w, i + 1] - d[w, i]), d[w, j] + v * (d[w, j + 1] - d[w, j])
+        mid = _wrap1(psi - q - p, _CCC_SIGNS[word][1])
+        approx = float(length[i] + length[j] + el.length(mid))
+        out.append(Bracket(approx, word, float(p), float(q)))
     return out
 
 
@@ -727,18 +779,23 @@ def _newton_ccc(x, goal, psi, om2, el):
 
 
 def _polyline_crossings(a: np.ndarray, b: np.ndarray) -> list:
-    """Return (i, j, u, w): piece i of polyline a crosses piece j of b at fractions u, w."""
-    da, db = np.diff(a), np.diff(b)
-    r = b[None, :-1] - a[:-1, None]
+    """
+    Return (k, i, j, u, w): piece i of polyline a[k] crosses piece j of b[k] at fractions u, w.
+
+    ``a`` and ``b`` hold one pair of polylines a row (complex), all crossed in one pass.
+    """
+    da, db = np.diff(a, axis=1), np.diff(b, axis=1)
+    r = b[:, None, :-1] - a[:, :-1, None]
 
     def cross(p, q):
         return p.real * q.imag - p.imag * q.real
-    den = cross(da[:, None], db[None, :])
+    den = cross(da[:, :, None], db[:, None, :])
     with np.errstate(divide='ignore', invalid='ignore'):
-        u = cross(r, db[None, :]) / den
-        w = cross(r, da[:, None]) / den
-    ii, jj = np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
-    return [(int(i), int(j), float(u[i, j]), float(w[i, j])) for i, j in zip(ii, jj)]
+        u = cross(r, db[:, None, :]) / den
+        w = cross(r, da[:, :, None]) / den
+    kk, ii, jj = np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
+    return list(zip(kk.tolist(), ii.tolist(), jj.tolist(), u[kk, ii, jj].tolist(),
+                    w[kk, ii, jj].tolist()))
 
 
 def dip_half(d: float, kd: float, el: Elementary) -> tuple | None:
@@ -1017,7 +1074,7 @@ def extreme_points(turn: Turn, direction: float) -> np.ndarray:
     stationary where the path runs parallel to it, heading = direction + n pi;
     heading is monotonic inside every segment, so those points, the joints
     and the ends are all its extremes.  Arcs have them in closed form,
-    transitions by Brent's method on eq. (4).
+    transitions by a bracketed Newton's method on eq. (4) (``_heading_root``).
     """
     found = list(turn.segment_starts)
     theta = 0.0
@@ -1031,14 +1088,53 @@ def extreme_points(turn: Turn, direction: float) -> np.ndarray:
                 if seg.k1 != 0.0:
                     found.append(s0 + target / seg.k1)
                 continue
-            mean, half, length = 0.5 * (seg.k1 + seg.k2), 0.5 * (seg.k2 - seg.k1), seg.length
-
-            def f(u, mean=mean, half=half, length=length, target=target):
-                return mean * u - half * length / math.pi * math.sin(math.pi * u / length) - target
-            if f(0.0) * f(length) < 0.0:
-                found.append(s0 + brentq(f, 0.0, length, xtol=1e-14))
+            u = _heading_root(0.5 * (seg.k1 + seg.k2), 0.5 * (seg.k2 - seg.k1), seg.length,
+                              target)
+            if u is not None:
+                found.append(s0 + u)
         theta = t1
     return np.array(found)
+
+
+def _heading_root(mean: float, half: float, length: float, target: float) -> float | None:
+    """
+    Return where a transition has turned by ``target`` (0 < u < length), or None if nowhere.
+
+    Its heading mean u - half L / pi sin(pi u / L) is monotonic (its
+    derivative, the curvature, keeps one sign), so Newton's method inside a
+    bracket that every step narrows (bisection where a step would leave it)
+    converges to the root to rounding, as Brent's method did to 1e-14 m,
+    in a few plain-float steps instead of a scipy call.
+    """
+    w = math.pi / length
+
+    def f(u):
+        return mean * u - half / w * math.sin(w * u) - target
+    f_lo, f_hi = f(0.0), f(length)
+    if not f_lo * f_hi < 0.0:
+        return None
+    lo, hi = 0.0, length
+    u = length * f_lo / (f_lo - f_hi)
+    for _ in range(100):
+        fu = f(u)
+        if fu == 0.0:
+            return u
+        if (fu < 0.0) == (f_lo < 0.0):
+            lo = u
+        else:
+            hi = u
+        slope = mean - half * math.cos(w * u)
+        step = u - fu / slope if slope != 0.0 else 0.5 * (lo + hi)
+        # Within 1e-15 of the length a step is rounding (Brent's method stopped at 1e-14 m).
+        tol = 1e-15 * length
+        if abs(step - u) <= tol:
+            return step if lo <= step <= hi else u
+        if not lo < step < hi:
+            step = 0.5 * (lo + hi)
+        if hi - lo <= tol:
+            return step
+        u = step
+    return u
 
 
 def crosses_edge(turn: Turn, edge: CropEdge) -> float:
@@ -1073,32 +1169,114 @@ def depth_and_incursion(turn: Turn, edge: CropEdge) -> tuple:
     return depth, max(0.0, -float(np.min(side)))
 
 
+def _depth_and_incursion(segs: tuple, joints: Joints, edge: CropEdge) -> tuple:
+    """
+    Return ``depth_and_incursion`` of a candidate from its segments and joints, in plain floats.
+
+    The same extremes (``_extremes``), each point's position its segment's
+    start plus its displacement: a candidate that loses is never built as a
+    Turn nor evaluated in numpy, where a call's fixed cost is most of the price.
+    """
+    direction = math.atan2(edge.by - edge.ay, edge.bx - edge.ax)
+    depth = max(0.0, max(z.real for z in _extremes(segs, joints, 0.5 * math.pi)))
+    dx, dy = edge.bx - edge.ax, edge.by - edge.ay
+    if dy == 0.0:
+        raise ValueError('the crop edge must not run along the passes')
+    scale = (1.0 if dy >= 0.0 else -1.0) / math.hypot(dx, dy)
+    side = min(scale * ((z.real - edge.ax) * dy - (z.imag - edge.ay) * dx)
+               for z in _extremes(segs, joints, direction))
+    return depth, max(0.0, -side)
+
+
+def _extremes(segs: tuple, joints: Joints, direction: float) -> list:
+    """Return the positions (complex) of ``extreme_points``: the joints and where heading = direction + n pi."""
+    found = [complex(x, y) for x, y in zip(joints.x, joints.y)]
+    for seg, theta, x0, y0 in zip(segs, joints.heading, joints.x, joints.y):
+        t1 = theta + seg.heading_change
+        lo, hi = min(theta, t1), max(theta, t1)
+        for n in range(math.ceil((lo - direction) / math.pi),
+                       math.floor((hi - direction) / math.pi) + 1):
+            target = direction + n * math.pi - theta
+            if seg.k1 == seg.k2:
+                if seg.k1 != 0.0:
+                    u = target / seg.k1
+                    mid = theta + 0.5 * seg.k1 * u
+                    found.append(complex(x0, y0) + chord(u, seg.k1)
+                                 * complex(math.cos(mid), math.sin(mid)))
+                continue
+            mean, half = 0.5 * (seg.k1 + seg.k2), 0.5 * (seg.k2 - seg.k1)
+            u = _heading_root(mean, half, seg.length, target)
+            if u is not None:
+                found.append(complex(x0, y0) + _rise_to(seg, u, theta))
+    return found
+
+
+def _rise_to(seg: Segment, u: float, theta0: float) -> complex:
+    """
+    Return a transition's displacement after arc length u from its start at heading theta0.
+
+    Eqs. (7)-(8) by the composite Gauss-Legendre rule of ``curves`` (as many
+    panels as its phase needs), in plain floats for one point.
+    """
+    mean, half, w = 0.5 * (seg.k1 + seg.k2), 0.5 * (seg.k2 - seg.k1), math.pi / seg.length
+    panels = max(1, math.ceil(max(abs(seg.k1), abs(seg.k2)) * seg.length / MAX_PANEL_PHASE))
+    z = 0j
+    for k in range(panels):
+        for node, weight in zip(_NODES, _WEIGHTS):
+            t = u * (k + node) / panels
+            phase = theta0 + mean * t - half / w * math.sin(w * t)
+            z += weight * complex(math.cos(phase), math.sin(phase))
+    return z * (0.5 * u / panels)
+
+
+#: The Gauss-Legendre rule of ``curves`` on [0, 1] as plain floats (``_rise_to``).
+_NODES = [float(v) for v in 0.5 * (GAUSS_NODES + 1.0)]
+_WEIGHTS = [float(v) for v in GAUSS_WEIGHTS]
+
+
 def loops(turn: Turn) -> bool:
     """
-    Tell whether the turn's path crosses itself.
+    Tell whether the turn's path, sampled every LOOP_SPACING m as a polyline, crosses itself.
 
-    A path that turns by at most pi in all (the sum of |heading change| of
-    its pieces, each monotonic) cannot: a loop's tangent turns by more than
-    pi.  Otherwise the path sampled every LOOP_SPACING m is tested for a
-    crossing of two pieces that are not neighbours.
+    Where pieces i and j of the polyline cross (the first such pair), the
+    pieces between close a simple polygon whose corner at the crossing turns
+    by less than pi, so its tangent turns by more than pi between them (the
+    turning-tangent theorem: a simple polygon's exterior angles sum to
+    2 pi).  A piece's chord runs within the heading range over it, at most
+    kappa_peak * spacing from its start's; so only the pairs whose start
+    headings differ by more than pi less twice that can cross, and are
+    tested, and none where the heading's range over the whole turn is at
+    most pi (a path turning by at most pi cannot loop).
     """
-    s = _loop_samples(turn)
-    if s.size == 0:
+    segs = turn.segments
+    joints = np.cumsum([0.0] + [seg.heading_change for seg in segs])
+    if float(np.max(joints) - np.min(joints)) <= math.pi * (1.0 + 1e-12):
+        return False
+    n = max(2, math.ceil(turn.length / LOOP_SPACING) + 1)
+    s = np.linspace(0.0, turn.length, n)
+    heading = _headings(turn, joints, s)
+    reach = math.pi - 2.0 * peak_curvature(segs) * float(s[1] - s[0]) - 1e-9
+    i, j = np.nonzero(np.triu(np.abs(heading[None, :-1] - heading[:-1, None]) > reach, 2))
+    if i.size == 0:
         return False
     smp = turn.at_s(s)
-    return _self_crosses(smp.x + 1j * smp.y)
+    return _pieces_cross(smp.x + 1j * smp.y, i, j)
 
 
-def _loop_samples(turn: Turn) -> np.ndarray:
-    """Return the arc lengths ``loops`` tests (none where the path turns by at most pi)."""
-    if sum(abs(seg.heading_change) for seg in turn.segments) <= math.pi * (1.0 + 1e-12):
-        return np.empty(0)
-    return np.linspace(0.0, turn.length, max(2, math.ceil(turn.length / LOOP_SPACING) + 1))
+def _headings(turn: Turn, joints: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Return the turn's heading at arc lengths ``s`` (eq. 4), its joints' headings given."""
+    starts = turn.segment_starts
+    index = np.clip(np.searchsorted(starts, s, side='right') - 1, 0, len(turn.segments) - 1)
+    length, k1, k2 = (np.array(v)[index] for v in zip(*(
+        (seg.length, seg.k1, seg.k2) for seg in turn.segments)))
+    u = s - starts[index]
+    mean, half = 0.5 * (k1 + k2), 0.5 * (k2 - k1)
+    w = np.pi / np.where(k1 != k2, length, 1.0)
+    return joints[index] + mean * u - half / w * np.sin(w * u)
 
 
-def _self_crosses(z: np.ndarray) -> bool:
-    """Tell whether the polyline z (complex) crosses itself, pieces i < j - 1, in one pass."""
-    i, j = np.triu_indices(len(z) - 1, 2)
+def _pieces_cross(z: np.ndarray, i: np.ndarray, j: np.ndarray) -> bool:
+    """Tell whether piece i of the polyline z (complex) crosses piece j, for any pair given."""
     da, r = np.diff(z), z[j] - z[i]
     a, b = da[i], da[j]
     den = a.real * b.imag - a.imag * b.real
@@ -1106,25 +1284,6 @@ def _self_crosses(z: np.ndarray) -> bool:
         u = (r.real * b.imag - r.imag * b.real) / den
         w = (r.real * a.imag - r.imag * a.real) / den
     return bool(np.any((den != 0.0) & (u > 0.0) & (u < 1.0) & (w > 0.0) & (w < 1.0)))
-
-
-def _checks(turn: Turn, edge: CropEdge) -> tuple:
-    """
-    Return (headland depth, how far into the crop, whether it loops) of a candidate.
-
-    As ``depth_and_incursion`` and ``loops``, from one evaluation of the turn
-    (its fixed cost is most of a small one's price).
-    """
-    direction = math.atan2(edge.by - edge.ay, edge.bx - edge.ax)
-    at_x = extreme_points(turn, 0.5 * math.pi)
-    at_edge = extreme_points(turn, direction)
-    at_loop = _loop_samples(turn)
-    smp = turn.at_s(np.concatenate((at_x, at_edge, at_loop)))
-    n, m = len(at_x), len(at_x) + len(at_edge)
-    depth = max(0.0, float(np.max(smp.x[:n])))
-    into = max(0.0, -float(np.min(edge.side(smp.x[n:m], smp.y[n:m]))))
-    crossed = at_loop.size > 0 and _self_crosses(smp.x[m:] + 1j * smp.y[m:])
-    return depth, into, crossed
 
 
 def _check_goal(request: TurnRequest, x: float, y: float, yaw: float) -> float:
@@ -1213,8 +1372,8 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
     crossing: list = []
     looping = None
     for path in candidates(complex(x, y), psi, el):
-        turn = _turn(path, el, request.speed, bounds)
-        depth, into, looped = _checks(turn, edge)
+        segs, joints = _chain_of(path, el)
+        depth, into = _depth_and_incursion(segs, joints, edge)
         tried.append(Candidate(path.word, path.length, depth))
         if into > EDGE_TOL:
             reasons.append(f'{path.word} {path.length:.4g} m crosses the crop edge by '
@@ -1227,15 +1386,17 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
                            f'{depth:.4g} m, over the limit of '
                            f'{request.max_depth:.4g} m')
             continue
+        # Built once, with the candidates tried so far: what it returns if it wins.
+        turn = _turn(path, segs, joints, request.speed, bounds, tuple(tried))
         why = None if fits is None else fits(turn)
         if why is not None:
             reasons.append(f'{path.word} {path.length:.4g} m: {why}')
             continue
         # A loop only where no candidate is loop-free, even a longer one.
-        if looped:
+        if loops(turn):
             looping = looping or turn
             continue
-        return replace(turn, info=replace(turn.info, candidates=tuple(tried)))
+        return turn
     # No sharp word keeps off the crop edge: a three-turn word one of whose
     # turns is gentler may (solve_ccc_edge), shortest first.
     for path in crossing:
@@ -1255,18 +1416,19 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
 def _edge_turn(path, goal, psi, el, request, bounds, edge, fits, tried) -> Turn | None:
     """Return ``solve_ccc_edge``'s turn for a word that crossed the edge if it fits, or None."""
     def into_of(q):
-        return _checks(_turn(q, el, request.speed, bounds), edge)[1]
+        return _depth_and_incursion(*_chain_of(q, el), edge)[1]
     gentle = solve_ccc_edge(path, goal, psi, el, into_of)
     if gentle is None:
         return None
-    turn = _turn(gentle, el, request.speed, bounds)
-    depth, into, looped = _checks(turn, edge)
+    segs, joints = _chain_of(gentle, el)
+    depth, into = _depth_and_incursion(segs, joints, edge)
     tried.append(Candidate(f'{gentle.word}-edge', gentle.length, depth))
-    if (into > EDGE_TOL or looped
+    turn = _turn(gentle, segs, joints, request.speed, bounds, tuple(tried))
+    if (into > EDGE_TOL or loops(turn)
             or (request.max_depth is not None and depth > request.max_depth * (1.0 + 1e-12))
             or (fits is not None and fits(turn) is not None)):
         return None
-    return replace(turn, info=replace(turn.info, candidates=tuple(tried)))
+    return turn
 
 
 #: Peaks of the rises 0 -> p (fractions of kappa_max) whose gains are compared
@@ -1305,13 +1467,20 @@ def elementary_sigma(vehicle: Vehicle, kappa_max: float, speed: float,
     return max_rate * (1.0 - 1e-10) / (speed * top)
 
 
-def _turn(path: PosePath, el: Elementary, speed: float, bounds) -> Turn:
-    """Build the Turn of a solved word, its joints named P1, P2, ... and E."""
+def _chain_of(path: PosePath, el: Elementary) -> tuple:
+    """Return (segments of positive length, their joints) of a solved word."""
     segs = tuple(seg for seg in path_segments(path, el) if seg.length > 0.0)
-    starts = np.cumsum([0.0] + [seg.length for seg in segs])
+    return segs, chain(segs)
+
+
+def _turn(path: PosePath, segs: tuple, joints: Joints, speed: float, bounds,
+          tried: tuple) -> Turn:
+    """Build the Turn of a solved word (``_chain_of``), its joints named P1, P2, ... and E."""
+    starts = joints.s
     points = {'P0': 0.0, **{f'P{i}': float(s) for i, s in enumerate(starts[1:-1], 1)},
               'E': float(starts[-1])}
-    info = TurnInfo(kappa_peak=peak_curvature(segs), bounds=bounds, family=f'pose-{path.word}')
+    info = TurnInfo(kappa_peak=peak_curvature(segs), bounds=bounds, family=f'pose-{path.word}',
+                    candidates=tried)
     return Turn(f'auto:pose-{path.word}', segs, points, speed, info)
 
 
