@@ -1234,7 +1234,7 @@ _NODES = [float(v) for v in 0.5 * (GAUSS_NODES + 1.0)]
 _WEIGHTS = [float(v) for v in GAUSS_WEIGHTS]
 
 
-def loops(turn: Turn) -> bool:
+def loops(turn: Turn, joints: Joints | None = None) -> bool:
     """
     Tell whether the turn's path, sampled every LOOP_SPACING m as a polyline, crosses itself.
 
@@ -1246,21 +1246,56 @@ def loops(turn: Turn) -> bool:
     kappa_peak * spacing from its start's; so only the pairs whose start
     headings differ by more than pi less twice that can cross, and are
     tested, and none where the heading's range over the whole turn is at
-    most pi (a path turning by at most pi cannot loop).
+    most pi (a path turning by at most pi cannot loop) or where no two
+    segments both turn and lie close enough for such pieces
+    (``_segments_apart``).  ``joints`` are ``chain(turn.segments)`` where the
+    caller has them.
     """
     segs = turn.segments
-    joints = np.cumsum([0.0] + [seg.heading_change for seg in segs])
-    if float(np.max(joints) - np.min(joints)) <= math.pi * (1.0 + 1e-12):
+    joints = chain(segs) if joints is None else joints
+    if max(joints.heading) - min(joints.heading) <= math.pi * (1.0 + 1e-12):
         return False
     n = max(2, math.ceil(turn.length / LOOP_SPACING) + 1)
+    spacing = turn.length / (n - 1)
+    reach = math.pi - 2.0 * peak_curvature(segs) * spacing - 1e-9
+    if _segments_apart(joints, reach, spacing):
+        return False
     s = np.linspace(0.0, turn.length, n)
-    heading = _headings(turn, joints, s)
-    reach = math.pi - 2.0 * peak_curvature(segs) * float(s[1] - s[0]) - 1e-9
+    heading = _headings(turn, np.array(joints.heading), s)
     i, j = np.nonzero(np.triu(np.abs(heading[None, :-1] - heading[:-1, None]) > reach, 2))
     if i.size == 0:
         return False
     smp = turn.at_s(s)
     return _pieces_cross(smp.x + 1j * smp.y, i, j)
+
+
+def _segments_apart(joints: Joints, reach: float, spacing: float) -> bool:
+    """
+    Tell whether no two of the turn's segments can hold pieces of ``loops``' polyline that cross.
+
+    Pieces that cross start within 2 ``spacing`` of each other (each is a
+    chord at most ``spacing`` long through the crossing), and their start
+    headings differ by more than ``reach``.  A segment's headings lie between
+    its joints'; each of its points is within half its length of one of its
+    two joints.  A pair of segments too far apart, or of headings too close,
+    for both holds no such pieces: plain floats on the joints, so that most
+    turns need no samples at all.
+    """
+    starts, heading = joints.s, joints.heading
+    pos = [complex(x, y) for x, y in zip(joints.x, joints.y)]
+    m = len(starts) - 1
+    for a in range(m):
+        ha = (min(heading[a], heading[a + 1]), max(heading[a], heading[a + 1]))
+        ra = 0.5 * (starts[a + 1] - starts[a])
+        for b in range(a, m):
+            hb = (min(heading[b], heading[b + 1]), max(heading[b], heading[b + 1]))
+            if max(hb[1] - ha[0], ha[1] - hb[0]) <= reach:
+                continue
+            rb = 0.5 * (starts[b + 1] - starts[b])
+            near = min(abs(pos[x] - pos[y]) for x in (a, a + 1) for y in (b, b + 1))
+            if near - ra - rb <= 2.0 * spacing + 1e-9:
+                return False
+    return True
 
 
 def _headings(turn: Turn, joints: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -1393,7 +1428,7 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
             reasons.append(f'{path.word} {path.length:.4g} m: {why}')
             continue
         # A loop only where no candidate is loop-free, even a longer one.
-        if loops(turn):
+        if loops(turn, joints):
             looping = looping or turn
             continue
         return turn
@@ -1424,7 +1459,7 @@ def _edge_turn(path, goal, psi, el, request, bounds, edge, fits, tried) -> Turn 
     depth, into = _depth_and_incursion(segs, joints, edge)
     tried.append(Candidate(f'{gentle.word}-edge', gentle.length, depth))
     turn = _turn(gentle, segs, joints, request.speed, bounds, tuple(tried))
-    if (into > EDGE_TOL or loops(turn)
+    if (into > EDGE_TOL or loops(turn, joints)
             or (request.max_depth is not None and depth > request.max_depth * (1.0 + 1e-12))
             or (fits is not None and fits(turn) is not None)):
         return None
