@@ -782,20 +782,33 @@ def _polyline_crossings(a: np.ndarray, b: np.ndarray) -> list:
     """
     Return (k, i, j, u, w): piece i of polyline a[k] crosses piece j of b[k] at fractions u, w.
 
-    ``a`` and ``b`` hold one pair of polylines a row (complex), all crossed in one pass.
+    ``a`` and ``b`` hold one pair of polylines a row (complex), all crossed in
+    one pass.  Pieces that cross share a point, so their bounding boxes
+    overlap: only those pairs are solved (most of the grid's are far apart).
     """
-    da, db = np.diff(a, axis=1), np.diff(b, axis=1)
-    r = b[:, None, :-1] - a[:, :-1, None]
+    def box(z):
+        x0, x1, y0, y1 = z.real[:, :-1], z.real[:, 1:], z.imag[:, :-1], z.imag[:, 1:]
+        return (np.minimum(x0, x1), np.maximum(x0, x1), np.minimum(y0, y1),
+                np.maximum(y0, y1))
+    (ax0, ax1, ay0, ay1), (bx0, bx1, by0, by1) = box(a), box(b)
+    kk, ii, jj = np.nonzero((ax0[:, :, None] <= bx1[:, None, :])
+                            & (bx0[:, None, :] <= ax1[:, :, None])
+                            & (ay0[:, :, None] <= by1[:, None, :])
+                            & (by0[:, None, :] <= ay1[:, :, None]))
+    if kk.size == 0:
+        return []
+    da, db = np.diff(a, axis=1)[kk, ii], np.diff(b, axis=1)[kk, jj]
+    r = b[kk, jj] - a[kk, ii]
 
     def cross(p, q):
         return p.real * q.imag - p.imag * q.real
-    den = cross(da[:, :, None], db[:, None, :])
+    den = cross(da, db)
     with np.errstate(divide='ignore', invalid='ignore'):
-        u = cross(r, db[:, None, :]) / den
-        w = cross(r, da[:, :, None]) / den
-    kk, ii, jj = np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
-    return list(zip(kk.tolist(), ii.tolist(), jj.tolist(), u[kk, ii, jj].tolist(),
-                    w[kk, ii, jj].tolist()))
+        u = cross(r, db) / den
+        w = cross(r, da) / den
+    hit = np.flatnonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
+    return list(zip(kk[hit].tolist(), ii[hit].tolist(), jj[hit].tolist(), u[hit].tolist(),
+                    w[hit].tolist()))
 
 
 def dip_half(d: float, kd: float, el: Elementary) -> tuple | None:
