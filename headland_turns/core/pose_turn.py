@@ -46,7 +46,7 @@ it loops (crosses itself) and a longer candidate that fits does not.
 """
 
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import cached_property, lru_cache
 import math
 
 import numpy as np
@@ -58,7 +58,7 @@ from headland_turns.core.steering import Vehicle
 from headland_turns.core.curves import (
     arc, chord, GAUSS_NODES, GAUSS_WEIGHTS, MAX_PANEL_PHASE, Segment, straight)
 from headland_turns.core.limits import (
-    curvature_bounds, CurvatureBounds, peak_curvature, transition_rate_gains)
+    curvature_bounds, CurvatureBounds, peak_curvature, SteeringLimits, transition_rate_gains)
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.request import TurnRequest
 from headland_turns.core.solvers import brentq, minimize_scalar
@@ -125,6 +125,7 @@ def _unit_rise(a: float) -> tuple:
 
 #: Grid of the outer deflections of the CCC words.
 _CCC_GRID = 49
+_CCC_T = np.linspace(1e-9, _TWO_PI - 1e-9, _CCC_GRID)
 #: Grid of the deflections of the free three-turn solve (rad), and its seeds per word.
 #: Small deflections are seeded more finely: a slight turn at one end is the
 #: case this solve is for.
@@ -169,6 +170,33 @@ class Elementary:
         theta = 0.5 * k * lt
         omega = complex(dx - math.sin(theta) / k, dy + math.cos(theta) / k)
         return cls(k, sigma, lt, 2.0 * theta, omega, sigma if dip_sigma is None else dip_sigma)
+
+    @cached_property
+    def csc_grid(self) -> tuple:
+        """
+        Return the part of ``csc_brackets``' grid no goal changes: by the straight's heading phi.
+
+        (ends, lengths) of the first turns, left and right (rows), at wrap(phi,
+        +-1), and where neither of two neighbours wraps round.
+        """
+        d = np.concatenate((_wrap(_PHI, 1), _wrap(_PHI, -1)))
+        ends, lengths = self.ends(d).reshape(2, _GRID), self.length(d).reshape(2, _GRID)
+        return _frozen(ends, lengths, np.abs(np.diff(d.reshape(2, _GRID), axis=1)) < math.pi)
+
+    @cached_property
+    def ccc_grid(self) -> tuple:
+        """
+        Return the part of ``ccc_brackets``' grid no goal changes: by the outer deflection.
+
+        The deflections (rows LRL, RLR), the outer turns' ends and lengths,
+        and the middle turn's centre from the start, A(d1).
+        """
+        left = self.ends(_CCC_T)
+        s1 = np.array([1.0, -1.0])[:, None]
+        om2 = np.array([self.omega.conjugate(), self.omega])[:, None]
+        e = np.where(s1 > 0.0, left, np.conj(left))
+        d = s1 * _CCC_T
+        return _frozen(d, e, self.length(_CCC_T), e + np.exp(1j * d) * om2, om2)
 
     def peak(self, d: float) -> float:
         """Return the peak |curvature| of the turn of deflection |d|, 1/m."""
@@ -276,6 +304,13 @@ class Elementary:
         return rise, arc((a - self.d_lim) / self.kmax, sign * k), fall
 
 
+def _frozen(*arrays: np.ndarray) -> tuple:
+    """Return the arrays read-only: a cached table is shared by every goal planned."""
+    for a in arrays:
+        a.flags.writeable = False
+    return arrays
+
+
 @dataclass(frozen=True)
 class PosePath:
     """
@@ -332,13 +367,12 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     length, which must be >= 0.  All four words' ends come from one
     vectorised call.
     """
-    phi = np.linspace(0.0, _TWO_PI, _GRID)
-    d = np.concatenate((_wrap(phi, 1), _wrap(phi, -1), _wrap(psi - phi, 1),
-                        _wrap(psi - phi, -1)))
-    ends = el.ends(d).reshape(4, _GRID)
-    lengths = el.length(d).reshape(4, _GRID)
-    d = d.reshape(4, _GRID)
-    rot = np.exp(1j * phi)
+    phi, rot = _PHI, _ROT
+    fixed_ends, fixed_lengths, fixed_ok = el.csc_grid
+    d = np.concatenate((_wrap(psi - phi, 1), _wrap(psi - phi, -1)))
+    ends = np.concatenate((fixed_ends, el.ends(d).reshape(2, _GRID)))
+    lengths = np.concatenate((fixed_lengths, el.length(d).reshape(2, _GRID)))
+    d = d.reshape(2, _GRID)
     # The four words at once, rows in _CSC_WORDS order: their first and last
     # turns' rows of the grid above.
     first, last = _CSC_FIRST, _CSC_LAST
@@ -346,8 +380,7 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     r = v.imag
     # A sign change counts only where neither deflection wraps round, and
     # a straight well below zero at both ends of a bracket is no path.
-    ok = ((np.abs(np.diff(d[first], axis=1)) < math.pi)
-          & (np.abs(np.diff(d[last], axis=1)) < math.pi))
+    ok = fixed_ok[first] & (np.abs(np.diff(d[last - 2], axis=1)) < math.pi)
     # Opposite turns keep theirs: a gentler turn may close the gap (solve_gentle).
     ok[:2] &= np.maximum(v.real[:2, :-1], v.real[:2, 1:]) > -_NEGATIVE_STRAIGHT
     total = lengths[first] + np.maximum(v.real, 0.0) + lengths[last]
@@ -361,6 +394,8 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
 #: and their first and last turns' rows of its grid (left, right by phi; left,
 #: right by psi - phi).
 _CSC_WORDS = ('LSL', 'RSR', 'LSR', 'RSL')
+_PHI = np.linspace(0.0, _TWO_PI, _GRID)
+_ROT = np.exp(1j * _PHI)
 _CSC_FIRST = np.array([0, 1, 0, 1])
 _CSC_LAST = np.array([2, 3, 3, 2])
 
@@ -715,16 +750,7 @@ def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     exp(i (psi - d3)) (end3 + conj(omega2)) from the goal.  The two curves are
     intersected as polylines; a right turn's ends are a left one's mirrored.
     """
-    t = np.linspace(1e-9, _TWO_PI - 1e-9, _CCC_GRID)
-    left = el.ends(t)
-    length = el.length(t)
-    # Both words at once, LRL then RLR: their first turn's sign, their middle
-    # turn's centre from its start.
-    s1 = np.array([1.0, -1.0])[:, None]
-    om2 = np.array([el.omega.conjugate(), el.omega])[:, None]
-    e = np.where(s1 > 0.0, left, np.conj(left))
-    d = s1 * t
-    a = e + np.exp(1j * d) * om2
+    d, e, length, a, om2 = el.ccc_grid
     b = goal - np.exp(1j * (psi - d)) * (e + np.conj(om2))
     out = []
     for w, i, j, u, v in _polyline_crossings(a, b):
@@ -1403,19 +1429,7 @@ def plan_pose_turn(request: TurnRequest, x: float, y: float, yaw: float,
                          'start out of the crop, into the headland')
     # Within the design rate (turn.design_rate_fraction of the machine's), as auto.
     limits = None if request.limits is None else design_limits(request)
-    bounds = curvature_bounds(request.rmin, request.speed, request.vehicle, limits)
-    # Rises and falls between 0 and kappa_max go to the rate limit itself, as
-    # auto's do: the conservative sigma is the worst wheel's gain at full lock
-    # held all along the transition, 0.82 of the limit on the paper's machine.
-    if limits is not None and limits.max_rate is not None:
-        sharp = elementary_sigma(request.vehicle or Vehicle(), bounds.kappa_max,
-                                 request.speed, limits.max_rate)
-        dip_sigma, bounds = bounds.sigma, replace(
-            bounds, sigma=max(sharp, bounds.sigma),
-            sigma_source='max steering rate on the rises from and falls to 0')
-        el = Elementary.of(bounds, dip_sigma)
-    else:
-        el = Elementary.of(bounds)
+    bounds, el = elementary_turns(request.rmin, request.speed, request.vehicle, limits)
     tried: list = []
     crossing: list = []
     looping = None
@@ -1479,12 +1493,36 @@ def _edge_turn(path, goal, psi, el, request, bounds, edge, fits, tried) -> Turn 
     return turn
 
 
+@lru_cache(maxsize=64)
+def elementary_turns(rmin: float, speed: float, vehicle: Vehicle | None,
+                     limits: SteeringLimits | None) -> tuple:
+    """
+    Return (curvature bounds, Elementary) the pose words are planned within, for a machine.
+
+    The bounds are ``limits.curvature_bounds``'; with a rate limit, the rises
+    from and falls to 0 go to the limit itself, as auto's do (the
+    conservative sigma is the worst wheel's gain at full lock held all along
+    the transition, 0.82 of the limit on the paper's machine), at
+    ``elementary_sigma``, and the dips keep the conservative one.  A plain
+    function of the machine and its limits, cached as the request's
+    invariant it is (with the elementary turns' grids, ``Elementary``'s
+    cached tables): a planner plans for one machine, goal after goal.
+    """
+    bounds = curvature_bounds(rmin, speed, vehicle, limits)
+    if limits is None or limits.max_rate is None:
+        return bounds, Elementary.of(bounds)
+    sharp = elementary_sigma(vehicle or Vehicle(), bounds.kappa_max, speed, limits.max_rate)
+    dip_sigma, bounds = bounds.sigma, replace(
+        bounds, sigma=max(sharp, bounds.sigma),
+        sigma_source='max steering rate on the rises from and falls to 0')
+    return bounds, Elementary.of(bounds, dip_sigma)
+
+
 #: Peaks of the rises 0 -> p (fractions of kappa_max) whose gains are compared
 #: for ``elementary_sigma``: the largest is refined between its neighbours.
 _RISE_FRACTIONS = np.linspace(0.125, 1.0, 8)
 
 
-@lru_cache(maxsize=64)
 def elementary_sigma(vehicle: Vehicle, kappa_max: float, speed: float,
                      max_rate: float) -> float:
     """
