@@ -16,10 +16,13 @@
 Benchmark of the pose-to-pose planner (issue 13): length against Dubins, rates, loops, time.
 
 Run: ``.venv/bin/python bench/bench_pose_turn.py [--grid | --timing |
---search W,X,DEG ...]`` (grid and timing by default; ``--grid`` is the table
-of issue 13's note, ``--timing`` the planning times side by side with the
-aligned auto turn; ``--search`` the references of the rows over 1.20, goals
-given as width m, stagger in Rmin, angle in deg).  Two references, the crop
+--search W,X,DEG ... | --against REV]`` (grid and timing by default; ``--grid``
+is the table of issue 13's note, ``--timing`` the planning times side by side
+with the aligned auto turn; ``--search`` the references of the rows over 1.20,
+goals given as width m, stagger in Rmin, angle in deg; ``--against`` plans the
+grid with pose_turn.py as it was at git revision REV too, and prints goal by
+goal whether the two agree (word, length, segments, candidates, refusal) and
+both planning times, wall and thread CPU, interleaved in one run).  Two references, the crop
 edge kept: the shortest chain of the paper's trigonometric transitions at the
 exact wheel-rate limit found by a multi-start search over knots (curvatures
 joined by transitions, arcs at each; the planner's words are such chains),
@@ -41,10 +44,14 @@ measured in one run on this machine and printed, never asserted in tests.
 """
 
 import argparse
+import importlib.util
 import math
 import os
 import pathlib
+import subprocess
 import sys
+import tempfile
+import time
 import timeit
 
 import numpy as np
@@ -184,9 +191,14 @@ def main():
     parser.add_argument('--timing', action='store_true', help='the timings only')
     parser.add_argument('--search', nargs='+', metavar='W,X,DEG',
                         help='references for these goals (width m, stagger Rmin, deg) only')
+    parser.add_argument('--against', metavar='REV',
+                        help='compare with pose_turn.py at this git revision, goal by goal')
     args = parser.parse_args()
     limited = TurnRequest('auto', 16.0, RMIN, SPEED, vehicle=Vehicle(), limits=LIMITS)
     free = TurnRequest('auto', 16.0, RMIN, SPEED)
+    if args.against:
+        against(args.against, [('paper limits', limited), ('no limits', free)])
+        return
     if args.search:
         search_rows(limited, [tuple(float(v) for v in a.split(',')) for a in args.search])
         return
@@ -197,6 +209,98 @@ def main():
               '(shared machine)')
         timing(limited, 'paper limits')
         timing(free, 'no limits')
+
+
+def old_module(rev):
+    """Return pose_turn.py as it was at git revision ``rev``, imported as its own module."""
+    text = subprocess.run(['git', '-C', str(ROOT), 'show', f'{rev}:headland_turns/core/pose_turn.py'],
+                          check=True, capture_output=True, text=True).stdout
+    path = pathlib.Path(tempfile.mkdtemp()) / 'pose_turn_old.py'
+    path.write_text(text)
+    spec = importlib.util.spec_from_file_location('pose_turn_old', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _plan_or_reason(module, request, goal):
+    """Return the module's turn to the goal, or its refusal's message."""
+    try:
+        return module.plan_pose_turn(request, *goal)
+    except ValueError as exc:
+        return str(exc)
+
+
+def _kept(turn):
+    """Return (length, k1, k2) of the turn's segments longer than 1e-12 m (rounding's arcs dropped)."""
+    return [(s.length, s.k1, s.k2) for s in turn.segments if s.length > 1e-12]
+
+
+def _agreement(a, b):
+    """Return (same word/refusal, length difference, m, largest segment difference) of two plans."""
+    if isinstance(a, str) or isinstance(b, str):
+        return (isinstance(a, str) and isinstance(b, str) and a == b), 0.0, 0.0
+    sa, sb = _kept(a), _kept(b)
+    seg = (max((abs(p - q) for u, v in zip(sa, sb) for p, q in zip(u, v)), default=0.0)
+           if len(sa) == len(sb) else math.inf)
+    ca, cb = a.info.candidates, b.info.candidates
+    same = (a.kind == b.kind and len(ca) == len(cb)
+            and all(x.family == y.family and abs(x.length - y.length) < 1e-9
+                    and abs(x.depth - y.depth) < 1e-9 for x, y in zip(ca, cb)))
+    return same, abs(a.length - b.length), seg
+
+
+def _best_times(plan):
+    """Return the best wall and thread CPU time of TIMED_REPEAT plans, s."""
+    wall = cpu = math.inf
+    for _ in range(TIMED_REPEAT):
+        w0, c0 = time.perf_counter(), time.thread_time()
+        plan()
+        c1, w1 = time.thread_time(), time.perf_counter()
+        wall, cpu = min(wall, w1 - w0), min(cpu, c1 - c0)
+    return wall, cpu
+
+
+def against(rev, requests):
+    """Print, per request, the old and new plans' agreement over the grid and both timings."""
+    old = old_module(rev)
+    print(f'pose_turn.py at {rev} (old) against the work tree (new); uptime: '
+          + subprocess.run(['uptime'], capture_output=True, text=True).stdout.strip())
+    for name, request in requests:
+        differ, worst_len, worst_seg, refused, times = [], 0.0, 0.0, 0, []
+        for x, w, a, goal in goals():
+            was, now = _plan_or_reason(old, request, goal), _plan_or_reason(pt, request, goal)
+            same, dlen, dseg = _agreement(was, now)
+            if not same or dlen > 1e-9 or dseg > 1e-9:
+                differ.append((w, x / RMIN, a, was if isinstance(was, str) else was.family,
+                               now if isinstance(now, str) else now.family, dlen, dseg))
+            worst_len, worst_seg = max(worst_len, dlen), max(worst_seg, dseg)
+            if isinstance(now, str):
+                refused += isinstance(was, str)
+                continue
+            times.append(_best_times(lambda: old.plan_pose_turn(request, *goal))
+                         + _best_times(lambda: pt.plan_pose_turn(request, *goal)))
+        aligned = [(_kept(old.plan_pose_turn(request, 0.0, s * w, math.pi))
+                    == _kept(pt.plan_pose_turn(request, 0.0, s * w, math.pi)))
+                   for w in WIDTHS for s in (1.0, -1.0)]
+        t = np.array(times) * 1e3
+        print(f'\n{name}: {len(list(goals()))} goals, {len(differ)} differ (word, refusal, '
+              f'candidates or > 1e-9 m), {refused} refused by both; max length difference '
+              f'{worst_len:.2e} m, max segment difference {worst_seg:.2e}; aligned goals '
+              f'segment for segment equal: {sum(aligned)} of {len(aligned)}')
+        for row in differ:
+            print('  differs: W {} m, x {:+.2f} Rmin, {:+.1f} deg: {} -> {} ({:.2e}, {:.2e})'
+                  .format(*row))
+        print(f'  time per planned goal (n={len(t)}, best of {TIMED_REPEAT}), ms:'
+              f'{"":4}{"median":>8} {"p90":>8} {"max":>8}')
+        for label, col in (('old wall', 0), ('old CPU', 1), ('new wall', 2), ('new CPU', 3)):
+            print(f'    {label:<10}{"":28}{np.median(t[:, col]):8.3f} '
+                  f'{np.percentile(t[:, col], 90):8.3f} {t[:, col].max():8.3f}')
+        print(f'    new / old CPU per goal: median {np.median(t[:, 3] / t[:, 1]):.3f}')
+    aligned = TurnRequest('auto', 16.0, RMIN, SPEED, vehicle=Vehicle(), limits=LIMITS)
+    wall, cpu = _best_times(lambda: plan_turn(aligned))
+    print(f'\naligned auto turn W = 16 m (plan_turn), for scale: wall {wall * 1e3:.3f} ms, '
+          f'CPU {cpu * 1e3:.3f} ms; load average {os.getloadavg()[0]:.2f}')
 
 
 def grid(limited, free):
