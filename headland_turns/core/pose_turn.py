@@ -1297,7 +1297,7 @@ def loops(turn: Turn, joints: Joints | None = None) -> bool:
     n = max(2, math.ceil(turn.length / LOOP_SPACING) + 1)
     spacing = turn.length / (n - 1)
     reach = math.pi - 2.0 * peak_curvature(segs) * spacing - 1e-9
-    if _segments_apart(joints, reach, spacing):
+    if _segments_apart(segs, joints, reach, spacing):
         return False
     s = np.linspace(0.0, turn.length, n)
     heading = _headings(turn, np.array(joints.heading), s)
@@ -1308,33 +1308,57 @@ def loops(turn: Turn, joints: Joints | None = None) -> bool:
     return _pieces_cross(smp.x + 1j * smp.y, i, j)
 
 
-def _segments_apart(joints: Joints, reach: float, spacing: float) -> bool:
+def _segments_apart(segs: tuple, joints: Joints, reach: float, spacing: float) -> bool:
     """
-    Tell whether no two of the turn's segments can hold pieces of ``loops``' polyline that cross.
+    Tell whether no two parts of the turn can hold pieces of ``loops``' polyline that cross.
 
     Pieces that cross start within 2 ``spacing`` of each other (each is a
     chord at most ``spacing`` long through the crossing), and their start
-    headings differ by more than ``reach``.  A segment's headings lie between
-    its joints'; each of its points is within half its length of one of its
-    two joints.  A pair of segments too far apart, or of headings too close,
-    for both holds no such pieces: plain floats on the joints, so that most
-    turns need no samples at all.
+    headings differ by more than ``reach``.  The turn is cut into parts at
+    most _APART_PART long (``_parts``); a part's headings lie between its
+    ends', and each of its points is within half its length of one of its
+    two ends.  Where every pair of parts is too far apart, or of headings
+    too close, for both, no pieces can cross: most turns need no samples.
     """
-    starts, heading = joints.s, joints.heading
-    pos = [complex(x, y) for x, y in zip(joints.x, joints.y)]
-    m = len(starts) - 1
-    for a in range(m):
-        ha = (min(heading[a], heading[a + 1]), max(heading[a], heading[a + 1]))
-        ra = 0.5 * (starts[a + 1] - starts[a])
-        for b in range(a, m):
-            hb = (min(heading[b], heading[b + 1]), max(heading[b], heading[b + 1]))
-            if max(hb[1] - ha[0], ha[1] - hb[0]) <= reach:
-                continue
-            rb = 0.5 * (starts[b + 1] - starts[b])
-            near = min(abs(pos[x] - pos[y]) for x in (a, a + 1) for y in (b, b + 1))
-            if near - ra - rb <= 2.0 * spacing + 1e-9:
-                return False
-    return True
+    pos, heading, half = _parts(segs, joints)
+    lo, hi = np.minimum(heading[:-1], heading[1:]), np.maximum(heading[:-1], heading[1:])
+    turned = np.maximum(hi[None, :] - lo[:, None], hi[:, None] - lo[None, :]) > reach
+    gap = np.abs(pos[:, None] - pos[None, :])
+    near = np.minimum(np.minimum(gap[:-1, :-1], gap[:-1, 1:]), np.minimum(gap[1:, :-1], gap[1:, 1:]))
+    close = near - half[:, None] - half[None, :] <= 2.0 * spacing + 1e-9
+    return not bool(np.any(np.triu(turned & close)))
+
+
+#: Longest part of a segment in ``_segments_apart``'s test, m.
+_APART_PART = 1.0
+
+
+def _parts(segs: tuple, joints: Joints) -> tuple:
+    """
+    Return (ends as complex, headings there, half lengths) of the turn cut into short parts.
+
+    Segments are cut into equal parts at most _APART_PART m long, their
+    inner cuts in closed form on arcs and straights (chords) and by
+    ``_rise_to`` on transitions, the joints as they are.
+    """
+    pos, heading, half = [complex(joints.x[0], joints.y[0])], [joints.heading[0]], []
+    for k, (seg, theta) in enumerate(zip(segs, joints.heading)):
+        n = max(1, math.ceil(seg.length / _APART_PART))
+        start = complex(joints.x[k], joints.y[k])
+        for m in range(1, n):
+            u = seg.length * m / n
+            if seg.k1 == seg.k2:
+                mid = theta + 0.5 * seg.k1 * u
+                pos.append(start + chord(u, seg.k1) * complex(math.cos(mid), math.sin(mid)))
+                heading.append(theta + seg.k1 * u)
+            else:
+                pos.append(start + _rise_to(seg, u, theta))
+                heading.append(theta + 0.5 * (seg.k1 + seg.k2) * u - 0.5 * (seg.k2 - seg.k1)
+                               * seg.length / math.pi * math.sin(math.pi * u / seg.length))
+        pos.append(complex(joints.x[k + 1], joints.y[k + 1]))
+        heading.append(joints.heading[k + 1])
+        half += [0.5 * seg.length / n] * n
+    return np.array(pos), np.array(heading), np.array(half)
 
 
 def _headings(turn: Turn, joints: np.ndarray, s: np.ndarray) -> np.ndarray:
