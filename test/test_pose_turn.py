@@ -336,3 +336,24 @@ def test_the_series_and_the_plain_dip_end_agree_with_the_quadrature_and_the_segm
         for d1, kd, d2 in [(1.0, 0.1, 2.0), (0.3, 0.05, 2.5), (1.5, 0.25, 1.6), (0.2, 0.0, 0.4)]:
             end = chain(pt.dip_segments('LDL', d1, kd, d2, el))
             assert abs(complex(end.x[-1], end.y[-1]) - pt._dip_end(d1, kd, d2, el)) < 1e-14
+
+
+def test_the_pruned_loop_test_agrees_with_every_pair_of_pieces():
+    # loops() samples only turns with parts within reach of each other and
+    # tests only pairs of pieces whose headings differ by nearly pi: on the
+    # candidates of goals that loop and that do not, every pair must agree.
+    from headland_turns.core import pose_turn as pt
+    bounds, el = pt.elementary_turns(RMIN, SPEED, Vehicle(), LIMITS)
+    verdicts = []
+    for goal in [(0.0, 2.0, 0.75 * math.pi), (0.0, 0.5, 0.875 * math.pi),
+                 (3.0, 10.0, math.pi + 0.3), (1.625, 2.0, math.pi), (-6.5, 4.0, 1.25 * math.pi)]:
+        for path in list(pt.candidates(complex(goal[0], goal[1]), goal[2], el))[:3]:
+            segs, joints = pt._chain_of(path, el)
+            turn = pt._turn(path, segs, joints, SPEED, bounds, ())
+            n = max(2, math.ceil(turn.length / pt.LOOP_SPACING) + 1)
+            smp = turn.at_s(np.linspace(0.0, turn.length, n))
+            i, j = np.triu_indices(n - 1, 2)
+            every = pt._pieces_cross(smp.x + 1j * smp.y, i, j)
+            assert pt.loops(turn, joints) == pt.loops(turn) == every
+            verdicts.append(every)
+    assert any(verdicts) and not all(verdicts)

@@ -176,27 +176,32 @@ class Elementary:
         """
         Return the part of ``csc_brackets``' grid no goal changes: by the straight's heading phi.
 
-        (ends, lengths) of the first turns, left and right (rows), at wrap(phi,
-        +-1), and where neither of two neighbours wraps round.
+        The ends and lengths of the first turns (rows in ``_CSC_WORDS``
+        order) at wrap(phi, +-1), and where neither of two neighbours wraps
+        round.
         """
         d = np.concatenate((_wrap(_PHI, 1), _wrap(_PHI, -1)))
         ends, lengths = self.ends(d).reshape(2, _GRID), self.length(d).reshape(2, _GRID)
-        return _frozen(ends, lengths, np.abs(np.diff(d.reshape(2, _GRID), axis=1)) < math.pi)
+        ok = np.abs(np.diff(d.reshape(2, _GRID), axis=1)) < math.pi
+        return _frozen(ends[_CSC_FIRST], lengths[_CSC_FIRST], ok[_CSC_FIRST])
 
     @cached_property
     def ccc_grid(self) -> tuple:
         """
         Return the part of ``ccc_brackets``' grid no goal changes: by the outer deflection.
 
-        The deflections (rows LRL, RLR), the outer turns' ends and lengths,
-        and the middle turn's centre from the start, A(d1).
+        The deflections (rows LRL, RLR), the last turn's end plus its centre
+        (end3 + conj(omega2)), the turns' lengths, and the middle turn's
+        centre from the start, A(d1), with its pieces' boxes and steps.
         """
         left = self.ends(_CCC_T)
         s1 = np.array([1.0, -1.0])[:, None]
         om2 = np.array([self.omega.conjugate(), self.omega])[:, None]
         e = np.where(s1 > 0.0, left, np.conj(left))
         d = s1 * _CCC_T
-        return _frozen(d, e, self.length(_CCC_T), e + np.exp(1j * d) * om2, om2)
+        a = e + np.exp(1j * d) * om2
+        return _frozen(d, e + np.conj(om2), self.length(_CCC_T), a, *_boxes(a),
+                       np.diff(a, axis=1))
 
     def peak(self, d: float) -> float:
         """Return the peak |curvature| of the turn of deflection |d|, 1/m."""
@@ -367,37 +372,37 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     length, which must be >= 0.  All four words' ends come from one
     vectorised call.
     """
-    phi, rot = _PHI, _ROT
-    fixed_ends, fixed_lengths, fixed_ok = el.csc_grid
-    d = np.concatenate((_wrap(psi - phi, 1), _wrap(psi - phi, -1)))
-    ends = np.concatenate((fixed_ends, el.ends(d).reshape(2, _GRID)))
-    lengths = np.concatenate((fixed_lengths, el.length(d).reshape(2, _GRID)))
-    d = d.reshape(2, _GRID)
-    # The four words at once, rows in _CSC_WORDS order: their first and last
-    # turns' rows of the grid above.
-    first, last = _CSC_FIRST, _CSC_LAST
-    v = (goal - ends[first] - rot * ends[last]) * np.conj(rot)
+    phi = _PHI
+    first_ends, first_lengths, first_ok = el.csc_grid
+    back = psi - phi
+    d = np.concatenate((_wrap(back, 1), _wrap(back, -1)))
+    # The four words at once, rows in _CSC_WORDS order: their last turns'
+    # rows of the grid by psi - phi (left, right).
+    last = _CSC_LAST
+    v = (goal - first_ends - _ROT * el.ends(d).reshape(2, _GRID)[last]) * _UNROT
     r = v.imag
     # A sign change counts only where neither deflection wraps round, and
     # a straight well below zero at both ends of a bracket is no path.
-    ok = fixed_ok[first] & (np.abs(np.diff(d[last - 2], axis=1)) < math.pi)
+    ok = first_ok & (np.abs(np.diff(d.reshape(2, _GRID), axis=1)) < math.pi)[last]
     # Opposite turns keep theirs: a gentler turn may close the gap (solve_gentle).
     ok[:2] &= np.maximum(v.real[:2, :-1], v.real[:2, 1:]) > -_NEGATIVE_STRAIGHT
-    total = lengths[first] + np.maximum(v.real, 0.0) + lengths[last]
-    rows, i = np.nonzero(ok & (np.sign(r[:, :-1]) != np.sign(r[:, 1:])))
+    total = first_lengths + np.maximum(v.real, 0.0) + el.length(d).reshape(2, _GRID)[last]
+    sign = np.sign(r)
+    rows, i = np.nonzero(ok & (sign[:, :-1] != sign[:, 1:]))
     approx = np.minimum(total[rows, i], total[rows, i + 1]).tolist()
     return [Bracket(a, _CSC_WORDS[w], lo, hi) for a, w, lo, hi in
             zip(approx, rows.tolist(), phi[i].tolist(), phi[i + 1].tolist())]
 
 
 #: The turn-straight-turn words in csc_brackets' order (the same-way ones first)
-#: and their first and last turns' rows of its grid (left, right by phi; left,
+#: and their first and last turns' rows of its grids (left, right by phi; left,
 #: right by psi - phi).
 _CSC_WORDS = ('LSL', 'RSR', 'LSR', 'RSL')
 _PHI = np.linspace(0.0, _TWO_PI, _GRID)
 _ROT = np.exp(1j * _PHI)
+_UNROT = np.conj(_ROT)
 _CSC_FIRST = np.array([0, 1, 0, 1])
-_CSC_LAST = np.array([2, 3, 3, 2])
+_CSC_LAST = np.array([0, 1, 1, 0])
 
 
 def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary):
@@ -750,8 +755,8 @@ def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     exp(i (psi - d3)) (end3 + conj(omega2)) from the goal.  The two curves are
     intersected as polylines; a right turn's ends are a left one's mirrored.
     """
-    d, e, length, a, om2 = el.ccc_grid
-    b = goal - np.exp(1j * (psi - d)) * (e + np.conj(om2))
+    d, tail, length, *a = el.ccc_grid
+    b = goal - np.exp(1j * (psi - d)) * tail
     out = []
     for w, i, j, u, v in _polyline_crossings(a, b):
         word = ('LRL', 'RLR')[w]
@@ -804,26 +809,25 @@ def _newton_ccc(x, goal, psi, om2, el):
     return None
 
 
-def _polyline_crossings(a: np.ndarray, b: np.ndarray) -> list:
+def _polyline_crossings(a: list, b: np.ndarray) -> list:
     """
     Return (k, i, j, u, w): piece i of polyline a[k] crosses piece j of b[k] at fractions u, w.
 
-    ``a`` and ``b`` hold one pair of polylines a row (complex), all crossed in
-    one pass.  Pieces that cross share a point, so their bounding boxes
-    overlap: only those pairs are solved (most of the grid's are far apart).
+    ``a`` is (points, its pieces' boxes (four arrays, ``_boxes``), its steps)
+    and ``b`` the other polylines' points (complex), one pair a row, all
+    crossed in one pass.  Pieces that cross share a point, so their bounding
+    boxes overlap: only those pairs are solved (most of the grid's are far
+    apart).
     """
-    def box(z):
-        x0, x1, y0, y1 = z.real[:, :-1], z.real[:, 1:], z.imag[:, :-1], z.imag[:, 1:]
-        return (np.minimum(x0, x1), np.maximum(x0, x1), np.minimum(y0, y1),
-                np.maximum(y0, y1))
-    (ax0, ax1, ay0, ay1), (bx0, bx1, by0, by1) = box(a), box(b)
+    a, ax0, ax1, ay0, ay1, da = a
+    bx0, bx1, by0, by1 = _boxes(b)
     kk, ii, jj = np.nonzero((ax0[:, :, None] <= bx1[:, None, :])
                             & (bx0[:, None, :] <= ax1[:, :, None])
                             & (ay0[:, :, None] <= by1[:, None, :])
                             & (by0[:, None, :] <= ay1[:, :, None]))
     if kk.size == 0:
         return []
-    da, db = np.diff(a, axis=1)[kk, ii], np.diff(b, axis=1)[kk, jj]
+    da, db = da[kk, ii], np.diff(b, axis=1)[kk, jj]
     r = b[kk, jj] - a[kk, ii]
 
     def cross(p, q):
@@ -835,6 +839,12 @@ def _polyline_crossings(a: np.ndarray, b: np.ndarray) -> list:
     hit = np.flatnonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
     return list(zip(kk[hit].tolist(), ii[hit].tolist(), jj[hit].tolist(), u[hit].tolist(),
                     w[hit].tolist()))
+
+
+def _boxes(z: np.ndarray) -> tuple:
+    """Return (x min, x max, y min, y max) of the pieces of polylines z (complex, one a row)."""
+    x0, x1, y0, y1 = z.real[:, :-1], z.real[:, 1:], z.imag[:, :-1], z.imag[:, 1:]
+    return np.minimum(x0, x1), np.maximum(x0, x1), np.minimum(y0, y1), np.maximum(y0, y1)
 
 
 def dip_half(d: float, kd: float, el: Elementary) -> tuple | None:
