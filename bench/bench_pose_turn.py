@@ -213,7 +213,8 @@ def main():
 
 def old_module(rev):
     """Return pose_turn.py as it was at git revision ``rev``, imported as its own module."""
-    text = subprocess.run(['git', '-C', str(ROOT), 'show', f'{rev}:headland_turns/core/pose_turn.py'],
+    text = subprocess.run(['git', '-C', str(ROOT), 'show',
+                           f'{rev}:headland_turns/core/pose_turn.py'],
                           check=True, capture_output=True, text=True).stdout
     path = pathlib.Path(tempfile.mkdtemp()) / 'pose_turn_old.py'
     path.write_text(text)
@@ -232,12 +233,12 @@ def _plan_or_reason(module, request, goal):
 
 
 def _kept(turn):
-    """Return (length, k1, k2) of the turn's segments longer than 1e-12 m (rounding's arcs dropped)."""
+    """Return (length, k1, k2) of the turn's segments over 1e-12 m (rounding's arcs dropped)."""
     return [(s.length, s.k1, s.k2) for s in turn.segments if s.length > 1e-12]
 
 
 def _agreement(a, b):
-    """Return (same word/refusal, length difference, m, largest segment difference) of two plans."""
+    """Return (same word or refusal, length difference m, largest segment difference)."""
     if isinstance(a, str) or isinstance(b, str):
         return (isinstance(a, str) and isinstance(b, str) and a == b), 0.0, 0.0
     sa, sb = _kept(a), _kept(b)

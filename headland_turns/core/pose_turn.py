@@ -35,14 +35,21 @@ straights), |kappa| <= kappa_max and |dkappa/dl| <= sigma by construction.
 
 Six words are solved, as Dubins's: LSL, RSR, LSR, RSL with the straight's
 heading phi as the one unknown (its normal component of the remaining gap is a
-scalar root, found on a grid and refined by Brent's method; the straight's
-length is then the gap's other component), and LRL, RLR, where the middle
-turn's centre must be reached from both ends (two planar curves intersected
-as polylines, refined by Newton's method).  Each solution hits the goal to
-~1e-13 m.  The candidates are tried shortest first; the first that never
-crosses the crop edge (a field boundary's, or the line through the pass end
-and the next pass's start) and fits the headland depth is the turn, unless
-it loops (crosses itself) and a longer candidate that fits does not.
+scalar root, found on a grid and refined by a bracketed Newton's method on the
+exact ends and slopes; the straight's length is then the gap's other
+component), and LRL, RLR, where the middle turn's centre must be reached from
+both ends (two planar curves intersected as polylines, refined by Newton's
+method).  Each solution hits the goal to ~1e-13 m.  The candidates are tried
+shortest first; the first that never crosses the crop edge (a field
+boundary's, or the line through the pass end and the next pass's start) and
+fits the headland depth is the turn, unless it loops (crosses itself) and a
+longer candidate that fits does not.
+
+Planning is meant to take about a millisecond: what depends on the machine
+only (the bounds, the elementary turns and their grids) is computed once per
+machine (``elementary_turns``); a candidate is checked against the edge and
+the depth in plain floats from its joints and is built as a Turn only if it
+passes; the loop test samples only turns two parts of which could cross.
 """
 
 from dataclasses import dataclass, replace
@@ -61,7 +68,7 @@ from headland_turns.core.limits import (
     curvature_bounds, CurvatureBounds, peak_curvature, SteeringLimits, transition_rate_gains)
 from headland_turns.core.plan import plan_turn
 from headland_turns.core.request import TurnRequest
-from headland_turns.core.solvers import brentq, minimize_scalar
+from headland_turns.core.solvers import minimize_scalar
 from headland_turns.core.turn import Candidate, chain, Joints, Turn, TurnInfo
 from headland_turns.core.validation import require_finite
 
@@ -758,7 +765,7 @@ def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     d, tail, length, *a = el.ccc_grid
     b = goal - np.exp(1j * (psi - d)) * tail
     out = []
-    for w, i, j, u, v in _polyline_crossings(a, b):
+    for w, i, j, u, v in _polyline_crossings(tuple(a), b):
         word = ('LRL', 'RLR')[w]
         p, q = d[w, i] + u * (d[w, i + 1] - d[w, i]), d[w, j] + v * (d[w, j + 1] - d[w, j])
         mid = _wrap1(psi - q - p, _CCC_SIGNS[word][1])
@@ -809,7 +816,7 @@ def _newton_ccc(x, goal, psi, om2, el):
     return None
 
 
-def _polyline_crossings(a: list, b: np.ndarray) -> list:
+def _polyline_crossings(a: tuple, b: np.ndarray) -> list:
     """
     Return (k, i, j, u, w): piece i of polyline a[k] crosses piece j of b[k] at fractions u, w.
 
@@ -819,7 +826,7 @@ def _polyline_crossings(a: list, b: np.ndarray) -> list:
     boxes overlap: only those pairs are solved (most of the grid's are far
     apart).
     """
-    a, ax0, ax1, ay0, ay1, da = a
+    pa, ax0, ax1, ay0, ay1, da = a
     bx0, bx1, by0, by1 = _boxes(b)
     kk, ii, jj = np.nonzero((ax0[:, :, None] <= bx1[:, None, :])
                             & (bx0[:, None, :] <= ax1[:, :, None])
@@ -828,7 +835,7 @@ def _polyline_crossings(a: list, b: np.ndarray) -> list:
     if kk.size == 0:
         return []
     da, db = da[kk, ii], np.diff(b, axis=1)[kk, jj]
-    r = b[kk, jj] - a[kk, ii]
+    r = b[kk, jj] - pa[kk, ii]
 
     def cross(p, q):
         return p.real * q.imag - p.imag * q.real
@@ -1238,7 +1245,7 @@ def _depth_and_incursion(segs: tuple, joints: Joints, edge: CropEdge) -> tuple:
 
 
 def _extremes(segs: tuple, joints: Joints, direction: float) -> list:
-    """Return the positions (complex) of ``extreme_points``: the joints and where heading = direction + n pi."""
+    """Return the positions (complex) of ``extreme_points``: joints, heading = direction + n pi."""
     found = [complex(x, y) for x, y in zip(joints.x, joints.y)]
     for seg, theta, x0, y0 in zip(segs, joints.heading, joints.x, joints.y):
         t1 = theta + seg.heading_change
@@ -1334,7 +1341,8 @@ def _segments_apart(segs: tuple, joints: Joints, reach: float, spacing: float) -
     lo, hi = np.minimum(heading[:-1], heading[1:]), np.maximum(heading[:-1], heading[1:])
     turned = np.maximum(hi[None, :] - lo[:, None], hi[:, None] - lo[None, :]) > reach
     gap = np.abs(pos[:, None] - pos[None, :])
-    near = np.minimum(np.minimum(gap[:-1, :-1], gap[:-1, 1:]), np.minimum(gap[1:, :-1], gap[1:, 1:]))
+    near = np.minimum(np.minimum(gap[:-1, :-1], gap[:-1, 1:]),
+                      np.minimum(gap[1:, :-1], gap[1:, 1:]))
     close = near - half[:, None] - half[None, :] <= 2.0 * spacing + 1e-9
     return not bool(np.any(np.triu(turned & close)))
 
