@@ -18,7 +18,8 @@ The follower against a machine the planner is told nothing about (issue 12).
 Run: ``.venv/bin/python bench/bench_follow_matrix.py [--jobs N] [--only LABEL]``
 (N processes drive the cases, 1 by default; LABEL picks the extra cases of
 that label, ``matrix`` the plain matrix, ``extra`` every extra case;
-``--match TEXT`` the cases whose name holds TEXT).  Pure closed loop in
+``--match TEXT`` the cases whose name holds TEXT; ``--no-govern`` turns the
+follower's speed governor, on by default, off).  Pure closed loop in
 lockstep sim time (``test/tractor_driver.drive_turn``: the core's kinematic
 tractor at 200 Hz, the follower at 50 Hz), the paper's machine (Rmin 3.25 m,
 v = 2 pi / 3 m/s, limits 0.6 rad and 1 rad/s, the actuators rate-limited to
@@ -28,8 +29,8 @@ plans them, to turn.design_rate_fraction (0.8) of the rate limit, so that
 the follower's corrections and lag inversion have the rest.  Each case is driven time-indexed
 (the plan's stream, open loop) and odometry-indexed (the robust follower).
 Printed per case: the closing error at the next pass (lateral mm, heading
-deg), the peak streamed wheel-command rate against the 1 rad/s limit, and
-the closing error the follower predicted a second before the end.  Goal:
+deg), the peak streamed wheel-command rate against the 1 rad/s limit, the
+governed follower's slowest speed (a share of the plan's) and the closing error the follower predicted a second before the end.  Goal:
 within 25 mm and 0.3 deg, and
 odometry-indexed never worse than time-indexed.
 """
@@ -84,8 +85,8 @@ def cases():
         yield 'all', width, model, Machine(0.3, LIMITS.max_rate, 1.3, 0.1, 0.3), rtk(seed=5)
 
 
-#: Whether the follower governs its speed (``--govern``; off as by default).
-GOVERN = {'on': False}
+#: Whether the follower governs its speed (on as by default; ``--no-govern``: off).
+GOVERN = {'on': True}
 
 
 def follow(model, odometry, wheel_limit=True):
@@ -136,6 +137,8 @@ def row(label, width, model, machine, sensor):
     # Odometry-indexed against time-indexed: the closing errors' differences.
     line += (f' | odom - time {(lo - lt) * 1e3:+9.1f} mm {math.degrees(ho - ht):+7.3f} deg '
              f'{"worse" if worse else "not worse"}')
+    # The governor's slowest commanded speed, as a share of the plan's.
+    line += f' | speed >= {min(sp.speed for sp in d.setpoints) / SPEED:.0%}'
     said = [sp.predicted_miss for sp in d.setpoints if sp.predicted_miss is not None]
     if len(said) > round(RATE):
         # What the follower expected a second before its stream ended.
@@ -193,8 +196,8 @@ def _arguments(argv=None):
     parser.add_argument('--jobs', type=int, default=1, help='processes driving cases')
     parser.add_argument('--only', help="a case label ('rtk', 'slip rtk', ...), 'matrix' or "
                         "'extra' (every labelled case)")
-    parser.add_argument('--govern', action='store_true',
-                        help='the follower governs its speed (follow govern_speed)')
+    parser.add_argument('--no-govern', action='store_true',
+                        help='the follower does not govern its speed (follow govern_speed off)')
     parser.add_argument('--match', help="the cases whose name holds this ('lag 0.2 x1.3 W    2')")
     return parser.parse_args(argv)
 
@@ -219,5 +222,5 @@ def _name(label, width, model, machine):
 
 if __name__ == '__main__':
     args = _arguments()
-    GOVERN['on'] = args.govern
+    GOVERN['on'] = not args.no_govern
     main(_selection(args.only, args.match), max(1, args.jobs))

@@ -83,16 +83,25 @@ ANTICIPATION = 1.0
 #: than commanded, slipping or lagging asks more rate than the plan leaves
 #: (x1.3, 10 % slip and a 0.3 s lag: 2.9 times the limit on a 2 m turn's
 #: transitions); no command can make its wheels follow, a slower machine can.
-#: Off by default (follow.govern_speed): with ideal fixes it takes every
-#: case of the bench's matrix within the goal, but with RTK fixes (2 cm,
-#: 0.2 deg, 10 Hz, 0.1 s late) it made the 8 m turn worse (lag 0.2 s, seed
-#: 1: 0.37 deg governed, 0.13 not; every disturbance: 0.96 against 0.10):
-#: why is not found yet.
 GOVERNED_RATE = 0.9
 #: The commanded speed stays within this share of the plan's, and changes by
-#: at most SPEED_FACTOR_RATE of it a second (within the 1 s the governor
-#: looks ahead, a 0.5 cut is made before the transition that needs it).
+#: at most SPEED_FACTOR_RATE of it a second: a 0.5 cut takes 1 s.
 MIN_SPEED_FACTOR, SPEED_FACTOR_RATE = 0.5, 0.5
+#: How far ahead the governor looks at the commands the plan will want, s.
+#: Long enough that a cut is over before the transition that needs it, and
+#: monotone (a speed once cut is held to the end of the turn): measured
+#: over the bench, a governor that looked 1 s ahead and sped up again after
+#: each transition changed the speed during the feedback's recovery from
+#: the first transition (the lag not yet identified) and during the exit
+#: transition, and with RTK fixes it did worse than none (lag 0.2 s, 8 m,
+#: seed 1, II: 0.35 deg against 0.14; every disturbance: 0.96 against 0.10,
+#: as recorded before).
+#: The noise the old governor amplified was the fixes' speed noise (alone:
+#: 0.41 against 0.13 deg); its demand made noise-free did not help (0.24 to
+#: 0.35 deg), a speed held low from the start did (0.17 deg; 0.09 with every
+#: disturbance at 16 m).  Monotone and 1 s ahead, every disturbance at 8 m
+#: still missed (0.54 deg, 0.31 with ideal fixes); 3 s ahead, none.
+GOVERNOR_HORIZON = 3.0
 
 #: What a setpoint says of its turn.
 STREAMING, COMPLETED, ABORTED = 'streaming', 'completed', 'aborted'
@@ -154,8 +163,11 @@ class FollowOptions:
     and ``miss_heading`` (rad) are the tolerance the predicted closing error
     is judged against.  ``fix_smoothing`` (s, 0: none) smooths noisy fixes
     against the identified model's prediction, with that time constant.
-    ``govern_speed`` (identifying only) slows the machine where the commands
-    ahead would ask more than GOVERNED_RATE of ``max_rate``.
+    ``govern_speed`` (identifying only; on by default) slows the machine where
+    the commands ahead would ask more than GOVERNED_RATE of ``max_rate``; the
+    setpoints' speed is then the one it drives at.  With it and a rate limit
+    an identified turn may take up to 1 / MIN_SPEED_FACTOR times the plan's
+    duration.
     """
 
     vehicle: Vehicle
@@ -176,7 +188,7 @@ class FollowOptions:
     miss_lateral: float = 0.025
     miss_heading: float = math.radians(0.3)
     fix_smoothing: float = 0.0
-    govern_speed: bool = False
+    govern_speed: bool = True
 
     def __post_init__(self):
         if not isinstance(self.vehicle, Vehicle):
@@ -587,8 +599,9 @@ class Follower:
         The machine's speed over its command is measured at the last fix
         (against the command then); the share is the largest (at most 1,
         at least MIN_SPEED_FACTOR) at which the lag-inverted commands over
-        the next ANTICIPATION s ask no more than GOVERNED_RATE of
-        follow.max_rate, reached at SPEED_FACTOR_RATE a second.
+        the next GOVERNOR_HORIZON s ask no more than GOVERNED_RATE of
+        follow.max_rate, reached at SPEED_FACTOR_RATE a second, and never
+        raised again within the turn (see GOVERNOR_HORIZON).
         """
         o = self.options
         last = self.speeds[-1][1] if self.speeds else 1.0
@@ -609,8 +622,8 @@ class Follower:
             i = int(np.argmax(excess > 0.0))
             wanted = float(factors[i - 1] + (factors[i] - factors[i - 1])
                            * excess[i - 1] / (excess[i - 1] - excess[i]))
-        step = SPEED_FACTOR_RATE * period
-        return min(last + step, max(last - step, wanted))
+        # Monotone: the speed once cut is held to the end of the turn.
+        return min(last, max(last - SPEED_FACTOR_RATE * period, wanted))
 
     def _within_rate(self, now_ns, sp, s, v, correction, grip, lag):
         """
@@ -653,11 +666,11 @@ class Follower:
         """
         Return, at each of ``speeds`` (m/s), the largest step a period of the commands ahead.
 
-        The commands of ``_wanted_ahead`` (the lag inverted) over ANTICIPATION
-        s from ``s`` on, every speed in one vectorised pass, rad.
+        The commands of ``_wanted_ahead`` (the lag inverted) over
+        GOVERNOR_HORIZON s from ``s`` on, every speed in one vectorised pass, rad.
         """
         o = self.options
-        n = max(2, round(ANTICIPATION * o.control_rate))
+        n = max(2, round(GOVERNOR_HORIZON * o.control_rate))
         speeds = np.asarray(speeds, dtype=float)
         at = s + np.outer(speeds, np.arange(n) / o.control_rate)       # (m, n)
         kappa, dkappa_ds = self.path.curvatures(at.ravel())
