@@ -20,8 +20,8 @@ the rate limit and its predictive step, and the closed loop in lockstep sim
 time (``tractor_driver.drive_turn``: the core's kinematic tractor at 200 Hz,
 the follower at 50 Hz): an unknown lag of 0.2 s at 70 % and 130 % of the
 planned speed and 10 % slip, each with RTK-like GNSS noise and latency, on
-the 8 m turn, and (the speed governed, ideal fixes) the 2 m turn's corners
-at 130 % (a 0.2 s lag, and every disturbance at once) meet the next pass
+the 8 m turn, and the 2 m turn's corners at 130 % (a 0.2 s lag, and every
+disturbance at once; the speed governed there) meet the next pass
 within 25 mm and 0.3 deg, and the streamed commands stay within the
 steering-rate limit.  bench/bench_follow_matrix.py prints the
 whole matrix.
@@ -195,12 +195,12 @@ def test_the_predictive_step_solves_its_bounded_least_squares_exactly():
 
 # -- the closed loop, told nothing --------------------------------------------------------
 
-def _options(model, kappa_max=None, govern=False):
+def _options(model, kappa_max=None):
+    # follow.govern_speed as by default (on).
     vehicle = Vehicle(model)
     return follow_options(model, SPEED, RATE, RMIN, LIMITS, odometry=True, max_offset=3.0,
                           identify=True, max_rate=LIMITS.max_rate, fix_smoothing=0.3,
-                          kappa_max=kappa_max or angle_curvature_limit(vehicle, 0.6),
-                          govern_speed=govern)
+                          kappa_max=kappa_max or angle_curvature_limit(vehicle, 0.6))
 
 
 def _turn(model, width=8.0):
@@ -210,9 +210,9 @@ def _turn(model, width=8.0):
                                  limits=LIMITS, design_rate_fraction=DESIGN_RATE_FRACTION))
 
 
-def _drive(model, machine, sensor, kappa_max=None, width=8.0, govern=False):
+def _drive(model, machine, sensor, kappa_max=None, width=8.0):
     turn = _turn(model, width)
-    return turn, drive_turn(turn, _options(model, kappa_max, govern), machine, sensor)
+    return turn, drive_turn(turn, _options(model, kappa_max), machine, sensor)
 
 
 UNTOLD = [('lag 0.2 x0.7', Machine(0.2, 1.0, 0.7)), ('lag 0.2 x1.3', Machine(0.2, 1.0, 1.3)),
@@ -231,8 +231,10 @@ def _check(name, machine, d, heading_goal=GOAL_HEADING):
     assert max(abs(c) for sp in d.setpoints for c in sp.commands) <= 0.6
     assert d.follower.identified.lag == pytest.approx(machine.lag, abs=0.02)
     assert d.follower.identified.grip == pytest.approx(1.0 - machine.slip, abs=0.02)
-    # A governor slows a machine only as far as it may, never speeds one up.
+    # A governor slows a machine only as far as it may, never speeds one up,
+    # and holds a speed once cut to the end of the turn (follow.GOVERNOR_HORIZON).
     assert all(0.5 * SPEED - 1e-12 <= v <= SPEED for v in speeds)
+    assert all(b <= a for a, b in zip(speeds, speeds[1:]))
     return speeds
 
 
@@ -240,12 +242,7 @@ def _check(name, machine, d, heading_goal=GOAL_HEADING):
 @pytest.mark.parametrize('name, machine', UNTOLD)
 def test_a_machine_the_planner_is_not_told_about_meets_the_next_pass(model, name, machine):
     _, d = _drive(model, machine, SensorModel.rtk(seed=5))
-    # The goal, 0.3 deg, is not met with slip and noise together: the
-    # heading noise of the fixes is what is left (a known gap; 0.09 deg
-    # without the noise, the bench).
-    speeds = _check(f'{name} {model}', machine, d,
-                    math.radians(0.35) if machine.slip else GOAL_HEADING)
-    assert all(v == SPEED for v in speeds)   # not governed by default
+    _check(f'{name} {model}', machine, d)
 
 
 @pytest.mark.parametrize('model', ['I', 'II'])
@@ -255,9 +252,8 @@ def test_a_governed_follower_takes_the_2_m_turns_corners_within_the_goal(model, 
     # The 2 m turn's back-to-back transitions at 130 % ask the lag-inverted
     # commands for 1.9 (a 0.2 s lag) and 2.9 times (every disturbance) the
     # rate limit: ungoverned they missed (8.7 mm 0.308 deg, II; 64 mm 0.35
-    # deg).  Slowed where they would, the wheels can follow.  With ideal
-    # fixes: with RTK fixes the governor is off by default (GOVERNED_RATE).
-    _, d = _drive(model, machine, SensorModel(), width=2.0, govern=True)
+    # deg).  Slowed where they would, the wheels can follow, with RTK fixes.
+    _, d = _drive(model, machine, SensorModel.rtk(seed=5), width=2.0)
     speeds = _check(f'{name} W 2 {model} governed', machine, d)
     assert min(speeds) < 0.8 * SPEED
 
