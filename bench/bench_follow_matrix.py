@@ -30,9 +30,9 @@ the follower's corrections and lag inversion have the rest.  Each case is driven
 (the plan's stream, open loop) and odometry-indexed (the robust follower).
 Printed per case: the closing error at the next pass (lateral mm, heading
 deg), the peak streamed wheel-command rate against the 1 rad/s limit, the
-governed follower's slowest speed (a share of the plan's) and the closing error the follower predicted a second before the end.  Goal:
-within 25 mm and 0.3 deg, and
-odometry-indexed never worse than time-indexed.
+governed follower's slowest speed (a share of the plan's) and the closing
+error the follower predicted a second before the end.  Goal: within 25 mm
+and 0.3 deg, and odometry-indexed never worse than time-indexed.
 """
 
 import argparse
