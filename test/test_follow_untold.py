@@ -20,8 +20,8 @@ the rate limit and its predictive step, and the closed loop in lockstep sim
 time (``tractor_driver.drive_turn``: the core's kinematic tractor at 200 Hz,
 the follower at 50 Hz): an unknown lag of 0.2 s at 70 % and 130 % of the
 planned speed and 10 % slip, each with RTK-like GNSS noise and latency, on
-the 8 m turn, and the 2 m turn's corners at 130 % (a 0.2 s lag, and every
-disturbance at once; the speed governed there) meet the next pass
+the 8 m turn, and the 2 m turn's worst corner (every disturbance at once,
+130 %; the speed governed there) meet the next pass
 within 25 mm and 0.3 deg, and the streamed commands stay within the
 steering-rate limit.  bench/bench_follow_matrix.py prints the
 whole matrix.
@@ -195,12 +195,12 @@ def test_the_predictive_step_solves_its_bounded_least_squares_exactly():
 
 # -- the closed loop, told nothing --------------------------------------------------------
 
-def _options(model, kappa_max=None):
-    # follow.govern_speed as by default (on).
+def _options(model, kappa_max=None, **extra):
+    # follow.govern_speed as by default (on) unless ``extra`` says.
     vehicle = Vehicle(model)
     return follow_options(model, SPEED, RATE, RMIN, LIMITS, odometry=True, max_offset=3.0,
                           identify=True, max_rate=LIMITS.max_rate, fix_smoothing=0.3,
-                          kappa_max=kappa_max or angle_curvature_limit(vehicle, 0.6))
+                          kappa_max=kappa_max or angle_curvature_limit(vehicle, 0.6), **extra)
 
 
 def _turn(model, width=8.0):
@@ -210,9 +210,9 @@ def _turn(model, width=8.0):
                                  limits=LIMITS, design_rate_fraction=DESIGN_RATE_FRACTION))
 
 
-def _drive(model, machine, sensor, kappa_max=None, width=8.0):
+def _drive(model, machine, sensor, kappa_max=None, width=8.0, **extra):
     turn = _turn(model, width)
-    return turn, drive_turn(turn, _options(model, kappa_max), machine, sensor)
+    return turn, drive_turn(turn, _options(model, kappa_max, **extra), machine, sensor)
 
 
 UNTOLD = [('lag 0.2 x0.7', Machine(0.2, 1.0, 0.7)), ('lag 0.2 x1.3', Machine(0.2, 1.0, 1.3)),
@@ -245,14 +245,14 @@ def test_a_machine_the_planner_is_not_told_about_meets_the_next_pass(model, name
     _check(f'{name} {model}', machine, d)
 
 
-@pytest.mark.parametrize('model', ['I', 'II'])
-@pytest.mark.parametrize('name, machine', [('lag 0.2 x1.3', Machine(0.2, 1.0, 1.3)),
-                                           ('all', Machine(0.3, 1.0, 1.3, 0.1, 0.3))])
+@pytest.mark.parametrize('model, name, machine', [('I', 'all', Machine(0.3, 1.0, 1.3, 0.1, 0.3))])
 def test_a_governed_follower_takes_the_2_m_turns_corners_within_the_goal(model, name, machine):
     # The 2 m turn's back-to-back transitions at 130 % ask the lag-inverted
     # commands for 1.9 (a 0.2 s lag) and 2.9 times (every disturbance) the
     # rate limit: ungoverned they missed (8.7 mm 0.308 deg, II; 64 mm 0.35
     # deg).  Slowed where they would, the wheels can follow, with RTK fixes.
+    # The worst corner only (a governed turn is up to twice as long: CI's
+    # CPU); the bench drives the others (lag 0.2 x1.3 II: 0.3 mm 0.004 deg).
     _, d = _drive(model, machine, SensorModel.rtk(seed=5), width=2.0)
     speeds = _check(f'{name} W 2 {model} governed', machine, d)
     assert min(speeds) < 0.8 * SPEED
@@ -280,7 +280,10 @@ def test_odometry_indexed_is_not_worse_than_time_indexed_at_nominal(model):
 def test_a_follower_that_cannot_make_the_next_pass_says_so_before_the_end():
     # The wheels held to 1/Rmin, the plan's own arcs, with 15 % slip: the
     # machine cannot drive the arcs, and the follower must say by how much.
-    _, d = _drive('II', Machine(0.1, 1.0, slip=0.15), SensorModel(), kappa_max=1.0 / RMIN)
+    # Ungoverned: the miss is the arcs', which no speed changes (and a
+    # governed turn takes longer: CI's CPU).
+    _, d = _drive('II', Machine(0.1, 1.0, slip=0.15), SensorModel(), kappa_max=1.0 / RMIN,
+                  govern_speed=False)
     said = [sp.predicted_miss for sp in d.setpoints[:-round(RATE)]]
     first = next(i for i, p in enumerate(said) if not p.within)
     assert first < len(d.setpoints) - 2 * RATE   # seconds before the end

@@ -609,11 +609,17 @@ class Follower:
             return last
         period = 1.0 / o.control_rate
         scale = v / (o.speed * self._speed_factor_at(now_ns))
+        allowed = GOVERNED_RATE * o.max_rate * period
+        # Monotone: the speed held now asks no more than allowed, so it stays
+        # (one speed looked at, not the grid's nine: most ticks).
+        if self._steepest_steps(s, [scale * last * o.speed], correction, grip, lag)[0] \
+                <= allowed:
+            return last
         # One vectorised look ahead at every share on a grid, the crossing
         # of the limit interpolated between the two about it.
         factors = np.linspace(MIN_SPEED_FACTOR, 1.0, 9)
         excess = self._steepest_steps(s, scale * factors * o.speed, correction, grip, lag) \
-            - GOVERNED_RATE * o.max_rate * period
+            - allowed
         if excess[-1] <= 0.0:
             wanted = 1.0
         elif excess[0] > 0.0:
