@@ -58,7 +58,8 @@ def planner(ros):
     starter = PlannerStarter(ros, 'hold', {
         'use_sim_time': True, 'turn.type': 'u', 'turn.speed': SPEED, 'turn.side': 'left',
         'stream.control_rate': RATE, 'vehicle.max_steering_rate': 5.0,
-        'follow.odometry': True, 'follow.odom_timeout': 0.5, 'follow.max_offset': 0.5})
+        'follow.odometry': True, 'follow.odom_timeout': 0.5, 'follow.max_offset': 0.5,
+        'follow.identify': False})   # scripted odometry: no machine to identify
 
     def make():
         node, probe = starter()

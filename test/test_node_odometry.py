@@ -41,7 +41,11 @@ def planner(ros):
     starter = PlannerStarter(ros, 'odo', {
         'turn.type': 'u', 'turn.speed': SPEED, 'turn.side': 'left',
         'vehicle.max_steering_rate': 5.0, 'follow.odometry': True,
-        'follow.odom_timeout': ODOM_TIMEOUT, 'follow.max_offset': 0.5})
+        'follow.odom_timeout': ODOM_TIMEOUT, 'follow.max_offset': 0.5,
+        # The probe's odometry replays the plan whatever is commanded: there is
+        # no machine to identify (the simulator drives the identifying follower:
+        # test_follow_closed_loop, test_follow_untold).
+        'follow.identify': False})
 
     def start(**params):
         node, probe = starter(**params)

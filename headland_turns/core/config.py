@@ -117,11 +117,15 @@ PARAMETERS = tuple(Parameter(*p) for p in (
      'speed) and steer the wheels by it: for tyres that slip', None),
     ('follow.grip_distance', 5.0, 'distance over which the grip estimate forgets, m',
      (0.5, 1000.0)),
-    ('follow.identify', False,
+    ('follow.identify', True,
      'with follow.odometry: identify the steering lag and the grip online from odom\'s yaw '
      'rate over speed (the fix track\'s heading change if odom has no yaw rate), carry late '
      'fixes on to now and invert the identified lag (a machine the planner is not told '
      'about; vehicle.steering_lag is then the first guess; off: the told follower)', None),
+    ('follow.govern_speed', True,
+     'with follow.identify: slow the machine where the commands ahead would need more than '
+     '0.9 of the steering rate limit (never faster again within a turn; reference and '
+     'ackermann_cmd carry the speed)', None),
     ('follow.fix_smoothing', 0.3,
      'with follow.identify: time constant blending each new odom fix with the predicted '
      'pose, s (0: none; GNSS noise)', (0.0, 5.0)),
@@ -337,6 +341,7 @@ class Settings:
     objective: str = 'shortest'
     max_length: float | None = None
     identify: bool = True
+    govern_speed: bool = True
     fix_smoothing: float = 0.0
     machine: 'Machine | None' = None
     boundary_margin: float = 0.0
@@ -395,6 +400,7 @@ def settings_from(values: dict, limited: bool = True, trial: bool = True) -> Set
         estimate_grip=bool(v['follow.estimate_grip']),
         grip_distance=require_positive('follow.grip_distance', v['follow.grip_distance']),
         identify=bool(v['follow.identify']),
+        govern_speed=bool(v['follow.govern_speed']),
         machine=None if v['implement.type'] == 'none' else machine_from(v, vehicle),
         boundary_margin=float(v['field.boundary_margin']),
         fix_smoothing=float(v['follow.fix_smoothing']),
@@ -506,4 +512,4 @@ def follow_options(settings: Settings) -> FollowOptions:
         level_tolerance=s.level_tolerance, gains=s.gains, estimate_grip=s.estimate_grip,
         grip_distance=s.grip_distance, identify=s.follow and s.identify,
         max_rate=limits.max_rate, miss_lateral=s.miss_lateral, miss_heading=s.miss_heading,
-        fix_smoothing=s.fix_smoothing if s.identify else 0.0)
+        fix_smoothing=s.fix_smoothing if s.identify else 0.0, govern_speed=s.govern_speed)
