@@ -29,6 +29,7 @@ While it holds, ``/diagnostics`` says ERROR with the abort's reason.
 
 from dataclasses import dataclass, field, replace
 import math
+import os
 
 import numpy as np
 import rclpy
@@ -62,6 +63,9 @@ from headland_turns.core.pose_turn import plan_between
 from headland_turns.core.steering import steered_wheel_columns
 from headland_turns.ros.parameters import current_values, declare_all
 
+
+#: Let a woken thread run first (Linux; elsewhere a no-op).
+_yield_cpu = getattr(os, 'sched_yield', lambda: None)
 
 #: The timer's period while no turn streams (diagnostics once a second), s.
 IDLE_PERIOD = 1.0
@@ -239,6 +243,12 @@ class PlannerNode(Node):
         # Serialized in one numpy pass: Python Path messages cost milliseconds.
         self._path_pub.publish(messages.path_cdr(turn, pass_end, header, spacing,
                                                  self._samples_ahead(turn, settings)))
+        # The publish woke the path's local subscribers.  Without a yield, in
+        # one pass end of ten they got no core until the rest of this callback
+        # (3-5 ms) was done (most likely queued on this core, the waker's): the
+        # planner's p95 to turn_path.  bench_node, quiet machine, the same
+        # instrumented build with and without: p95 5.0-5.3 -> 2.5-2.6 ms.
+        _yield_cpu()
         self._event_planned(turn, header.frame_id)
         if replaced is not None and replaced.follower.status == ABORTED:
             # That turn ended with its abort: only the stop it held ends now.
