@@ -458,32 +458,14 @@ def _csc_root(goal: complex, psi: float, s1: int, s2: int, el: Elementary, lo: f
     converges to rounding like the Brent's method it replaces, in a few
     plain-float steps.
     """
-    p = 0.5 * (lo + hi)
-    for _ in range(100):
+    def gap_and_slope(p):
         e = complex(math.cos(p), math.sin(p))
         e1, de1 = el.end_and_slope(_wrap1(p, s1))
         e2, de2 = el.end_and_slope(_wrap1(psi - p, s2))
         gap = (goal - e1 - e * e2) * e.conjugate()
-        f = gap.imag
-        if f == 0.0:
-            return p
-        if (f < 0.0) == (f_lo < 0.0):
-            lo = p
-        else:
-            hi = p
-        slope = (-de1 * e.conjugate() + de2 - 1j * e2 - 1j * gap).imag
-        step = p - f / slope if slope != 0.0 else 0.5 * (lo + hi)
-        # Brent's tolerance (1e-15 + 4 eps |phi|): a step this small is rounding,
-        # even one that would leave the bracket by it.
-        tol = 1e-15 + 8.9e-16 * abs(p)
-        if abs(step - p) <= tol:
-            return step if lo <= step <= hi else p
-        if not lo < step < hi:
-            step = 0.5 * (lo + hi)
-        if hi - lo <= tol:
-            return step
-        p = step
-    return p
+        return gap.imag, (-de1 * e.conjugate() + de2 - 1j * e2 - 1j * gap).imag
+    # Brent's tolerance (1e-15 + 4 eps |phi|).
+    return _bracketed_newton(gap_and_slope, 0.5 * (lo + hi), lo, hi, f_lo, 1e-15, 8.9e-16)
 
 
 def _gentle_gap(word: str, which: int, phi: float, p: float, goal: complex, psi: float,
@@ -1169,28 +1151,40 @@ def _heading_root(mean: float, half: float, length: float, target: float) -> flo
     f_lo, f_hi = f(0.0), f(length)
     if not f_lo * f_hi < 0.0:
         return None
-    lo, hi = 0.0, length
-    u = length * f_lo / (f_lo - f_hi)
+    # Within 1e-15 of the length a step is rounding (Brent's method stopped at 1e-14 m).
+    return _bracketed_newton(lambda u: (f(u), mean - half * math.cos(w * u)),
+                             length * f_lo / (f_lo - f_hi), 0.0, length, f_lo,
+                             1e-15 * length, 0.0)
+
+
+def _bracketed_newton(value_and_slope, x: float, lo: float, hi: float, f_lo: float,
+                      atol: float, rtol: float) -> float:
+    """
+    Return the root in [lo, hi] of the function ``value_and_slope`` gives with its slope.
+
+    Newton's method from ``x`` inside a bracket (``f_lo``: the value's sign
+    at ``lo``) that every step narrows; a step that would leave it bisects
+    instead.  A step under ``atol + rtol |x|`` is rounding: it converges to
+    that, like the Brent's method it replaces, in a few plain-float steps.
+    """
     for _ in range(100):
-        fu = f(u)
-        if fu == 0.0:
-            return u
-        if (fu < 0.0) == (f_lo < 0.0):
-            lo = u
+        f, slope = value_and_slope(x)
+        if f == 0.0:
+            return x
+        if (f < 0.0) == (f_lo < 0.0):
+            lo = x
         else:
-            hi = u
-        slope = mean - half * math.cos(w * u)
-        step = u - fu / slope if slope != 0.0 else 0.5 * (lo + hi)
-        # Within 1e-15 of the length a step is rounding (Brent's method stopped at 1e-14 m).
-        tol = 1e-15 * length
-        if abs(step - u) <= tol:
-            return step if lo <= step <= hi else u
+            hi = x
+        step = x - f / slope if slope != 0.0 else 0.5 * (lo + hi)
+        tol = atol + rtol * abs(x)
+        if abs(step - x) <= tol:
+            return step if lo <= step <= hi else x
         if not lo < step < hi:
             step = 0.5 * (lo + hi)
         if hi - lo <= tol:
             return step
-        u = step
-    return u
+        x = step
+    return x
 
 
 def crosses_edge(turn: Turn, edge: CropEdge) -> float:
