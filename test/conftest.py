@@ -80,11 +80,12 @@ def ros():
 #: with the most tests first) hands files out in collection order, so starting
 #: these first keeps one worker from running the longest alone at the end
 #: while the other idles (the suite's wall time).
-LONGEST_FIRST = ('test_field_sim.py', 'test_shutdown.py', 'test_closed_loop.py',
-                 'test_follow_closed_loop.py', 'test_headland.py', 'test_follow.py',
-                 'test_tracking.py', 'test_sweep.py', 'test_follow_untold.py', 'test_mypy.py',
-                 'test_node_subprocess.py', 'test_auto.py', 'test_whole_field.py',
-                 'test_colcon.py', 'test_cli.py', 'test_auto_exact.py')
+LONGEST_FIRST = ('test_field_demo.py', 'test_shutdown.py', 'test_whole_field.py',
+                 'test_follow_untold.py', 'test_field_sim.py', 'test_closed_loop.py',
+                 'test_follow_closed_loop.py', 'test_auto.py', 'test_headland.py',
+                 'test_cli.py', 'test_follow.py', 'test_tracking.py', 'test_sweep.py',
+                 'test_node_subprocess.py', 'test_mypy.py', 'test_auto_exact.py',
+                 'test_colcon.py')
 
 
 def pytest_collection_modifyitems(items):
