@@ -1115,8 +1115,21 @@ def extreme_points(turn: Turn, direction: float) -> np.ndarray:
     transitions by a bracketed Newton's method on eq. (4) (``_heading_root``).
     """
     found = list(turn.segment_starts)
-    theta = 0.0
-    for s0, seg in zip(found[:-1], turn.segments):
+    headings = [0.0]
+    for seg in turn.segments[:-1]:
+        headings.append(headings[-1] + seg.heading_change)
+    found += [found[i] + u for i, u in _parallel_at(turn.segments, headings, direction)]
+    return np.array(found)
+
+
+def _parallel_at(segs, headings, direction: float):
+    """
+    Yield (segment index, arc length from its start) where heading = direction + n pi.
+
+    ``headings`` are the segments' start headings.  Arcs have the points in
+    closed form, transitions by ``_heading_root``; a straight has none.
+    """
+    for i, (seg, theta) in enumerate(zip(segs, headings)):
         t1 = theta + seg.heading_change
         lo, hi = min(theta, t1), max(theta, t1)
         for n in range(math.ceil((lo - direction) / math.pi),
@@ -1124,14 +1137,12 @@ def extreme_points(turn: Turn, direction: float) -> np.ndarray:
             target = direction + n * math.pi - theta
             if seg.k1 == seg.k2:
                 if seg.k1 != 0.0:
-                    found.append(s0 + target / seg.k1)
+                    yield i, target / seg.k1
                 continue
             u = _heading_root(0.5 * (seg.k1 + seg.k2), 0.5 * (seg.k2 - seg.k1), seg.length,
                               target)
             if u is not None:
-                found.append(s0 + u)
-        theta = t1
-    return np.array(found)
+                yield i, u
 
 
 def _heading_root(mean: float, half: float, length: float, target: float) -> float | None:
@@ -1241,23 +1252,14 @@ def _depth_and_incursion(segs: tuple, joints: Joints, edge: CropEdge) -> tuple:
 def _extremes(segs: tuple, joints: Joints, direction: float) -> list:
     """Return the positions (complex) of ``extreme_points``: joints, heading = direction + n pi."""
     found = [complex(x, y) for x, y in zip(joints.x, joints.y)]
-    for seg, theta, x0, y0 in zip(segs, joints.heading, joints.x, joints.y):
-        t1 = theta + seg.heading_change
-        lo, hi = min(theta, t1), max(theta, t1)
-        for n in range(math.ceil((lo - direction) / math.pi),
-                       math.floor((hi - direction) / math.pi) + 1):
-            target = direction + n * math.pi - theta
-            if seg.k1 == seg.k2:
-                if seg.k1 != 0.0:
-                    u = target / seg.k1
-                    mid = theta + 0.5 * seg.k1 * u
-                    found.append(complex(x0, y0) + chord(u, seg.k1)
-                                 * complex(math.cos(mid), math.sin(mid)))
-                continue
-            mean, half = 0.5 * (seg.k1 + seg.k2), 0.5 * (seg.k2 - seg.k1)
-            u = _heading_root(mean, half, seg.length, target)
-            if u is not None:
-                found.append(complex(x0, y0) + _rise_to(seg, u, theta))
+    for i, u in _parallel_at(segs, joints.heading, direction):
+        seg, theta = segs[i], joints.heading[i]
+        if seg.k1 == seg.k2:
+            mid = theta + 0.5 * seg.k1 * u
+            rise = chord(u, seg.k1) * complex(math.cos(mid), math.sin(mid))
+        else:
+            rise = _rise_to(seg, u, theta)
+        found.append(complex(joints.x[i], joints.y[i]) + rise)
     return found
 
 
