@@ -1088,14 +1088,22 @@ class CropEdge:
     bx: float
     by: float
 
-    def side(self, x, y):
-        """Return the signed distance of points from the edge, m, >= 0 on the headland side."""
+    def vector(self) -> tuple:
+        """
+        Return (sign, norm, dx, dy): the edge's vector, its length and which side is the headland.
+
+        ``side`` is sign ((p - a) x (b - a)) / norm.  ValueError if the edge
+        runs along the passes (it has no headland side).
+        """
         dx, dy = self.bx - self.ax, self.by - self.ay
-        norm = math.hypot(dx, dy)
-        # The pass end heads into the headland: (1, 0) decides the sign.
-        sign = 1.0 if dy >= 0.0 else -1.0
         if dy == 0.0:
             raise ValueError('the crop edge must not run along the passes')
+        # The pass end heads into the headland: (1, 0) decides the sign.
+        return (1.0 if dy >= 0.0 else -1.0), math.hypot(dx, dy), dx, dy
+
+    def side(self, x, y):
+        """Return the signed distance of points from the edge, m, >= 0 on the headland side."""
+        sign, norm, dx, dy = self.vector()
         return sign * ((np.asarray(x) - self.ax) * dy - (np.asarray(y) - self.ay) * dx) / norm
 
 
@@ -1198,52 +1206,20 @@ def _bracketed_newton(value_and_slope, x: float, lo: float, hi: float, f_lo: flo
     return x
 
 
-def crosses_edge(turn: Turn, edge: CropEdge) -> float:
+def _depth_and_incursion(segs: tuple, joints: Joints, edge: CropEdge) -> tuple:
     """
-    Return how far the turn's reference point goes into the crop, m (0 if never).
-
-    Exact: the signed distance from the edge is evaluated at all its
-    extremes (``extreme_points``).
-    """
-    return depth_and_incursion(turn, edge)[1]
-
-
-def headland_depth(turn: Turn) -> float:
-    """Return the turn's largest x, as Turn.headland_depth, from ``extreme_points``."""
-    return max(0.0, float(np.max(turn.at_s(extreme_points(turn, 0.5 * math.pi)).x)))
-
-
-def depth_and_incursion(turn: Turn, edge: CropEdge) -> tuple:
-    """
-    Return (headland depth, how far into the crop), m, from one evaluation of the turn.
+    Return (headland depth, how far into the crop), m, of a candidate, in plain floats.
 
     The depth is the largest x (extremes where the heading is pi/2 + n pi),
     the incursion the deepest point on the crop's side of the edge (extremes
-    where the path runs parallel to it), 0 if none.
-    """
-    direction = math.atan2(edge.by - edge.ay, edge.bx - edge.ax)
-    at_x = extreme_points(turn, 0.5 * math.pi)
-    at_edge = extreme_points(turn, direction)
-    smp = turn.at_s(np.concatenate((at_x, at_edge)))
-    depth = max(0.0, float(np.max(smp.x[:len(at_x)])))
-    side = edge.side(smp.x[len(at_x):], smp.y[len(at_x):])
-    return depth, max(0.0, -float(np.min(side)))
-
-
-def _depth_and_incursion(segs: tuple, joints: Joints, edge: CropEdge) -> tuple:
-    """
-    Return ``depth_and_incursion`` of a candidate from its segments and joints, in plain floats.
-
-    The same extremes (``_extremes``), each point's position its segment's
-    start plus its displacement: a candidate that loses is never built as a
-    Turn nor evaluated in numpy, where a call's fixed cost is most of the price.
+    where the path runs parallel to it, ``_extremes``), 0 if none.  From the
+    segments and joints: a candidate that loses is never built as a Turn nor
+    evaluated in numpy, where a call's fixed cost is most of the price.
     """
     direction = math.atan2(edge.by - edge.ay, edge.bx - edge.ax)
     depth = max(0.0, max(z.real for z in _extremes(segs, joints, 0.5 * math.pi)))
-    dx, dy = edge.bx - edge.ax, edge.by - edge.ay
-    if dy == 0.0:
-        raise ValueError('the crop edge must not run along the passes')
-    scale = (1.0 if dy >= 0.0 else -1.0) / math.hypot(dx, dy)
+    sign, norm, dx, dy = edge.vector()
+    scale = sign / norm
     side = min(scale * ((z.real - edge.ax) * dy - (z.imag - edge.ay) * dx)
                for z in _extremes(segs, joints, direction))
     return depth, max(0.0, -side)
