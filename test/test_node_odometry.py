@@ -189,9 +189,12 @@ def test_odometry_lost_mid_turn_aborts_with_a_stop_and_the_angle_held(planner):
     # Held from the abort to the next turn: one stop a period.  On the wall
     # clock of a shared machine a late timer skips periods, so the count is
     # only bounded (test_node_abort_hold counts it exactly, in sim time);
-    # the abort alone, one stop, is below the bound.
+    # the abort alone, one stop, is below the bound.  Every stop is stamped
+    # when its tick ran, the ticks keep the timer's phase: an abort up to a
+    # period late leaves room for one tick more than its stamp says (a loaded
+    # CI run: 32 stops where nominal was 31.0).
     nominal = (second_ns - _ns(refs[first].header.stamp)) * 1e-9 * 50.0
-    assert nominal > 25.0 and 0.1 * nominal < len(refs) - first <= nominal + 1
+    assert nominal > 25.0 and 0.1 * nominal < len(refs) - first <= nominal + 2
     assert len(acks) == len(refs)
     assert all(a.drive.speed == 0.0 for a in acks[first:])
     assert len({a.drive.steering_angle for a in acks[first:]}) == 1
