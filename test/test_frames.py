@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Angles in the world frame: the one wrapping convention, (-pi, pi], exact."""
+"""Angles in the world frame: the one wrapping convention, (-pi, pi], exact; a quaternion's yaw."""
 
 from fractions import Fraction
 import math
@@ -21,7 +21,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from headland_turns.core.frames import FULL_TURN, wrap_angle
+from headland_turns.core.frames import FULL_TURN, wrap_angle, yaw_from_quaternion
 
 ANGLES = st.floats(allow_nan=False, allow_infinity=False)
 #: Angles a machine meets: a few turns either way, and the neighbours of +-pi.
@@ -73,3 +73,40 @@ def test_half_a_turn_is_pi_from_either_side():
 def test_a_non_finite_angle_is_refused(bad):
     with pytest.raises(ValueError, match='finite'):
         wrap_angle(bad)
+
+
+QUATERNION = st.tuples(*[st.floats(-1.0, 1.0) for _ in range(4)]).filter(
+    lambda q: math.hypot(*q) > 1e-3)
+
+
+@settings(max_examples=400, deadline=None)
+@given(q=QUATERNION, scale=st.sampled_from([1e-6, 1.0, 3.0, 1e300]))
+def test_yaw_and_tilt_of_a_quaternion_agree_with_scipy(q, scale):
+    """The closed form gives scipy Rotation's yaw, and refuses exactly the tilted ones."""
+    from scipy.spatial.transform import Rotation
+    rot = Rotation.from_quat(q)
+    tilt = math.acos(float(np.clip(rot.apply([0.0, 0.0, 1.0])[2], -1.0, 1.0)))
+    tolerance = math.radians(10.0)
+    if abs(tilt - tolerance) < 1e-9:
+        return    # on the line: either answer is right
+    scaled = [c * scale for c in q]
+    if tilt > tolerance:
+        with pytest.raises(ValueError, match='tilted'):
+            yaw_from_quaternion(*scaled, tolerance)
+        return
+    body_x = rot.apply([1.0, 0.0, 0.0])
+    expected = math.atan2(body_x[1], body_x[0])
+    yaw = yaw_from_quaternion(*scaled, tolerance)
+    assert abs(float(wrap_angle(yaw - expected))) < 1e-12
+
+
+@pytest.mark.parametrize('q, reason', [
+    ((0.0, 0.0, 0.0, 0.0), 'norm'),
+    ((1e-12, 0.0, 0.0, 0.0), 'norm'),
+    ((0.0, 0.0, math.nan, 1.0), 'quaternion z must be finite'),
+    ((0.0, 0.0, 0.0, math.inf), 'quaternion w must be finite'),
+    ((math.sin(0.1), 0.0, 0.0, math.cos(0.1)), 'tilted 11.46 deg'),
+])
+def test_a_bad_quaternion_is_refused_with_the_reason(q, reason):
+    with pytest.raises(ValueError, match=reason):
+        yaw_from_quaternion(*q)

@@ -18,9 +18,10 @@ Placing a turn in the world: pass-end poses and the rigid transform.
 A turn is planned in its own frame (P0 at the origin, heading 0); the pass-end
 pose (x, y, yaw) in a fixed frame such as ``map`` or ``odom`` (REP-105) maps it
 there by a rotation about z and a translation.  Orientation inputs arrive as
-quaternions; scipy's ``Rotation`` does the conversion, and a pose that is not
-level (roll or pitch beyond a tolerance) is refused, because the planar turn
-would then be wrong on the ground.
+quaternions, converted by the rotation matrix's closed form (held to scipy's
+``Rotation`` by the tests); a pose that is not level (roll or pitch beyond a
+tolerance) is refused, because the planar turn would then be wrong on the
+ground.
 
 Headings inside a turn are continuous and never wrapped (``turn``); where an
 angle is compared with another (a heading error, a yaw to report) it is
@@ -104,24 +105,28 @@ def yaw_from_quaternion(qx, qy, qz, qw, level_tolerance: float = LEVEL_TOLERANCE
     normalised.  If the pose's roll or pitch exceeds ``level_tolerance`` (rad)
     the turn could not be driven as planned on level ground, so that raises too.
     """
-    q = np.array([require_finite(f'quaternion {n}', v)
-                  for n, v in zip('xyzw', (qx, qy, qz, qw))])
+    q = [require_finite(f'quaternion {n}', v) for n, v in zip('xyzw', (qx, qy, qz, qw))]
     require_non_negative('level tolerance', level_tolerance)
-    norm = float(np.linalg.norm(q))
+    # Scaled by its largest component first, so that one near the float
+    # range still normalises.
+    scale = max(abs(c) for c in q)
+    unit = [c / scale for c in q] if scale > 0.0 else q
+    norm = scale * math.hypot(*unit)
     if norm < 1e-9:
         raise ValueError(f'orientation quaternion has norm {norm:.3g}; it must be non-zero '
                          '(a unit quaternion, or one that can be normalised)')
-    # Imported here: the simulator and the tools never convert a quaternion,
-    # and scipy.spatial costs them a tenth of a second at start-up.
-    from scipy.spatial.transform import Rotation
-    rot = Rotation.from_quat(q / norm)
+    # The rotation matrix's first and third columns (the body x and z axes
+    # in the world) of the normalised quaternion.  Written out, not scipy's
+    # Rotation: this runs for every pass end before its path is published
+    # and for every odometry message, and building a Rotation costs 0.3 ms;
+    # test_frames holds it to scipy's.
+    x, y, z, w = (c / math.hypot(*unit) for c in unit)
     # Tilt of the body z axis from world z: roll and pitch combined, with no
     # gimbal ambiguity.
-    body_z = rot.apply([0.0, 0.0, 1.0])
-    tilt = math.acos(max(-1.0, min(1.0, float(body_z[2]))))
+    body_z_up = 1.0 - 2.0 * (x * x + y * y)
+    tilt = math.acos(max(-1.0, min(1.0, body_z_up)))
     if tilt > level_tolerance:
         raise ValueError(f'pass-end pose is tilted {math.degrees(tilt):.2f} deg from level; '
                          f'at most {math.degrees(level_tolerance):.2f} deg of roll/pitch '
                          'is allowed')
-    body_x = rot.apply([1.0, 0.0, 0.0])
-    return math.atan2(float(body_x[1]), float(body_x[0]))
+    return math.atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z))
