@@ -23,11 +23,12 @@ calls these and publishes the result.  Angles are radians (REP-103).
 import math
 import struct
 
-from builtin_interfaces.msg import Duration
+from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point, PoseStamped, Quaternion, TwistStamped
 from nav_msgs.msg import Path
 import numpy as np
-from std_msgs.msg import ColorRGBA, Float64, Float64MultiArray, MultiArrayDimension
+from rclpy.serialization import serialize_message
+from std_msgs.msg import ColorRGBA, Float64, Float64MultiArray, Header, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -178,9 +179,6 @@ class PlacedMarkers:
     """
 
     def __init__(self, turn, frame_id: str, spacing: float, samples=None):
-        from builtin_interfaces.msg import Time
-        from rclpy.serialization import serialize_message
-        from std_msgs.msg import Header
         markers, self._local = _turn_markers(turn, spacing, samples)
         stamps = [(2_000_000_011 + 7919 * i, 999_999_937 - 104_729 * i)
                   for i in range(len(markers))]
