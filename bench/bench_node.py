@@ -30,7 +30,9 @@ probe process:
   middleware (rmw's received timestamp: what a C++ consumer would see) and
   in its rclpy callback (after the probe's own Python wake-up);
 - the achieved stream rate and its period jitter at 50 and 100 Hz, from the
-  setpoints' header stamps (the node's clock) and from their arrival times;
+  setpoints' header stamps (the node's clock) and from their arrival times
+  (the middleware's), the rate counting the setpoints the planner published
+  by their sequence numbers, not those the probe kept up with;
 - the planner process's CPU share while streaming, from /proc.
 
 Run: ``make bench`` (or, with the Makefile's environment, ``python bench/bench_node.py
@@ -38,6 +40,7 @@ Run: ``make bench`` (or, with the Makefile's environment, ``python bench/bench_n
 """
 
 import argparse
+from dataclasses import dataclass
 import os
 import pathlib
 import signal
@@ -56,14 +59,16 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
 os.environ.setdefault('ROS_LOG_DIR', str(ROOT / 'log' / 'ros'))
 
 from geometry_msgs.msg import PoseStamped  # noqa: E402
+from geometry_msgs.msg import TwistStamped  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from headland_turns.ros import interface  # noqa: E402
 from headland_turns.ros.interface import LATCHED  # noqa: E402
-from ros_harness import Probe, RosFixture, stamp_seconds  # noqa: E402
+from ros_harness import Probe, RosFixture  # noqa: E402
 
 CLK_TCK = os.sysconf('SC_CLK_TCK')
 
@@ -310,21 +315,74 @@ def latency_round(executors, n, rate=50.0):
     return results
 
 
-def measure_stream(probe, pid, rate, window=8.0):
-    """Stream one turn; return (rate from stamps, jitter stamps, jitter arrivals, CPU share)."""
+class StreamMeter(Node):
+    """
+    The stream as it left the planner: each reference setpoint's stamp and sequence number.
+
+    A raw subscription with the message info: the publication sequence
+    number counts what the planner published, so a setpoint this process
+    was too slow to take is told from a tick the planner did not make (a
+    loaded receiver's losses once read as a slow stream), and the
+    middleware's receipt time is free of this process's own wake-ups.
+    """
+
+    def __init__(self, context, namespace):
+        super().__init__('bench_stream_meter', namespace=namespace, context=context)
+        self.lock = threading.Lock()
+        self.records = []
+        self.create_subscription(TwistStamped, interface.REFERENCE, self._on_reference,
+                                 QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE),
+                                 raw=True)
+
+    def _on_reference(self, msg, info):
+        sec, nanosec = struct.unpack_from('<iI', msg, 4)
+        with self.lock:
+            self.records.append((info['publication_sequence_number'], sec + nanosec * 1e-9,
+                                 info['received_timestamp'] * 1e-9))
+
+    def window(self):
+        """Return (sequence numbers, stamps s, receipts s) of the setpoints so far, in order."""
+        with self.lock:
+            records = sorted(self.records)
+        return tuple(np.array(column) for column in zip(*records))
+
+
+@dataclass(frozen=True)
+class StreamFigures:
+    """One stream's figures: rate (Hz), jitter arrays (s), CPU share, setpoints lost here."""
+
+    achieved: float
+    jitter_stamps: np.ndarray
+    jitter_receipts: np.ndarray
+    cpu: float
+    lost: int
+
+
+def measure_stream(probe, meter, pid, rate, window=8.0):
+    """
+    Stream one turn; return its figures (``StreamFigures``).
+
+    The rate is the planner's: setpoints published (by sequence number) over
+    the time their stamps span; jitter is taken between consecutive
+    setpoints only; ``lost`` counts those published that this process never
+    received.
+    """
     probe.clear()
     probe.send_pass_end()
     probe.wait_for(lambda: len(probe.messages('reference')) > 5)
+    with meter.lock:
+        meter.records.clear()
     c0, w0 = cpu_seconds(pid), time.monotonic()
     time.sleep(window)
     c1, w1 = cpu_seconds(pid), time.monotonic()
-    arr = probe.arrivals('reference')
-    stamps = np.array([stamp_seconds(m.header.stamp) for _, m in arr])
-    recv = np.array([a for a, _ in arr])
+    seq, stamps, recv = meter.window()
     period = 1.0 / rate
-    achieved = (len(stamps) - 1) / (stamps[-1] - stamps[0])
-    return (achieved, np.abs(np.diff(stamps) - period), np.abs(np.diff(recv) - period),
-            (c1 - c0) / (w1 - w0))
+    consecutive = np.diff(seq) == 1
+    return StreamFigures(
+        achieved=(seq[-1] - seq[0]) / (stamps[-1] - stamps[0]),
+        jitter_stamps=np.abs(np.diff(stamps) - period)[consecutive],
+        jitter_receipts=np.abs(np.diff(recv) - period)[consecutive],
+        cpu=(c1 - c0) / (w1 - w0), lost=int(seq[-1] - seq[0] + 1 - len(seq)))
 
 
 def main():
@@ -354,23 +412,28 @@ def main():
             ns = f'/bench{int(rate)}'
             proc = start(ns, rate)
             probe = ros.add(Probe(ros.context, namespace=ns, name='bench_probe'))
+            meter = ros.add(StreamMeter(ros.context, ns))
             try:
                 assert probe.wait_for_subscriber(timeout=30), 'planner did not start'
                 time.sleep(0.5)
-                results[rate] = measure_stream(probe, proc.pid, rate)
+                results[rate] = measure_stream(probe, meter, proc.pid, rate)
             finally:
+                ros.remove(meter)
                 ros.remove(probe)
                 proc.send_signal(signal.SIGINT)
                 proc.wait(timeout=20)
     finally:
         ros.close()
     for rate in (50.0, 100.0):
-        achieved, jit_stamp, jit_recv, cpu = results[rate]
-        print(f'{rate:5.0f} Hz: achieved {achieved:.3f} Hz ({(achieved / rate - 1) * 100:+.3f} %, '
-              f'target within 1 %); jitter from stamps p50 {pct(jit_stamp, 50):.3f} ms, '
-              f'p99 {pct(jit_stamp, 99):.3f} ms; at the receiver p50 {pct(jit_recv, 50):.3f} '
-              f'ms, p99 {pct(jit_recv, 99):.3f} ms; planner CPU {cpu * 100:.1f} % of a core')
-    print('targets: jitter p99 < 2 ms at 100 Hz; CPU < 10 % of a core at 100 Hz')
+        f = results[rate]
+        print(f'{rate:5.0f} Hz: achieved {f.achieved:.3f} Hz '
+              f'({(f.achieved / rate - 1) * 100:+.3f} %, target within 1 %); jitter from '
+              f'stamps p50 {pct(f.jitter_stamps, 50):.3f} ms, p99 {pct(f.jitter_stamps, 99):.3f} '
+              f'ms; at the receiver p50 {pct(f.jitter_receipts, 50):.3f} ms, p99 '
+              f'{pct(f.jitter_receipts, 99):.3f} ms; {f.lost} setpoints not received here; '
+              f'planner CPU {f.cpu * 100:.1f} % of a core')
+    print('targets: rate within 1 %, jitter p99 < 2 ms at 100 Hz; CPU: at most 1.3 times a '
+          'bare node\'s, side by side (bench_cpu.py)')
 
 
 if __name__ == '__main__':
