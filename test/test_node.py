@@ -172,6 +172,23 @@ def test_trajectory_and_markers_are_published_once_per_turn(planner):
     assert len(probe.messages('turn_markers')) == 1
 
 
+def test_an_idle_planner_prepares_the_turns_messages_before_the_pass_end(planner):
+    """Trajectory and markers (map, odom) are serialized while idle, not at the pass end."""
+    node, probe = planner()
+    ahead = probe.wait_for(lambda: node._ahead[1].get('left'))
+
+    def prepared():
+        return ahead.trajectory is not None and set(ahead.markers) == {'map', 'odom'}
+    assert probe.wait_for(prepared, timeout=10)
+    trajectory, placed = ahead.trajectory, dict(ahead.markers)
+    probe.send_pass_end(frame_id='odom')
+    markers = probe.wait_for(lambda: probe.messages('turn_markers'))[-1].markers
+    assert {m.header.frame_id for m in markers} == {'odom'}
+    assert probe.wait_for(lambda: probe.messages('steering/trajectory'))
+    # The pass end used what was prepared; nothing was serialized again.
+    assert ahead.trajectory is trajectory and ahead.markers == placed
+
+
 def test_model_i_publishes_no_rear_topics(planner):
     node, probe = planner(**{'vehicle.model': 'I'})
     ns = node.get_namespace()

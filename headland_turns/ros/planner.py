@@ -69,6 +69,9 @@ _yield_cpu = getattr(os, 'sched_yield', lambda: None)
 
 #: The timer's period while no turn streams (diagnostics once a second), s.
 IDLE_PERIOD = 1.0
+#: The frames whose turn markers are serialized before a pass end comes:
+#: REP-105's fixed frames, which pass ends are in.
+PREPARED_FRAMES = ('map', 'odom')
 
 
 @dataclass
@@ -160,10 +163,12 @@ class PlannerNode(Node):
         return interface.quiet_subscription(self, msg_type, topic, callback, qos)
 
     def _on_timer(self):
-        """Stream the turn's setpoint if one streams; once a second, diagnostics."""
+        """Stream the turn's setpoint if one streams, else prepare; once a second, diagnostics."""
         now_ns = self.get_clock().now().nanoseconds
         if self._active is not None:
             self._tick(now_ns)
+        else:
+            self._prepare_ahead()
         last = self._last_second_ns
         # A clock that jumped back (a simulation reset) starts the second anew.
         if (self._active is None or last is None
@@ -460,24 +465,54 @@ class PlannerNode(Node):
                                                            s.path_spacing))
             return
         # Planned ahead: serialized once per frame, placed by rewriting bytes.
-        placed = ahead.markers.get(header.frame_id)
-        if placed is None:
-            placed = ahead.markers[header.frame_id] = messages.PlacedMarkers(
-                turn, header.frame_id, s.path_spacing, ahead.samples)
+        placed = self._placed_markers(ahead, header.frame_id, s)
         self._marker_pub.publish(placed.cdr(pass_end, header.stamp))
+
+    def _placed_markers(self, ahead: '_Planned', frame_id: str, s) -> messages.PlacedMarkers:
+        """Return the markers of a turn planned ahead in ``frame_id``, serialized once."""
+        placed = ahead.markers.get(frame_id)
+        if placed is None:
+            placed = ahead.markers[frame_id] = messages.PlacedMarkers(
+                ahead.turn, frame_id, s.path_spacing, ahead.samples)
+        return placed
 
     def _publish_trajectory(self, turn, s, header):
         ahead = self._ahead_of(turn, s)
         if ahead is not None:
-            # Its turn was planned ahead: its trajectory is serialized once
-            # (it is in the base frame, the same at every pass end).
-            if ahead.trajectory is None:
-                ahead.trajectory = serialize_message(
-                    self._trajectory(turn, s, Header(frame_id=s.base_frame)))
-            self._traj_pub.publish(messages.restamped(ahead.trajectory, header.stamp))
+            self._traj_pub.publish(messages.restamped(self._trajectory_cdr(ahead, s),
+                                                      header.stamp))
             return
         self._traj_pub.publish(self._trajectory(turn, s, Header(stamp=header.stamp,
                                                                 frame_id=s.base_frame)))
+
+    def _trajectory_cdr(self, ahead: '_Planned', s) -> bytes:
+        """Return the trajectory of a turn planned ahead, serialized once."""
+        # In the base frame, the same at every pass end: only its stamp changes.
+        if ahead.trajectory is None:
+            ahead.trajectory = serialize_message(
+                self._trajectory(ahead.turn, s, Header(frame_id=s.base_frame)))
+        return ahead.trajectory
+
+    def _prepare_ahead(self):
+        """
+        Serialize one more message a pass end would: called when no turn streams.
+
+        Markers and trajectory of a turn planned ahead take 10-30 ms each to
+        serialize the first time.  At a pass end they came after the first
+        setpoint and held back the second (34-63 ms after the first at
+        100 Hz, not 10).  So, one a tick while idle, they are made ahead:
+        the trajectory, and the markers in the REP-105 fixed frames a pass
+        end is likely to be in (another frame's come at its first pass end).
+        """
+        s, planned = self._ahead
+        for ahead in planned.values():
+            if ahead.trajectory is None:
+                self._trajectory_cdr(ahead, s)
+                return
+            for frame_id in PREPARED_FRAMES:
+                if frame_id not in ahead.markers:
+                    self._placed_markers(ahead, frame_id, s)
+                    return
 
     def _trajectory(self, turn, s, header):
         """Build the whole turn's wheel angles and rates at the control rate."""
