@@ -30,7 +30,7 @@ import math
 
 import pytest
 
-from headland_turns.ros.interface import SimFailed, SimTurn, TurnCompleted
+from headland_turns.ros.interface import SimFailed, SimTurn, TurnCompleted, TurnPlanned
 from ros_harness import Probe
 from test_closed_loop import drive_field
 
@@ -117,7 +117,12 @@ def test_a_grip_estimate_and_a_curvature_margin_take_wheel_slip_out(ros, kind, w
 
 @pytest.mark.parametrize('kind, width', [('auto', 8.0)])
 def test_odometry_indexed_absorbs_a_start_offset(ros, kind, width):
-    lat, head, _ = _closing(ros, kind, width, 'II', {}, {
+    lat, head, events = _closing(ros, kind, width, 'II', {}, {
         'disturbance.speed_scale': 1.3, 'disturbance.start_offset': 0.3})
     assert lat < 0.10
     assert head < math.radians(1.0)
+    # The machine at 130 % of the planned speed ends the turn sooner: completed
+    # says how long the turn streamed, planned the plan's duration.
+    (planned,) = [e for e in events if e['event'] == TurnPlanned.EVENT]
+    (completed,) = [e for e in events if e['event'] == TurnCompleted.EVENT]
+    assert completed['duration'] < 0.85 * planned['duration']

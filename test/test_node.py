@@ -87,6 +87,8 @@ def test_streamed_angles_match_the_core_at_their_timestamps(planner):
     probe.send_pass_end(1.0, 2.0, 0.3)
     done = probe.wait_for_event(TurnCompleted, timeout=15)
     assert done
+    # Indexed by time, the turn streams at least its plan's duration.
+    assert done[0]['duration'] >= probe.wait_for_event(TurnPlanned)[0]['duration']
     start = probe.wait_for_event(TurnStarted)[0]['start_stamp']
     start_ns = start['sec'] * 10**9 + start['nanosec']
     turn = plan_turn(TurnRequest('omega', 2.0, 3.25, FAST, 'left'))

@@ -125,7 +125,13 @@ class TurnMissPredicted:
 
 @dataclass(frozen=True)
 class TurnCompleted:
-    """A turn's stream ended; ``grip`` is the final estimate when the planner estimates one."""
+    """
+    A turn's stream ended.
+
+    ``duration`` is how long it streamed, s, from its start to the tick that
+    completed it (``planned`` gives the plan's); ``grip`` is the final
+    estimate when the planner estimates one.
+    """
 
     EVENT: ClassVar[str] = 'completed'
     turn_number: int

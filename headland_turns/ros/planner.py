@@ -612,8 +612,11 @@ class PlannerNode(Node):
         self._stop_streaming()
         follower = active.follower
         grip = follower.grip.value if follower.options.estimate_grip else None
+        # The time it streamed, not the plan's: a governed turn, or one
+        # indexed by a machine that lags, takes longer (up to twice).
         self._event(interface.TurnCompleted(
-            turn_number=active.number, duration=follower.turn.duration, grip=grip))
+            turn_number=active.number, duration=(self._last_step_ns - follower.start_ns) * 1e-9,
+            grip=grip))
 
     def _aborted(self, active, setpoint):
         """Say a turn aborted; its stop goes on streaming at every tick (the follower's)."""
