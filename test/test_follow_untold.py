@@ -258,6 +258,16 @@ def test_a_governed_follower_takes_the_2_m_turns_corners_within_the_goal(model, 
     assert min(speeds) < 0.8 * SPEED
 
 
+def test_a_follower_at_100_hz_takes_the_rate_limited_corners_too():
+    # The predictive step's horizon (ANTICIPATION) is 100 periods at 100 Hz,
+    # more than its move blocks spanned (51): the first tick that needed
+    # the step aborted the turn.  The last block now holds to the end.
+    machine = Machine(0.3, 1.0, 1.3, 0.1, 0.3)
+    _, d = _drive('I', machine, SensorModel.rtk(seed=5), width=2.0, control_rate=100.0)
+    assert d.follower.faces is not None    # the predictive step ran
+    _check('all W 2 I governed, 100 Hz', machine, d)
+
+
 @pytest.mark.parametrize('model', ['I', 'II'])
 def test_odometry_indexed_is_not_worse_than_time_indexed_at_nominal(model):
     # No disturbance: the plan's own stream is exact (by the turn's symmetry

@@ -782,7 +782,9 @@ def predict_miss(turn, progress: Progress, gains: FeedbackGains, kappa_limit: fl
 #: predictive step, against the angle error itself: errors over this long, s.
 HEADING_HORIZON = 0.25
 #: The predictive step's moves: the rate is held over blocks of these many
-#: periods (the first ones single: only the first move is streamed).
+#: periods (the first ones single: only the first move is streamed); the
+#: last block holds on to the horizon's end, however many periods that is
+#: (51 cover ANTICIPATION at up to 51 Hz; at 100 Hz the last holds 58).
 MOVE_BLOCKS = (1, 1, 1, 1, 2, 2, 3, 3, 4, 4, 6, 6, 8, 9)
 
 
@@ -803,6 +805,7 @@ def _predictive_matrix(lag: float, period: float, n: int) -> tuple:
     cumulative = np.tril(np.ones((n, n)))
     # Rate moves held over MOVE_BLOCKS: u = u_last + cumsum(block rates).
     edges = np.cumsum((0,) + MOVE_BLOCKS)
+    edges[-1] = max(edges[-1], n)
     blocks = np.zeros((n, len(MOVE_BLOCKS)))
     for j, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
         blocks[lo:min(hi, n), j] = 1.0
@@ -878,9 +881,6 @@ def predictive_curvature(kappa_now: float, kappa_last: float, wanted, lag: float
     """
     wanted = np.asarray(wanted, dtype=float)
     n = len(wanted)
-    if sum(MOVE_BLOCKS) < n:
-        raise ValueError(f'the predictive step covers {sum(MOVE_BLOCKS)} periods, '
-                         f'not the {n} wanted')
     lag = round(lag, 3)
     A, H = _predictive_matrix(lag, period, n)
     a = math.exp(-period / lag) if lag > 0.0 else 0.0
