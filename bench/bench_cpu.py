@@ -31,8 +31,16 @@ this benchmark did before: then the ratio is mostly that delivery).  Each
 executor rclpy offers is measured, so that the nodes' choice rests on
 figures.  CPU is user + system time from /proc over the window.
 
+``--odometry`` measures the planner as it runs on a real machine: following
+odometry (``follow.odometry``, with the default online identification and
+speed governor), from ``OdometryPlayback``, a machine exactly on the plan
+at 50 Hz; the bare node subscribes to the same odometry.  Without it the
+planner streams by time, as it does by default.  On a machine loaded past
+its cores the playback (in this process) can fall behind by more than
+follow.odom_timeout, and the planner then rightly aborts the turn.
+
 Run: ``make bench`` (or, with the Makefile's environment,
-``python bench/bench_cpu.py [--rate HZ] [--window S]``).
+``python bench/bench_cpu.py [--rate HZ] [--window S] [--odometry]``).
 """
 
 import argparse
@@ -50,13 +58,17 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
 os.environ.setdefault('ROS_LOG_DIR', str(ROOT / 'log' / 'ros'))
 
 from geometry_msgs.msg import TwistStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.event_handler import PublisherEventCallbacks  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, Header  # noqa: E402
+import yaml  # noqa: E402
 
+from headland_turns.core import config  # noqa: E402
+from headland_turns.core.plan import plan_turn  # noqa: E402
 from headland_turns.ros import interface, messages  # noqa: E402
 from bench_node import cpu_seconds  # noqa: E402 - this directory is on the path
-from ros_harness import Probe, RosFixture  # noqa: E402
+from ros_harness import odometry, Probe, RosFixture  # noqa: E402
 
 EXECUTORS = ('single', 'events')
 
@@ -77,7 +89,14 @@ class BareStream(Node):
         self._ref = pub(TwistStamped, interface.REFERENCE)
         self._ack = (None if messages.AckermannDriveStamped is None
                      else pub(messages.AckermannDriveStamped, interface.ACKERMANN))
+        if self.declare_parameter('odometry', False).value:
+            # The planner's odom subscription, its message kept and unused.
+            self._odom = None
+            self.create_subscription(Odometry, interface.ODOM, self._on_odom, interface.DEFAULT)
         self.create_timer(1.0 / rate, self._tick)
+
+    def _on_odom(self, msg):
+        self._odom = msg
 
     def _tick(self):
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id='base_link')
@@ -101,23 +120,63 @@ def _child(which, executor, args):
     entry.run_node(node, which, args, executor_class=cls)
 
 
-def _start(which, executor, namespace, rate):
+#: The planner's parameters over config/planner.yaml: a turn longer than the window.
+PLANNER = {'pass_end.min_interval': 0.0, 'turn.side': 'left', 'turn.width': 40.0}
+
+
+def _start(which, executor, namespace, rate, odometry):
     ros_args = ['--ros-args', '-r', f'__ns:={namespace}']
     if which == 'planner':
-        ros_args += ['--params-file', str(ROOT / 'config' / 'planner.yaml'),
-                     '-p', f'stream.control_rate:={rate}', '-p', 'pass_end.min_interval:=0.0',
-                     '-p', 'turn.side:=left', '-p', 'turn.width:=40.0']
+        params = {**PLANNER, 'stream.control_rate': rate, 'follow.odometry': odometry}
+        ros_args += ['--params-file', str(ROOT / 'config' / 'planner.yaml')]
+        for name, value in params.items():
+            text = str(value).lower() if isinstance(value, bool) else value
+            ros_args += ['-p', f'{name}:={text}']
     else:
-        ros_args += ['-p', f'rate:={rate}']
+        ros_args += ['-p', f'rate:={rate}', '-p', f'odometry:={str(odometry).lower()}']
     return subprocess.Popen([sys.executable, __file__, '--child', which, executor] + ros_args,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def measure(ros, executor, rate, window, bare_heard=True):
+class OdometryPlayback(Node):
+    """
+    A machine exactly on the planned turn: its odometry, at 50 Hz, to both nodes.
+
+    Before the pass end it stands at the turn's start; from then on it is
+    where the plan puts it (the turn of ``PLANNER``, placed at the pass end
+    the probe sends, the origin of map).  The planner follows it by
+    odometry, identifying lag and grip as on a real machine; the bare node
+    takes the same messages.
+    """
+
+    def __init__(self, context, namespaces):
+        super().__init__('cpu_odometry', context=context)
+        with open(ROOT / 'config' / 'planner.yaml', encoding='utf-8') as f:
+            values = config.node_parameters(yaml.safe_load(f))
+        settings = config.settings_from(config.with_defaults({**values, **PLANNER}))
+        self.turn = plan_turn(config.request(settings, 'left'))
+        self.pass_end_ns = None
+        self._pubs = [self.create_publisher(Odometry, f'{ns}/{interface.ODOM}',
+                                            interface.DEFAULT) for ns in namespaces]
+        self.create_timer(0.02, self._tick)
+
+    def _tick(self):
+        now = self.get_clock().now()
+        t = 0.0 if self.pass_end_ns is None else (now.nanoseconds - self.pass_end_ns) * 1e-9
+        at = self.turn.at_s(self.turn.speed * t)
+        msg = odometry(at.x[0], at.y[0], at.heading[0], self.turn.speed, 'map', now.to_msg())
+        msg.twist.twist.angular.z = float(at.kappa[0]) * self.turn.speed
+        for pub in self._pubs:
+            pub.publish(msg)
+
+
+def measure(ros, executor, rate, window, bare_heard=True, odometry=False):
     """Return (planner CPU share, bare node CPU share) streaming at ``rate`` on ``executor``."""
     ns = f'/cpu_{executor}'
-    planner = _start('planner', executor, ns + '/planner', rate)
-    bare = _start('bare', executor, ns + '/bare', rate)
+    planner = _start('planner', executor, ns + '/planner', rate, odometry)
+    bare = _start('bare', executor, ns + '/bare', rate, odometry)
+    machine = (ros.add(OdometryPlayback(ros.context, [ns + '/planner', ns + '/bare']))
+               if odometry else None)
     probe = ros.add(Probe(ros.context, namespace=ns + '/planner', name='cpu_probe'))
     # The bare node's consumer: the same subscriptions, in its namespace.
     listener = (ros.add(Probe(ros.context, namespace=ns + '/bare', name='cpu_listener'))
@@ -129,6 +188,8 @@ def measure(ros, executor, rate, window, bare_heard=True):
                 timeout=30), 'bare node did not start'
         assert probe.wait_for_subscriber(timeout=30), 'planner did not start'
         time.sleep(1.0)
+        if machine is not None:
+            machine.pass_end_ns = machine.get_clock().now().nanoseconds
         probe.send_pass_end()
         assert probe.wait_for(lambda: len(probe.messages('reference')) > 10), 'no stream'
         c0 = (cpu_seconds(planner.pid), cpu_seconds(bare.pid))
@@ -139,8 +200,9 @@ def measure(ros, executor, rate, window, bare_heard=True):
         ended = [e for e in probe.events() if e['event'] in ('completed', 'aborted')]
     finally:
         ros.remove(probe)
-        if listener is not None:
-            ros.remove(listener)
+        for node in (listener, machine):
+            if node is not None:
+                ros.remove(node)
         for proc in (planner, bare):
             proc.send_signal(signal.SIGINT)
         for proc in (planner, bare):
@@ -156,17 +218,23 @@ def main():
     parser.add_argument('--window', type=float, default=10.0, help='measuring window, s')
     parser.add_argument('--bare-unheard', action='store_true',
                         help='no subscriber for the bare node (its messages go nowhere)')
+    parser.add_argument('--odometry', action='store_true',
+                        help='the planner follows a machine\'s odometry (follow.odometry, '
+                        'identifying it: the default with odometry); both nodes take it')
     opts = parser.parse_args()
     ros = RosFixture()
     try:
-        results = {ex: measure(ros, ex, opts.rate, opts.window, not opts.bare_unheard)
+        results = {ex: measure(ros, ex, opts.rate, opts.window, not opts.bare_unheard,
+                               opts.odometry)
                    for ex in EXECUTORS}
     finally:
         ros.close()
     heard = ('the bare node publishing to nobody' if opts.bare_unheard
              else 'each node heard by the same probe')
-    print(f'streaming at {opts.rate:g} Hz, {opts.window:g} s windows, both processes at once, '
-          f'{heard} (CPU is user + system time, % of one core)')
+    indexed = ('following odometry at 50 Hz' if opts.odometry
+               else 'indexed by time (no odometry)')
+    print(f'streaming at {opts.rate:g} Hz, {indexed}, {opts.window:g} s windows, both '
+          f'processes at once, {heard} (CPU is user + system time, % of one core)')
     for ex, (planner, bare) in results.items():
         print(f'  {ex:>6} executor: planner {planner * 100:5.1f} %, bare node '
               f'{bare * 100:5.1f} %, ratio {planner / bare:.2f} (target <= 1.3)')
