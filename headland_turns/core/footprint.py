@@ -401,6 +401,12 @@ def trailer(hx, hy, heading0: float, drawbar: float):
     """
     length = require_positive('drawbar length', drawbar)
     hx, hy = np.asarray(hx, dtype=float), np.asarray(hy, dtype=float)
+    th = _dragged_heading(hx, hy, heading0, length)
+    return hx - length * np.cos(th), hy - length * np.sin(th), th
+
+
+def _dragged_heading(hx: np.ndarray, hy: np.ndarray, heading0: float, length: float):
+    """Return the heading (unwrapped) of an axle ``length`` behind hitch positions, ``trailer``."""
     dx, dy = np.diff(hx), np.diff(hy)
     betas = np.arctan2(dy, dx).tolist()
     decay = np.exp(-np.hypot(dx, dy) / length).tolist()
@@ -411,8 +417,7 @@ def trailer(hx, hy, heading0: float, drawbar: float):
         psi = (beta - theta + pi) % two_pi - pi
         theta = beta - 2.0 * math.atan(math.tan(0.5 * psi) * k)
         out.append(theta)
-    th = np.unwrap(np.array(out))
-    return hx - length * np.cos(th), hy - length * np.sin(th), th
+    return np.unwrap(np.array(out))
 
 
 def run_in_length(psi: float, drawbar: float, lateral_tol: float = LATERAL_TOL,
@@ -651,39 +656,51 @@ def _trailed_path(turn: Turn, machine: Machine, tol: float) -> tuple:
     straight = np.array([s.k1 == 0.0 and s.k2 == 0.0 for s in turn.segments])
     path = sample_path(turn, np.where(straight, math.inf, steps), trailer_run_on(machine),
                        math.inf)
-    ax, ay, th = _trailer_on(path, machine)
-    starts = turn.segment_starts
-    seg = np.searchsorted(starts, path.s[:-1], side='right') - 1
-    flat = np.append(straight, True)[np.minimum(seg, len(straight))]
-    flat &= np.diff(path.s) > 0.0
     length, a = imp.drawbar, machine.hitch_offset
-    b_t = math.hypot(length + 0.5 * imp.depth, 0.5 * imp.width)
-    psi0 = np.abs(np.angle(np.exp(1j * (path.heading[:-1] - th[:-1]))))
-    fractions = [np.zeros(1)] * (len(path.s) - 1)
+    hx, hy = path.x - a * np.cos(path.heading), path.y - a * np.sin(path.heading)
+    th = _dragged_heading(hx, hy, float(path.heading[0]), length)
     curved = steps[~straight]
     ds = float(curved.min()) if len(curved) else math.inf
-    for j in np.flatnonzero(flat):
-        fractions[j], shortest = _straight_fractions(float(path.s[j + 1] - path.s[j]),
-                                                     float(psi0[j]), length, b_t, tol)
+    b_t = math.hypot(length + 0.5 * imp.depth, 0.5 * imp.width)
+    # The straights' steps (one each, and the run-on's), cut by the implement's settling.
+    counts = np.ones(len(path.s) - 1, dtype=int)
+    cuts = {}
+    for j in _straight_steps(turn, path.s, straight):
+        cuts[j], shortest = _straight_fractions(
+            float(path.s[j + 1] - path.s[j]), abs(_wrap(float(path.heading[j] - th[j]))),
+            length, b_t, tol)
+        counts[j] = len(cuts[j])
         ds = min(ds, shortest)
-    if all(len(f) == 1 for f in fractions):
-        return path, (ax, ay, th), ds
+    if not any(len(f) > 1 for f in cuts.values()):
+        return path, (hx - length * np.cos(th), hy - length * np.sin(th), th), ds
     # Sample at fraction u of step i, then the last sample.
-    i = np.repeat(np.arange(len(fractions)), [len(f) for f in fractions])
-    u = np.concatenate(fractions)
-    hx = path.x - a * np.cos(path.heading)
-    hy = path.y - a * np.sin(path.heading)
-    dx, dy = hx[i + 1] - hx[i], hy[i + 1] - hy[i]
+    i = np.repeat(np.arange(len(counts)), counts)
+    u = np.zeros(len(i))
+    first = np.cumsum(counts) - counts
+    for j, f in cuts.items():
+        u[first[j]:first[j] + len(f)] = f
+    # OT's arc length and position and the hitch's, all interpolated in one go.
+    v = np.stack((path.s, path.x, path.y, hx, hy))
+    step = v[:, i + 1] - v[:, i]
+    s, x, y, gx, gy = np.concatenate((v[:, i] + u * step, v[:, -1:]), axis=1)
+    dx, dy = step[3], step[4]
     psi = np.angle(np.exp(1j * (np.arctan2(dy, dx) - th[i])))
     swing = psi - 2.0 * np.arctan(np.tan(0.5 * psi) * np.exp(-u * np.hypot(dx, dy) / length))
     heading = np.append(th[i] + np.where(u > 0.0, swing, 0.0), th[-1])
-    gx, gy = np.append(hx[i] + u * dx, hx[-1]), np.append(hy[i] + u * dy, hy[-1])
-
-    def along(v):
-        return np.append(v[i] + u * (v[i + 1] - v[i]), v[-1])
-    out = PathSamples(along(path.s), along(path.x), along(path.y),
-                      np.append(path.heading[i], path.heading[-1]))
+    out = PathSamples(s, x, y, np.append(path.heading[i], path.heading[-1]))
     return out, (gx - length * np.cos(heading), gy - length * np.sin(heading), heading), ds
+
+
+def _straight_steps(turn: Turn, s: np.ndarray, straight: np.ndarray) -> list:
+    """Return the steps from sample i to i + 1 (of arc lengths ``s``) on a straight or the run-on."""
+    seg = np.searchsorted(turn.segment_starts, s[:-1], side='right') - 1
+    flat = np.append(straight, True)[np.minimum(seg, len(straight))] & (np.diff(s) > 0.0)
+    return np.flatnonzero(flat).tolist()
+
+
+def _wrap(angle: float) -> float:
+    """Return ``angle`` wrapped into [-pi, pi), rad."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _straight_fractions(run: float, psi: float, drawbar: float, reach_t: float,
