@@ -692,7 +692,7 @@ def _trailed_path(turn: Turn, machine: Machine, tol: float) -> tuple:
 
 
 def _straight_steps(turn: Turn, s: np.ndarray, straight: np.ndarray) -> list:
-    """Return the steps from sample i to i + 1 (of arc lengths ``s``) on a straight or the run-on."""
+    """Return the steps i (sample i to i + 1, arc lengths ``s``) on a straight or the run-on."""
     seg = np.searchsorted(turn.segment_starts, s[:-1], side='right') - 1
     flat = np.append(straight, True)[np.minimum(seg, len(straight))] & (np.diff(s) > 0.0)
     return np.flatnonzero(flat).tolist()
