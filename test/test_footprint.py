@@ -234,6 +234,30 @@ def test_outline_distance_is_the_pieces_distance():
         shapely.distance(shapely.union_all(fp.pair_pieces(corners)), pole), abs=1e-9)
 
 
+@pytest.mark.parametrize('make, implement, few', [
+    (_u, fp.Trailed(6.0, 4.0, 0.5, 1.5), True), (_u, fp.Trailed(12.0, 2.0, 1.5, 1.0), False),
+    (_u, fp.Mounted(16.0, 2.0, 1.5), False)])
+def test_a_lean_outline_holds_the_swept_areas_boundary(make, implement, few):
+    # The lean lines (the trailed implement's, Sweep.outlines) lie in the
+    # union of the pieces and cover its boundary, so their distance to a pole
+    # is the swept area's.  The front and rear edges they keep are few where
+    # the implement does not turn about a point of itself, and many where it
+    # does (its inner tip about the U-turn's centre).
+    swept = fp.sweep(make(), fp.machine_for(None, implement))
+    corners = swept.implement_corners
+    lean = fp.outlines([corners], (0,))[0]
+    area = shapely.union_all(fp.pair_pieces(corners))
+    assert shapely.covers(area.buffer(1e-9), lean)
+    assert shapely.covers(lean.buffer(1e-9), area.boundary)
+    x0, y0, x1, y1 = area.bounds
+    for x, y in ((x0 - 0.4, 0.5 * (y0 + y1)), (x1 + 0.3, y0), (0.5 * (x0 + x1), y1 + 0.2)):
+        pole = shapely.Point(x, y).buffer(0.1)
+        assert shapely.distance(lean, pole) == pytest.approx(shapely.distance(area, pole),
+                                                             abs=1e-9)
+    edges = shapely.get_num_geometries(lean) - 6
+    assert (edges < len(corners) / 2) if few else (edges > len(corners) / 2)
+
+
 def test_sampling_step_follows_the_chord_bound():
     turn = _u()
     small = fp.sampling_step(turn, fp.machine_for())

@@ -24,7 +24,7 @@ few vectorised shapely calls, made once per sweep and shared by ``fits``
 and ``clearance`` (``_assess``):
 
 - the distance from the rings to the lines that hold every part's swept
-  area's boundary (``footprint.outlines``): one ``shortest_line`` from the
+  area's boundary (``Sweep.outlines``): one ``shortest_line`` from the
   rings' prepared edge index to all parts at once.  It is the swept area's
   clearance when the swept area is inside, and it is inside when that
   distance is > 0, one of its points is inside the polygon and no ring lies
@@ -53,7 +53,7 @@ import numpy as np
 import shapely
 
 from headland_turns.core.footprint import (
-    COVER_GROUP, outlines, pair_covers, pair_pieces, polygons, Sweep)
+    COVER_GROUP, pair_covers, pair_pieces, polygons, Sweep)
 from headland_turns.core.validation import require_non_negative
 
 #: Spacing of the points where an outside part's depth is measured, m.
@@ -157,7 +157,7 @@ class Boundary:
         Return an ``_Assessed`` per part of ``swept``, measured once per sweep and boundary.
 
         The swept area S of a part is connected, its boundary lies on the
-        lines of ``footprint.outlines`` and those lines lie in S.  So the
+        lines of ``Sweep.outlines`` and those lines lie in S.  So the
         distance d from the rings to those lines (one prepared GEOS call for
         all parts) is S's distance to the rings unless a ring lies wholly
         inside S; and if d > 0, one point of S is inside the polygon and no
@@ -171,7 +171,7 @@ class Boundary:
         if hit is not None and hit[0] is self:
             return hit[1]
         parts = [corners for _, corners in swept.parts]
-        lines = shapely.shortest_line(self._rings, outlines(parts))
+        lines = shapely.shortest_line(self._rings, swept.outlines())
         ends = shapely.get_coordinates(lines).reshape(-1, 2, 2)
         dist = shapely.length(lines)
         start = np.array([corners[0, 0] for corners in parts])

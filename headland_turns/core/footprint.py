@@ -367,24 +367,93 @@ def outline(corners: np.ndarray) -> shapely.MultiLineString:
     return outlines([corners])[0]
 
 
-def outlines(parts) -> np.ndarray:
+def outlines(parts, lean=()) -> np.ndarray:
     """
     Return ``outline`` of each rectangle's corners in ``parts`` (all sampled alike), one array.
 
-    Every part's four lines are made in one ``from_ragged_array`` call, the
+    Every part's lines are made in one ``from_ragged_array`` call, the
     multi-lines directly from the coordinates (a third of the time of
     making lines and then gathering them): making geometries costs per
     geometry, and GEOS indexes a long line's segments in short runs anyway.
+    The parts whose indices are in ``lean`` take ``_lean_lines`` instead of
+    ``_round_lines``: the same swept area's boundary without the front and
+    rear edges inside it.
     """
-    corners = np.stack(parts)                           # (p, n, 4, 2)
-    k, n = corners.shape[:2]
-    rounds = np.concatenate((corners, corners[:, :, :1]), axis=2).reshape(k, 5 * n, 2)
-    paths = corners[:, :, 1:].transpose(0, 2, 1, 3).reshape(k, 3 * n, 2)
-    coords = np.concatenate((rounds, paths), axis=1).reshape(-1, 2)
-    # Line j of part i: the round, then corners 1, 2, 3 (n points each).
-    ends = np.cumsum(np.tile(np.array([5 * n, n, n, n]), k))
-    return shapely.from_ragged_array(shapely.GeometryType.MULTILINESTRING, coords,
-                                     (np.concatenate(([0], ends)), np.arange(0, 4 * k + 1, 4)))
+    lines = [_lean_lines(corners) if i in lean else _round_lines(corners)
+             for i, corners in enumerate(parts)]
+    sizes = np.concatenate([size for _, size in lines])
+    return shapely.from_ragged_array(
+        shapely.GeometryType.MULTILINESTRING, np.concatenate([xy for xy, _ in lines]),
+        (np.concatenate(([0], np.cumsum(sizes))), np.cumsum([0] + [len(s) for _, s in lines])))
+
+
+def _round_lines(corners: np.ndarray) -> tuple:
+    """
+    Return (coordinates, points per line) of a rectangle's swept area's ``outline``.
+
+    Four lines: one goes round the rectangle at every sample in turn,
+    joining them by the first corner's chords, and the other three are the
+    other corners' paths.
+    """
+    n = len(corners)
+    rounds = np.concatenate((corners, corners[:, :1]), axis=1).reshape(5 * n, 2)
+    paths = corners[:, 1:].transpose(1, 0, 2).reshape(3 * n, 2)
+    return np.concatenate((rounds, paths)), np.array([5 * n, n, n, n])
+
+
+def _lean_lines(corners: np.ndarray) -> tuple:
+    """
+    Return (coordinates, points per line) of ``outline`` without its buried front and rear edges.
+
+    The lines: the four corners' paths; each side edge (corners 0-1, 2-3)
+    at every sample, joined by its ends' chords (a zigzag); and each front
+    and rear edge that is not buried (``_buried_edges``) on its own.  Those
+    edges are as long as the implement is wide, and every run of
+    ``_round_lines`` holds one, so its box reaches the fence on both sides
+    of the swept area and GEOS's nearest-line search compares it with all
+    that fence: without them the search takes a third less time along a
+    fence that follows the swept area.
+    """
+    n = len(corners)
+    ends = corners[:, [3, 0, 1, 2]].reshape(n, 2, 2, 2)    # sample, front/rear, start/stop
+    edges = ends[~_buried_edges(ends.transpose(1, 2, 3, 0)).T]
+    paths = corners.transpose(1, 0, 2).reshape(4 * n, 2)
+    # Side edges (sample, side, end): every other sample run backwards.
+    zigzag = corners.reshape(n, 2, 2, 2).copy()
+    zigzag[1::2] = zigzag[1::2, :, ::-1]
+    sides = zigzag.transpose(1, 0, 2, 3).reshape(4 * n, 2)
+    return (np.concatenate((paths, sides, edges.reshape(-1, 2))),
+            np.concatenate(([n] * 4 + [2 * n] * 2, np.full(len(edges), 2))).astype(int))
+
+
+def _buried_edges(ends: np.ndarray) -> np.ndarray:
+    """
+    Tell which edges lie inside the swept area but for their end points, (e, n).
+
+    ``ends`` (e, 2, 2, n): edge, its start and stop, x/y, sample; each edge
+    runs counter-clockwise round its rectangle, which lies on its left.  If
+    at the sample before or after both ends of the same edge are strictly
+    on its right, the piece the edge sweeps over that step (a
+    quadrilateral, or the triangle of a bow tie whose side it is) covers
+    its right side: every point of it but its ends, which the corners'
+    paths hold, is inside the swept area and none is on its boundary.  (A
+    piece dropped as a sliver, ``_SLIVER``, moves that boundary by less
+    than 1e-9 m.)  Edges that turn about a point of themselves or slide
+    along their line are kept.
+    """
+    x0, y0, x1, y1 = ends[:, 0, 0], ends[:, 0, 1], ends[:, 1, 0], ends[:, 1, 1]
+    # The edge's normal to its right, (dy, -dx), and its level along it.
+    nx, ny = y1 - y0, x0 - x1
+    level = nx * x0 + ny * y0
+
+    def beyond(i, j):
+        """Tell whether both ends of the edge at samples ``j`` are right of it at ``i``."""
+        return ((nx[:, i] * x0[:, j] + ny[:, i] * y0[:, j] > level[:, i])
+                & (nx[:, i] * x1[:, j] + ny[:, i] * y1[:, j] > level[:, i]))
+    out = np.zeros(nx.shape, dtype=bool)
+    out[:, :-1] = beyond(slice(0, -1), slice(1, None))
+    out[:, 1:] |= beyond(slice(1, None), slice(0, -1))
+    return out
 
 
 # --- the trailer ---------------------------------------------------------------------
@@ -490,6 +559,21 @@ class Sweep:
         """Return the polygons of one part's swept area (default: every part's)."""
         return np.concatenate([pair_pieces(c) for name, c in self.parts
                                if part is None or name == part])
+
+    def outlines(self) -> np.ndarray:
+        """
+        Return ``outlines`` of every part, a trailed implement's without its buried edges.
+
+        A trailed implement is sampled for the trailer's chord bound, about
+        twice as densely as a rigid part, and is wide: most of its front and
+        rear edges are buried, and leaving them out takes a quarter to a
+        third off the boundary's GEOS search where the fence follows the
+        swept area (bench_footprint).  For the body and a mounted implement
+        the test costs about what it saves, and a wide one turning about a
+        point of itself keeps most of its edges.
+        """
+        parts = [corners for _, corners in self.parts]
+        return outlines(parts, (1,) if self.trailer_heading is not None else ())
 
 
 def reach(machine: Machine) -> float:
