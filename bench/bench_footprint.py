@@ -34,40 +34,58 @@ CPU.  ``--baseline REV`` loads that revision's footprint and boundary
 modules (``git show``) and times them turn by turn beside today's, on the
 same turns and fields.  Figures are printed, never asserted in tests.
 
-One run, 2026-12-16 23:57, load average 5.6 before and 4.2 after on the 2
-cores (other engineers' tests and benches), ``--baseline c181a5d``, ms,
-check + clearance, median over the turns / the slowest turn, CPU (wall):
+One run, 2026-12-17 02:41, load average 1.7 before and 1.8 after on the 2
+cores (other engineers' work), ``--baseline 077e2b6``, ms, check +
+clearance, median over the turns / the slowest turn, CPU (wall):
 
-    machine                     field  c181a5d             now
-    body only                   roomy  2.22 / 3.04 (7.3)   1.94 / 2.61 (6.4)
-    body only                   tight  2.09 / 3.27 (6.6)   1.83 / 2.32 (5.8)
-    body only                   hug    4.69 / 5.52 (12.7)  3.00 / 3.70 (7.8)
-    mounted 6 m, 1.5 m behind   roomy  3.03 / 3.45 (10.5)  2.65 / 3.45 (14.9)
-    mounted 6 m, 1.5 m behind   tight  3.08 / 3.58 (7.1)   2.80 / 3.32 (5.2)
-    mounted 6 m, 1.5 m behind   hug    4.21 / 5.02 (25.9)  3.92 / 4.43 (14.0)
-    mounted 16 m, 2 m behind    roomy  2.91 / 3.74 (7.5)   2.61 / 3.29 (7.6)
-    mounted 16 m, 2 m behind    tight  3.17 / 3.53 (7.5)   2.77 / 4.21 (7.7)
-    mounted 16 m, 2 m behind    hug    5.08 / 6.33 (12.6)  4.30 / 5.29 (9.1)
-    trailed 6 m, drawbar 4 m    roomy  4.16 / 5.23 (10.1)  3.23 / 4.86 (8.4)
-    trailed 6 m, drawbar 4 m    tight  4.69 / 5.27 (15.0)  3.95 / 4.82 (10.3)
-    trailed 6 m, drawbar 4 m    hug    5.92 / 12.1 (23.8)  5.06 / 7.31 (14.0)
+    machine                     field  077e2b6             now
+    body only                   roomy  1.73 / 2.17 (2.2)   1.74 / 2.11 (2.1)
+    body only                   tight  1.22 / 1.58 (1.4)   1.25 / 1.63 (1.8)
+    body only                   hug    1.78 / 2.81 (3.1)   1.82 / 2.47 (2.4)
+    mounted 6 m, 1.5 m behind   roomy  1.74 / 2.76 (2.8)   1.84 / 2.75 (2.9)
+    mounted 6 m, 1.5 m behind   tight  1.90 / 2.99 (3.1)   1.93 / 3.41 (3.5)
+    mounted 6 m, 1.5 m behind   hug    3.87 / 4.06 (4.0)   3.90 / 4.17 (4.1)
+    mounted 16 m, 2 m behind    roomy  2.72 / 3.03 (3.0)   2.70 / 3.12 (3.1)
+    mounted 16 m, 2 m behind    tight  2.70 / 2.94 (3.6)   2.37 / 3.30 (3.3)
+    mounted 16 m, 2 m behind    hug    3.88 / 4.94 (4.8)   3.77 / 5.60 (5.8)
+    trailed 6 m, drawbar 4 m    roomy  3.78 / 4.14 (4.5)   3.77 / 4.29 (4.5)
+    trailed 6 m, drawbar 4 m    tight  4.00 / 5.90 (5.5)   3.69 / 5.71 (6.8)
+    trailed 6 m, drawbar 4 m    hug    4.56 / 6.87 (6.4)   4.15 / 5.79 (8.1)
 
-At that load wall time is about twice CPU time (half a core each).  What
-"now" changed: the swept-over test skips a ring whose box is not inside the
-swept area's (the hug field's edge had its first vertex in the box: covers
-and pieces built every check, up to 2.5 ms for the body); the trailed
-implement's chord bound is tighter (96 samples median, was 102); the
-outlines are made in one ``from_ragged_array``.  What is left, about half
-each: ``sweep`` (``Turn.at_s`` is half of it; a few hundred numpy calls of a
-few microseconds each on this machine) and GEOS's ``shortest_line`` from
-the rings to the outlines, about 1.5-2.5 us a segment when every step is
-near the fence (hug) and 0.3 us when few are.  Tried and dropped (slower
-here): an exact numpy point-segment search over boxes of steps (2-3 times
-GEOS's time: numpy's per-call cost, and temporaries of 100 kB and more
-were several times slower per element than small ones),
-leaving out lines inside the swept area (a tenth to two fifths fewer
+The body and mounted machines run 077e2b6's code but for how their
+outlines' coordinates are put together (the same lines): their differences
+here are the machine's (a run a minute before had mounted 6 m hug at 2.80 /
+3.64 and 2.63 / 3.87); the slowest turn is one turn's median of 7 and moves
+by a millisecond from run to run at this load.
+What "now" changed, for the trailed implement only: its outline leaves out
+the front and rear edges buried in the swept area (``Sweep.outlines``): on
+hug its GEOS search takes a quarter to a third less (the median check +
+clearance 10-15 % less in both runs), and 0.1-0.2 ms more (the test) where
+the fence is far; the trailed sweep follows the hitch once and interpolates
+its straights in one go (about a tenth less).  What is left, trailed on hug,
+about 1.4 ms each: GEOS's ``shortest_line`` (now mostly the side edges'
+zigzags and the corners' paths, all near the fence) and ``sweep``
+(``Turn.at_s`` a third of it, the trailer's recurrence and the straights'
+cuts in plain floats, the rest a few dozen numpy calls of a few
+microseconds); the rest of the check 0.3-0.5 ms.  The samples are what
+costs: 96 for the trailed implement against 41 for the body, set by
+``chord_bounds``, which on these turns is two to seven times the largest
+|p''| of the implement's corners (followed every 2 mm; W 6 and 20 m): an a
+posteriori bound from the integrated hitch angle could sample the curves
+about 1.7 times as coarsely, but needs a second ``at_s`` and trailer pass
+to resample.  Tried and dropped
+(slower here): an exact numpy point-segment search over boxes of steps (2-3
+times GEOS's time: numpy's per-call cost, and temporaries of 100 kB and
+more were several times slower per element than small ones), leaving out
+lines inside the swept area found by shapely (a tenth to two fifths fewer
 segments, but finding them cost more than GEOS saved), the outlines cut
-into chunks or their edges split or reordered (GEOS was no faster).
+into chunks or their edges split or reordered (GEOS was no faster), the
+buried-edge outline for the body and mounted implements (its test costs
+what GEOS saves, and a wide implement turning about a point of itself
+keeps most of its edges as separate long lines, slower), one line walking
+each edge over the samples (slower to build and search), and the
+Pythagorean |p''| bound (sqrt(sigma^2 + kappa^4) for sigma + kappa^2: 92
+samples instead of 96).
 """
 
 import argparse
