@@ -437,8 +437,8 @@ def _buried_edges(ends: np.ndarray) -> np.ndarray:
     quadrilateral, or the triangle of a bow tie whose side it is) covers
     its right side: every point of it but its ends, which the corners'
     paths hold, is inside the swept area and none is on its boundary.  (A
-    piece dropped as a sliver, ``_SLIVER``, moves that boundary by less
-    than 1e-9 m.)  Edges that turn about a point of themselves or slide
+    piece dropped as a sliver, ``_SLIVER``, is at most _SLIVER / the edge's
+    length thick.)  Edges that turn about a point of themselves or slide
     along their line are kept.
     """
     x0, y0, x1, y1 = ends[:, 0, 0], ends[:, 0, 1], ends[:, 1, 0], ends[:, 1, 1]
