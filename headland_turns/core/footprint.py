@@ -367,24 +367,93 @@ def outline(corners: np.ndarray) -> shapely.MultiLineString:
     return outlines([corners])[0]
 
 
-def outlines(parts) -> np.ndarray:
+def outlines(parts, lean=()) -> np.ndarray:
     """
     Return ``outline`` of each rectangle's corners in ``parts`` (all sampled alike), one array.
 
-    Every part's four lines are made in one ``from_ragged_array`` call, the
+    Every part's lines are made in one ``from_ragged_array`` call, the
     multi-lines directly from the coordinates (a third of the time of
     making lines and then gathering them): making geometries costs per
     geometry, and GEOS indexes a long line's segments in short runs anyway.
+    The parts whose indices are in ``lean`` take ``_lean_lines`` instead of
+    ``_round_lines``: the same swept area's boundary without the front and
+    rear edges inside it.
     """
-    corners = np.stack(parts)                           # (p, n, 4, 2)
-    k, n = corners.shape[:2]
-    rounds = np.concatenate((corners, corners[:, :, :1]), axis=2).reshape(k, 5 * n, 2)
-    paths = corners[:, :, 1:].transpose(0, 2, 1, 3).reshape(k, 3 * n, 2)
-    coords = np.concatenate((rounds, paths), axis=1).reshape(-1, 2)
-    # Line j of part i: the round, then corners 1, 2, 3 (n points each).
-    ends = np.cumsum(np.tile(np.array([5 * n, n, n, n]), k))
-    return shapely.from_ragged_array(shapely.GeometryType.MULTILINESTRING, coords,
-                                     (np.concatenate(([0], ends)), np.arange(0, 4 * k + 1, 4)))
+    lines = [_lean_lines(corners) if i in lean else _round_lines(corners)
+             for i, corners in enumerate(parts)]
+    sizes = np.concatenate([size for _, size in lines])
+    return shapely.from_ragged_array(
+        shapely.GeometryType.MULTILINESTRING, np.concatenate([xy for xy, _ in lines]),
+        (np.concatenate(([0], np.cumsum(sizes))), np.cumsum([0] + [len(s) for _, s in lines])))
+
+
+def _round_lines(corners: np.ndarray) -> tuple:
+    """
+    Return (coordinates, points per line) of a rectangle's swept area's ``outline``.
+
+    Four lines: one goes round the rectangle at every sample in turn,
+    joining them by the first corner's chords, and the other three are the
+    other corners' paths.
+    """
+    n = len(corners)
+    rounds = np.concatenate((corners, corners[:, :1]), axis=1).reshape(5 * n, 2)
+    paths = corners[:, 1:].transpose(1, 0, 2).reshape(3 * n, 2)
+    return np.concatenate((rounds, paths)), np.array([5 * n, n, n, n])
+
+
+def _lean_lines(corners: np.ndarray) -> tuple:
+    """
+    Return (coordinates, points per line) of ``outline`` without its buried front and rear edges.
+
+    The lines: the four corners' paths; each side edge (corners 0-1, 2-3)
+    at every sample, joined by its ends' chords (a zigzag); and each front
+    and rear edge that is not buried (``_buried_edges``) on its own.  Those
+    edges are as long as the implement is wide, and every run of
+    ``_round_lines`` holds one, so its box reaches the fence on both sides
+    of the swept area and GEOS's nearest-line search compares it with all
+    that fence: without them the search takes a third less time along a
+    fence that follows the swept area.
+    """
+    n = len(corners)
+    ends = corners[:, [3, 0, 1, 2]].reshape(n, 2, 2, 2)    # sample, front/rear, start/stop
+    edges = ends[~_buried_edges(ends.transpose(1, 2, 3, 0)).T]
+    paths = corners.transpose(1, 0, 2).reshape(4 * n, 2)
+    # Side edges (sample, side, end): every other sample run backwards.
+    zigzag = corners.reshape(n, 2, 2, 2).copy()
+    zigzag[1::2] = zigzag[1::2, :, ::-1]
+    sides = zigzag.transpose(1, 0, 2, 3).reshape(4 * n, 2)
+    return (np.concatenate((paths, sides, edges.reshape(-1, 2))),
+            np.concatenate(([n] * 4 + [2 * n] * 2, np.full(len(edges), 2))).astype(int))
+
+
+def _buried_edges(ends: np.ndarray) -> np.ndarray:
+    """
+    Tell which edges lie inside the swept area but for their end points, (e, n).
+
+    ``ends`` (e, 2, 2, n): edge, its start and stop, x/y, sample; each edge
+    runs counter-clockwise round its rectangle, which lies on its left.  If
+    at the sample before or after both ends of the same edge are strictly
+    on its right, the piece the edge sweeps over that step (a
+    quadrilateral, or the triangle of a bow tie whose side it is) covers
+    its right side: every point of it but its ends, which the corners'
+    paths hold, is inside the swept area and none is on its boundary.  (A
+    piece dropped as a sliver, ``_SLIVER``, is at most _SLIVER / the edge's
+    length thick.)  Edges that turn about a point of themselves or slide
+    along their line are kept.
+    """
+    x0, y0, x1, y1 = ends[:, 0, 0], ends[:, 0, 1], ends[:, 1, 0], ends[:, 1, 1]
+    # The edge's normal to its right, (dy, -dx), and its level along it.
+    nx, ny = y1 - y0, x0 - x1
+    level = nx * x0 + ny * y0
+
+    def beyond(i, j):
+        """Tell whether both ends of the edge at samples ``j`` are right of it at ``i``."""
+        return ((nx[:, i] * x0[:, j] + ny[:, i] * y0[:, j] > level[:, i])
+                & (nx[:, i] * x1[:, j] + ny[:, i] * y1[:, j] > level[:, i]))
+    out = np.zeros(nx.shape, dtype=bool)
+    out[:, :-1] = beyond(slice(0, -1), slice(1, None))
+    out[:, 1:] |= beyond(slice(1, None), slice(0, -1))
+    return out
 
 
 # --- the trailer ---------------------------------------------------------------------
@@ -401,6 +470,12 @@ def trailer(hx, hy, heading0: float, drawbar: float):
     """
     length = require_positive('drawbar length', drawbar)
     hx, hy = np.asarray(hx, dtype=float), np.asarray(hy, dtype=float)
+    th = _dragged_heading(hx, hy, heading0, length)
+    return hx - length * np.cos(th), hy - length * np.sin(th), th
+
+
+def _dragged_heading(hx: np.ndarray, hy: np.ndarray, heading0: float, length: float):
+    """Return the heading (unwrapped) of an axle ``length`` behind hitch positions, ``trailer``."""
     dx, dy = np.diff(hx), np.diff(hy)
     betas = np.arctan2(dy, dx).tolist()
     decay = np.exp(-np.hypot(dx, dy) / length).tolist()
@@ -411,8 +486,7 @@ def trailer(hx, hy, heading0: float, drawbar: float):
         psi = (beta - theta + pi) % two_pi - pi
         theta = beta - 2.0 * math.atan(math.tan(0.5 * psi) * k)
         out.append(theta)
-    th = np.unwrap(np.array(out))
-    return hx - length * np.cos(th), hy - length * np.sin(th), th
+    return np.unwrap(np.array(out))
 
 
 def run_in_length(psi: float, drawbar: float, lateral_tol: float = LATERAL_TOL,
@@ -485,6 +559,21 @@ class Sweep:
         """Return the polygons of one part's swept area (default: every part's)."""
         return np.concatenate([pair_pieces(c) for name, c in self.parts
                                if part is None or name == part])
+
+    def outlines(self) -> np.ndarray:
+        """
+        Return ``outlines`` of every part, a trailed implement's without its buried edges.
+
+        A trailed implement is sampled for the trailer's chord bound, about
+        twice as densely as a rigid part, and is wide: most of its front and
+        rear edges are buried, and leaving them out takes a quarter to a
+        third off the boundary's GEOS search where the fence follows the
+        swept area (bench_footprint).  For the body and a mounted implement
+        the test costs about what it saves, and a wide one turning about a
+        point of itself keeps most of its edges.
+        """
+        parts = [corners for _, corners in self.parts]
+        return outlines(parts, (1,) if self.trailer_heading is not None else ())
 
 
 def reach(machine: Machine) -> float:
@@ -651,39 +740,51 @@ def _trailed_path(turn: Turn, machine: Machine, tol: float) -> tuple:
     straight = np.array([s.k1 == 0.0 and s.k2 == 0.0 for s in turn.segments])
     path = sample_path(turn, np.where(straight, math.inf, steps), trailer_run_on(machine),
                        math.inf)
-    ax, ay, th = _trailer_on(path, machine)
-    starts = turn.segment_starts
-    seg = np.searchsorted(starts, path.s[:-1], side='right') - 1
-    flat = np.append(straight, True)[np.minimum(seg, len(straight))]
-    flat &= np.diff(path.s) > 0.0
     length, a = imp.drawbar, machine.hitch_offset
-    b_t = math.hypot(length + 0.5 * imp.depth, 0.5 * imp.width)
-    psi0 = np.abs(np.angle(np.exp(1j * (path.heading[:-1] - th[:-1]))))
-    fractions = [np.zeros(1)] * (len(path.s) - 1)
+    hx, hy = path.x - a * np.cos(path.heading), path.y - a * np.sin(path.heading)
+    th = _dragged_heading(hx, hy, float(path.heading[0]), length)
     curved = steps[~straight]
     ds = float(curved.min()) if len(curved) else math.inf
-    for j in np.flatnonzero(flat):
-        fractions[j], shortest = _straight_fractions(float(path.s[j + 1] - path.s[j]),
-                                                     float(psi0[j]), length, b_t, tol)
+    b_t = math.hypot(length + 0.5 * imp.depth, 0.5 * imp.width)
+    # The straights' steps (one each, and the run-on's), cut by the implement's settling.
+    counts = np.ones(len(path.s) - 1, dtype=int)
+    cuts = {}
+    for j in _straight_steps(turn, path.s, straight):
+        cuts[j], shortest = _straight_fractions(
+            float(path.s[j + 1] - path.s[j]), abs(_wrap(float(path.heading[j] - th[j]))),
+            length, b_t, tol)
+        counts[j] = len(cuts[j])
         ds = min(ds, shortest)
-    if all(len(f) == 1 for f in fractions):
-        return path, (ax, ay, th), ds
+    if not any(len(f) > 1 for f in cuts.values()):
+        return path, (hx - length * np.cos(th), hy - length * np.sin(th), th), ds
     # Sample at fraction u of step i, then the last sample.
-    i = np.repeat(np.arange(len(fractions)), [len(f) for f in fractions])
-    u = np.concatenate(fractions)
-    hx = path.x - a * np.cos(path.heading)
-    hy = path.y - a * np.sin(path.heading)
-    dx, dy = hx[i + 1] - hx[i], hy[i + 1] - hy[i]
+    i = np.repeat(np.arange(len(counts)), counts)
+    u = np.zeros(len(i))
+    first = np.cumsum(counts) - counts
+    for j, f in cuts.items():
+        u[first[j]:first[j] + len(f)] = f
+    # OT's arc length and position and the hitch's, all interpolated in one go.
+    v = np.stack((path.s, path.x, path.y, hx, hy))
+    step = v[:, i + 1] - v[:, i]
+    s, x, y, gx, gy = np.concatenate((v[:, i] + u * step, v[:, -1:]), axis=1)
+    dx, dy = step[3], step[4]
     psi = np.angle(np.exp(1j * (np.arctan2(dy, dx) - th[i])))
     swing = psi - 2.0 * np.arctan(np.tan(0.5 * psi) * np.exp(-u * np.hypot(dx, dy) / length))
     heading = np.append(th[i] + np.where(u > 0.0, swing, 0.0), th[-1])
-    gx, gy = np.append(hx[i] + u * dx, hx[-1]), np.append(hy[i] + u * dy, hy[-1])
-
-    def along(v):
-        return np.append(v[i] + u * (v[i + 1] - v[i]), v[-1])
-    out = PathSamples(along(path.s), along(path.x), along(path.y),
-                      np.append(path.heading[i], path.heading[-1]))
+    out = PathSamples(s, x, y, np.append(path.heading[i], path.heading[-1]))
     return out, (gx - length * np.cos(heading), gy - length * np.sin(heading), heading), ds
+
+
+def _straight_steps(turn: Turn, s: np.ndarray, straight: np.ndarray) -> list:
+    """Return the steps i (sample i to i + 1, arc lengths ``s``) on a straight or the run-on."""
+    seg = np.searchsorted(turn.segment_starts, s[:-1], side='right') - 1
+    flat = np.append(straight, True)[np.minimum(seg, len(straight))] & (np.diff(s) > 0.0)
+    return np.flatnonzero(flat).tolist()
+
+
+def _wrap(angle: float) -> float:
+    """Return ``angle`` wrapped into [-pi, pi), rad."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _straight_fractions(run: float, psi: float, drawbar: float, reach_t: float,
