@@ -236,6 +236,25 @@ class Turn:
         turn._set_geometry(mirror_half(kept), _reflected(joints))
         return turn
 
+    @classmethod
+    def from_chain(cls, kind: str, segments: tuple, points: dict, speed: float,
+                   info: TurnInfo, joints: Joints) -> 'Turn':
+        """
+        Build the turn of ``segments`` (each of positive length) whose joints are ``joints``.
+
+        The same turn as ``Turn(kind, segments, points, speed, info)`` where
+        the caller has ``chain(segments)`` already (a pose turn's candidate is
+        checked on its joints before it is built), so that the quadrature is
+        not taken twice.
+        """
+        require_positive('turn speed', speed)
+        if not segments or any(seg.length <= 0.0 for seg in segments):
+            raise ValueError('a turn needs segments of positive length, at least one')
+        turn = object.__new__(cls)
+        turn.__dict__.update(kind=kind, points=points, speed=speed, info=info, symmetric=False)
+        turn._set_geometry(tuple(segments), joints)
+        return turn
+
     def _set_geometry(self, segments, joints):
         """Keep the segments and their joints (plain floats)."""
         # Frozen: the fields are set once, here, through the instance's dict.
