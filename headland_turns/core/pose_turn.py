@@ -55,6 +55,7 @@ passes; the loop test samples only turns two parts of which could cross.
 from dataclasses import dataclass, replace
 from functools import cached_property, lru_cache
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -193,22 +194,22 @@ class Elementary:
         return _frozen(ends[_CSC_FIRST], lengths[_CSC_FIRST], ok[_CSC_FIRST])
 
     @cached_property
-    def ccc_grid(self) -> tuple:
-        """
-        Return the part of ``ccc_brackets``' grid no goal changes: by the outer deflection.
-
-        The deflections (rows LRL, RLR), the last turn's end plus its centre
-        (end3 + conj(omega2)), the turns' lengths, and the middle turn's
-        centre from the start, A(d1), with its pieces' boxes and steps.
-        """
+    def ccc_grid(self) -> '_CccGrid':
+        """Return the part of ``ccc_brackets``' grid no goal changes: by the outer deflection."""
         left = self.ends(_CCC_T)
         s1 = np.array([1.0, -1.0])[:, None]
         om2 = np.array([self.omega.conjugate(), self.omega])[:, None]
         e = np.where(s1 > 0.0, left, np.conj(left))
         d = s1 * _CCC_T
         a = e + np.exp(1j * d) * om2
-        return _frozen(d, e + np.conj(om2), self.length(_CCC_T), a, *_boxes(a),
-                       np.diff(a, axis=1))
+        back = np.exp(-1j * d) * (e + np.conj(om2))
+        # Where the outer turns have an arc, A(d1) runs on a circle about the
+        # first turn's centre, and B(d3) on one about the last turn's.
+        centre = (self.omega, self.omega.conjugate())
+        return _CccGrid(*_frozen(d, back, self.length(_CCC_T), a, _half_pieces(a),
+                                 _half_pieces(back)),
+                        tuple(_Ring.about(z, c) for z, c in zip(a, centre)),
+                        tuple(_Ring.about(z, c.conjugate()) for z, c in zip(back, centre)))
 
     def peak(self, d: float) -> float:
         """Return the peak |curvature| of the turn of deflection |d|, 1/m."""
@@ -734,6 +735,69 @@ def _edge_continuation(path, which, goal, psi, el, into_of):
     return good[1]
 
 
+class _Ring(NamedTuple):
+    """An annulus about ``centre`` that holds a polyline: inner <= |z - centre| <= outer, m."""
+
+    centre: complex
+    inner: float
+    outer: float
+
+    @classmethod
+    def about(cls, z: np.ndarray, centre: complex) -> '_Ring':
+        """Return the ring about ``centre`` of the polyline z (complex): nearest and farthest."""
+        p, step = z[:-1], np.diff(z)
+        t = np.clip(((centre - p) * np.conj(step)).real / np.abs(step) ** 2, 0.0, 1.0)
+        return cls(centre, float(np.abs(p + t * step - centre).min()),
+                   float(np.abs(z - centre).max()))
+
+    def moved(self, goal: complex, turn: complex) -> '_Ring':
+        """Return the ring of the polyline goal - turn z (a rigid motion of it)."""
+        return _Ring(goal - turn * self.centre, self.inner, self.outer)
+
+    def pieces_near(self, z: np.ndarray, half: np.ndarray) -> np.ndarray:
+        """
+        Return the pieces of the polyline z (complex) that may have a point in the ring.
+
+        A piece's points lie within half its length (``half``) of its nearer
+        end, so no nearer to the centre than that end less ``half``, and no
+        farther than its farther end.
+        """
+        r = np.abs(z - self.centre)
+        tol = _RING_TOL * (1.0 + self.outer)
+        return np.flatnonzero((np.maximum(r[:-1], r[1:]) >= self.inner - tol)
+                              & (np.minimum(r[:-1], r[1:]) - half <= self.outer + tol))
+
+
+#: Relative margin of the rings' tests, for rounding (a ring is 2.4 m across or more).
+_RING_TOL = 1e-9
+
+
+class _CccGrid(NamedTuple):
+    """
+    The goal-independent part of ``ccc_brackets``' grid, rows LRL and RLR.
+
+    ``d`` the outer deflections, ``length`` their turns' lengths (one row),
+    ``a`` the middle turn's centre from the start, A(d1), and ``back``
+    exp(-i d3) (end3 + conj(omega2)), so that B(d3) = goal - exp(i psi)
+    back; half the lengths of both polylines' pieces, and the rings that
+    hold A and ``back``.
+    """
+
+    d: np.ndarray
+    back: np.ndarray
+    length: np.ndarray
+    a: np.ndarray
+    a_half: np.ndarray
+    back_half: np.ndarray
+    a_rings: tuple
+    back_rings: tuple
+
+
+def _half_pieces(z: np.ndarray) -> np.ndarray:
+    """Return half the lengths of the pieces of polylines z (complex, one a row)."""
+    return 0.5 * np.abs(np.diff(z, axis=1))
+
+
 def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     """
     Return the Brackets of LRL and RLR: crossings of two curves of the middle centre.
@@ -742,17 +806,25 @@ def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     on the circle about its centre) must have one centre seen from both ends:
     A(d1) = end1 + exp(i d1) omega2 from the start, B(d3) = goal -
     exp(i (psi - d3)) (end3 + conj(omega2)) from the goal.  The two curves are
-    intersected as polylines; a right turn's ends are a left one's mirrored.
+    intersected as polylines (``_polyline_crossings``); a right turn's ends
+    are a left one's mirrored.
     """
-    d, tail, length, *a = el.ccc_grid
-    b = goal - np.exp(1j * (psi - d)) * tail
+    grid = el.ccc_grid
+    turn = complex(math.cos(psi), math.sin(psi))
+    d, length = grid.d, grid.length
     out = []
-    for w, i, j, u, v in _polyline_crossings(tuple(a), b):
-        word = ('LRL', 'RLR')[w]
-        p, q = d[w, i] + u * (d[w, i + 1] - d[w, i]), d[w, j] + v * (d[w, j + 1] - d[w, j])
-        mid = _wrap1(psi - q - p, _CCC_SIGNS[word][1])
-        approx = float(length[i] + length[j] + el.length(mid))
-        out.append(Bracket(approx, word, float(p), float(q)))
+    for w, word in enumerate(('LRL', 'RLR')):
+        ring_a, ring_b = grid.a_rings[w], grid.back_rings[w].moved(goal, turn)
+        # Rings whose discs are apart hold no crossing: the goal is too far for three turns.
+        if abs(ring_a.centre - ring_b.centre) > (ring_a.outer + ring_b.outer) * (1.0 + _RING_TOL):
+            continue
+        b = goal - turn * grid.back[w]
+        for i, j, u, v in _polyline_crossings((grid.a[w], grid.a_half[w]), ring_a,
+                                              (b, grid.back_half[w]), ring_b):
+            p, q = d[w, i] + u * (d[w, i + 1] - d[w, i]), d[w, j] + v * (d[w, j + 1] - d[w, j])
+            mid = _wrap1(psi - q - p, _CCC_SIGNS[word][1])
+            approx = float(length[i] + length[j] + el.length(mid))
+            out.append(Bracket(approx, word, float(p), float(q)))
     return out
 
 
@@ -798,26 +870,44 @@ def _newton_ccc(x, goal, psi, om2, el):
     return None
 
 
-def _polyline_crossings(a: tuple, b: np.ndarray) -> list:
+def _polyline_crossings(a: tuple, ring_a: _Ring, b: tuple, ring_b: _Ring) -> list:
     """
-    Return (k, i, j, u, w): piece i of polyline a[k] crosses piece j of b[k] at fractions u, w.
+    Return (i, j, u, w): piece i of polyline ``a`` crosses piece j of ``b`` at fractions u, w.
 
-    ``a`` is (points, its pieces' boxes (four arrays, ``_boxes``), its steps)
-    and ``b`` the other polylines' points (complex), one pair a row, all
-    crossed in one pass.  Pieces that cross share a point, so their bounding
-    boxes overlap: only those pairs are solved (most of the grid's are far
-    apart).
+    ``a`` and ``b`` are (points (complex), half their pieces' lengths), each
+    held by its ring.  A crossing is a point of both, so in both rings: only
+    the pieces of each that may reach the other's ring are paired (a few of
+    the grid's where the curves are nearly circles: they cross at two places
+    at most).  Few pairs are solved in plain floats, where a numpy call would
+    cost more than a pair; many (a thick ring) in one numpy pass.
     """
-    pa, ax0, ax1, ay0, ay1, da = a
-    bx0, bx1, by0, by1 = _boxes(b)
-    kk, ii, jj = np.nonzero((ax0[:, :, None] <= bx1[:, None, :])
-                            & (bx0[:, None, :] <= ax1[:, :, None])
-                            & (ay0[:, :, None] <= by1[:, None, :])
-                            & (by0[:, None, :] <= ay1[:, :, None]))
-    if kk.size == 0:
-        return []
-    da, db = da[kk, ii], np.diff(b, axis=1)[kk, jj]
-    r = b[kk, jj] - pa[kk, ii]
+    near_a, near_b = ring_b.pieces_near(*a), ring_a.pieces_near(*b)
+    if near_a.size * near_b.size > _PLAIN_PAIRS:
+        return _crossings_at(a[0], near_a, b[0], near_b)
+    out = []
+    za, zb = a[0].tolist(), b[0].tolist()
+    for i in near_a.tolist():
+        pa, da = za[i], za[i + 1] - za[i]
+        for j in near_b.tolist():
+            db, r = zb[j + 1] - zb[j], zb[j] - pa
+            den = da.real * db.imag - da.imag * db.real
+            if den == 0.0:
+                continue
+            u = (r.real * db.imag - r.imag * db.real) / den
+            w = (r.real * da.imag - r.imag * da.real) / den
+            if 0.0 <= u <= 1.0 and 0.0 <= w <= 1.0:
+                out.append((i, j, u, w))
+    return out
+
+
+#: Most pairs of pieces ``_polyline_crossings`` solves in plain floats.
+_PLAIN_PAIRS = 64
+
+
+def _crossings_at(za: np.ndarray, near_a: np.ndarray, zb: np.ndarray, near_b: np.ndarray) -> list:
+    """Return ``_polyline_crossings``' crossings of pieces near_a of za, near_b of zb (numpy)."""
+    pa, pb = za[near_a][:, None], zb[near_b]
+    da, db, r = za[near_a + 1][:, None] - pa, zb[near_b + 1] - pb, pb - pa
 
     def cross(p, q):
         return p.real * q.imag - p.imag * q.real
@@ -825,15 +915,8 @@ def _polyline_crossings(a: tuple, b: np.ndarray) -> list:
     with np.errstate(divide='ignore', invalid='ignore'):
         u = cross(r, db) / den
         w = cross(r, da) / den
-    hit = np.flatnonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
-    return list(zip(kk[hit].tolist(), ii[hit].tolist(), jj[hit].tolist(), u[hit].tolist(),
-                    w[hit].tolist()))
-
-
-def _boxes(z: np.ndarray) -> tuple:
-    """Return (x min, x max, y min, y max) of the pieces of polylines z (complex, one a row)."""
-    x0, x1, y0, y1 = z.real[:, :-1], z.real[:, 1:], z.imag[:, :-1], z.imag[:, 1:]
-    return np.minimum(x0, x1), np.maximum(x0, x1), np.minimum(y0, y1), np.maximum(y0, y1)
+    i, j = np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
+    return list(zip(near_a[i].tolist(), near_b[j].tolist(), u[i, j].tolist(), w[i, j].tolist()))
 
 
 def dip_half(d: float, kd: float, el: Elementary) -> tuple | None:
@@ -1581,7 +1664,7 @@ def _turn(path: PosePath, segs: tuple, joints: Joints, speed: float, bounds,
               'E': float(starts[-1])}
     info = TurnInfo(kappa_peak=peak_curvature(segs), bounds=bounds, family=f'pose-{path.word}',
                     candidates=tried)
-    return Turn(f'auto:pose-{path.word}', segs, points, speed, info)
+    return Turn.from_chain(f'auto:pose-{path.word}', segs, points, speed, info, joints)
 
 
 def plan_between(request: TurnRequest, pass_end: Pose2D, next_start: Pose2D) -> Turn:
