@@ -383,21 +383,26 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     phi = _PHI
     first_ends, first_lengths, first_ok = el.csc_grid
     back = psi - phi
-    d = np.concatenate((_wrap(back, 1), _wrap(back, -1)))
+    # wrap(back, +-1) (_wrap) without its products by +-1.
+    d = np.concatenate((np.mod(back, _TWO_PI), -np.mod(-back, _TWO_PI)))
     # The four words at once, rows in _CSC_WORDS order: their last turns'
     # rows of the grid by psi - phi (left, right).
     last = _CSC_LAST
+    d_last = d.reshape(2, _GRID)[last]
     v = (goal - first_ends - _ROT * el.ends(d).reshape(2, _GRID)[last]) * _UNROT
     r = v.imag
     # A sign change counts only where neither deflection wraps round, and
     # a straight well below zero at both ends of a bracket is no path.
-    ok = first_ok & (np.abs(np.diff(d.reshape(2, _GRID), axis=1)) < math.pi)[last]
+    ok = first_ok & (np.abs(d_last[:, 1:] - d_last[:, :-1]) < math.pi)
     # Opposite turns keep theirs: a gentler turn may close the gap (solve_gentle).
     ok[:2] &= np.maximum(v.real[:2, :-1], v.real[:2, 1:]) > -_NEGATIVE_STRAIGHT
-    total = first_lengths + np.maximum(v.real, 0.0) + el.length(d).reshape(2, _GRID)[last]
     sign = np.sign(r)
     rows, i = np.nonzero(ok & (sign[:, :-1] != sign[:, 1:]))
-    approx = np.minimum(total[rows, i], total[rows, i + 1]).tolist()
+    # The grid's lengths at the brackets' ends only: most of the grid has none.
+    both = (np.concatenate((rows, rows)), np.concatenate((i, i + 1)))
+    total = (first_lengths[both] + np.maximum(v.real[both], 0.0)
+             + el.length(d_last[both])).reshape(2, -1)
+    approx = np.minimum(total[0], total[1]).tolist()
     return [Bracket(a, _CSC_WORDS[w], lo, hi) for a, w, lo, hi in
             zip(approx, rows.tolist(), phi[i].tolist(), phi[i + 1].tolist())]
 
@@ -1393,13 +1398,24 @@ def _segments_apart(segs: tuple, joints: Joints, reach: float, spacing: float) -
     too close, for both, no pieces can cross: most turns need no samples.
     """
     pos, heading, half = _parts(segs, joints)
-    lo, hi = np.minimum(heading[:-1], heading[1:]), np.maximum(heading[:-1], heading[1:])
-    turned = np.maximum(hi[None, :] - lo[:, None], hi[:, None] - lo[None, :]) > reach
-    gap = np.abs(pos[:, None] - pos[None, :])
-    near = np.minimum(np.minimum(gap[:-1, :-1], gap[:-1, 1:]),
-                      np.minimum(gap[1:, :-1], gap[1:, 1:]))
-    close = near - half[:, None] - half[None, :] <= 2.0 * spacing + 1e-9
-    return not bool(np.any(np.triu(turned & close)))
+    lo = [min(u, v) for u, v in zip(heading, heading[1:])]
+    hi = [max(u, v) for u, v in zip(heading, heading[1:])]
+    # A pair turned by more than reach has a part starting below top - reach
+    # and one ending above bottom + reach: only those few are paired, in
+    # plain floats (a part of a monotonic heading's turn is one or the other
+    # only near its ends).
+    top, bottom = max(hi), min(lo)
+    early = [i for i, x in enumerate(lo) if top - x > reach]
+    late = [j for j, x in enumerate(hi) if x - bottom > reach]
+    for i in early:
+        for j in late:
+            if max(hi[j] - lo[i], hi[i] - lo[j]) <= reach:
+                continue
+            near = min(abs(pos[i] - pos[j]), abs(pos[i] - pos[j + 1]),
+                       abs(pos[i + 1] - pos[j]), abs(pos[i + 1] - pos[j + 1]))
+            if near - half[i] - half[j] <= 2.0 * spacing + 1e-9:
+                return False
+    return True
 
 
 #: Longest part of a segment in ``_segments_apart``'s test, m.
@@ -1412,7 +1428,8 @@ def _parts(segs: tuple, joints: Joints) -> tuple:
 
     Segments are cut into equal parts at most _APART_PART m long, their
     inner cuts in closed form on arcs and straights (chords) and by
-    ``_rise_to`` on transitions, the joints as they are.
+    ``_rise_to`` on transitions, the joints as they are.  Plain lists:
+    ``_segments_apart`` pairs a few of them.
     """
     pos, heading, half = [complex(joints.x[0], joints.y[0])], [joints.heading[0]], []
     for k, (seg, theta) in enumerate(zip(segs, joints.heading)):
@@ -1431,7 +1448,7 @@ def _parts(segs: tuple, joints: Joints) -> tuple:
         pos.append(complex(joints.x[k + 1], joints.y[k + 1]))
         heading.append(joints.heading[k + 1])
         half += [0.5 * seg.length / n] * n
-    return np.array(pos), np.array(heading), np.array(half)
+    return pos, heading, half
 
 
 def _headings(turn: Turn, joints: np.ndarray, s: np.ndarray) -> np.ndarray:
