@@ -53,6 +53,7 @@ passes; the loop test samples only turns two parts of which could cross.
 """
 
 from dataclasses import dataclass, replace
+from bisect import bisect_left, bisect_right
 from functools import cached_property, lru_cache
 import math
 from typing import NamedTuple
@@ -209,7 +210,9 @@ class Elementary:
         return _CccGrid(*_frozen(d, back, self.length(_CCC_T), a, _half_pieces(a),
                                  _half_pieces(back)),
                         tuple(_Ring.about(z, c) for z, c in zip(a, centre)),
-                        tuple(_Ring.about(z, c.conjugate()) for z, c in zip(back, centre)))
+                        tuple(_Ring.about(z, c.conjugate()) for z, c in zip(back, centre)),
+                        tuple(tuple(z) for z in a.tolist()),
+                        tuple(tuple(z) for z in back.tolist()))
 
     def peak(self, d: float) -> float:
         """Return the peak |curvature| of the turn of deflection |d|, 1/m."""
@@ -324,10 +327,12 @@ def _frozen(*arrays: np.ndarray) -> tuple:
     return arrays
 
 
-@dataclass(frozen=True)
-class PosePath:
+class PosePath(NamedTuple):
     """
     One solved word: its deflections (rad) and straight (m) in driving order.
+
+    A typed tuple, as ``Bracket``: cheaper to build than a frozen dataclass,
+    and every goal builds a few.
 
     ``peaks`` caps the outer turns' curvature (1/m) where a turn-straight-turn
     word of opposite turns had to be gentler than kappa_max to exist
@@ -352,8 +357,7 @@ def _wrap1(angle: float, sign: int) -> float:
     return sign * ((sign * angle) % _TWO_PI)
 
 
-@dataclass(frozen=True)
-class Bracket:
+class Bracket(NamedTuple):
     """
     Where a word has a solution, before it is refined: its approximate length, m.
 
@@ -741,23 +745,41 @@ def _edge_continuation(path, which, goal, psi, el, into_of):
 
 
 class _Ring(NamedTuple):
-    """An annulus about ``centre`` that holds a polyline: inner <= |z - centre| <= outer, m."""
+    """
+    An annulus about ``centre`` that holds a polyline: inner <= |z - centre| <= outer, m.
+
+    Where the polyline's points turn about the centre one way, piece by
+    piece less than pi (a spiral or a circle, as the CCC curves), ``angles``
+    are their angles about it, unwrapped and times ``turning`` (+-1) so
+    that they rise, less ``offset``: piece i's points lie between angles i
+    and i + 1 (``sectors_meeting``).  Empty where they do not.
+    """
 
     centre: complex
     inner: float
     outer: float
+    angles: tuple = ()
+    turning: float = 1.0
+    offset: float = 0.0
 
     @classmethod
     def about(cls, z: np.ndarray, centre: complex) -> '_Ring':
         """Return the ring about ``centre`` of the polyline z (complex): nearest and farthest."""
         p, step = z[:-1], np.diff(z)
         t = np.clip(((centre - p) * np.conj(step)).real / np.abs(step) ** 2, 0.0, 1.0)
-        return cls(centre, float(np.abs(p + t * step - centre).min()),
-                   float(np.abs(z - centre).max()))
+        inner = float(np.abs(p + t * step - centre).min())
+        theta = np.unwrap(np.angle(z - centre))
+        turning = 1.0 if theta[-1] >= theta[0] else -1.0
+        rise = np.diff(turning * theta)
+        # A piece through (or next to) the centre spans no sector.
+        star = inner > 0.0 and bool(np.all((rise > 0.0) & (rise < 0.5 * math.pi)))
+        return cls(centre, inner, float(np.abs(z - centre).max()),
+                   tuple((turning * theta).tolist()) if star else (), turning)
 
     def moved(self, goal: complex, turn: complex) -> '_Ring':
         """Return the ring of the polyline goal - turn z (a rigid motion of it)."""
-        return _Ring(goal - turn * self.centre, self.inner, self.outer)
+        return self._replace(centre=goal - turn * self.centre,
+                             offset=self.offset + math.atan2(-turn.imag, -turn.real))
 
     def pieces_near(self, z: np.ndarray, half: np.ndarray) -> np.ndarray:
         """
@@ -772,9 +794,68 @@ class _Ring(NamedTuple):
         return np.flatnonzero((np.maximum(r[:-1], r[1:]) >= self.inner - tol)
                               & (np.minimum(r[:-1], r[1:]) - half <= self.outer + tol))
 
+    def sectors_meeting(self, lo: float, hi: float) -> set:
+        """Return the pieces of the ring's polyline that may have points at angles in [lo, hi]."""
+        th = self.angles
+        a, b = sorted((self.turning * (lo - self.offset), self.turning * (hi - self.offset)))
+        out: set = set()
+        for n in range(math.floor((a - th[-1]) / _TWO_PI), math.ceil((b - th[0]) / _TWO_PI) + 1):
+            x, y = a - n * _TWO_PI, b - n * _TWO_PI
+            if y >= th[0] and x <= th[-1]:
+                # Piece i spans angles i to i + 1: it meets [x, y] where
+                # angle i <= y and angle i + 1 >= x.
+                out.update(range(max(0, bisect_left(th, x) - 1),
+                                 min(len(th) - 2, bisect_right(th, y) - 1) + 1))
+        return out
+
 
 #: Relative margin of the rings' tests, for rounding (a ring is 2.4 m across or more).
 _RING_TOL = 1e-9
+#: Margin of the lenses' angles, rad, for rounding.
+_LENS_TOL = 1e-9
+
+
+def _lens_pairs(ring_a: _Ring, ring_b: _Ring) -> list | None:
+    """
+    Return (pieces of A, pieces of B) per lens that may cross, of the rings' polylines; or None.
+
+    A crossing lies in both rings, so in one of the two lenses where they
+    overlap, one on either side of the line through the centres: its angle
+    about either centre is within ``_lens_angles`` of that line, on that
+    side, and the pieces holding it are those whose sectors meet those
+    angles (``_Ring.sectors_meeting``): a few.  None where a ring has no
+    sectors or the centres coincide.
+    """
+    gap = ring_b.centre - ring_a.centre
+    dist = abs(gap)
+    if not (ring_a.angles and ring_b.angles and dist > 0.0):
+        return None
+    t0, t1 = _lens_angles(dist, ring_a, ring_b)
+    s0, s1 = _lens_angles(dist, ring_b, ring_a)
+    base = math.atan2(gap.imag, gap.real)
+    return [(sorted(ring_a.sectors_meeting(base + side * t0, base + side * t1)),
+             sorted(ring_b.sectors_meeting(base + math.pi - side * s0,
+                                           base + math.pi - side * s1)))
+            for side in (1.0, -1.0)]
+
+
+def _lens_angles(dist: float, ring: _Ring, other: _Ring) -> tuple:
+    """
+    Return [t0, t1], rad: the angles about ``ring``'s centre, from the other's, of their overlap.
+
+    The law of cosines, cos t = (r^2 + D^2 - s^2) / (2 r D) for a point r
+    from one centre and s from the other (D apart), over the rings' radii:
+    it falls with s, and with r is convex or rising, so its extremes are at
+    the corners or at r = sqrt(D^2 - s^2).  Widened by _LENS_TOL.
+    """
+    def cos_at(r, s):
+        return (r * r + dist * dist - s * s) / (2.0 * r * dist)
+    r0, r1, s0, s1 = ring.inner, ring.outer, other.inner, other.outer
+    top = max(cos_at(r0, s0), cos_at(r1, s0))
+    star = math.sqrt(max(0.0, dist * dist - s1 * s1))
+    low = cos_at(star, s1) if r0 <= star <= r1 else min(cos_at(r0, s1), cos_at(r1, s1))
+    return (max(0.0, math.acos(min(1.0, top)) - _LENS_TOL),
+            min(math.pi, math.acos(max(-1.0, low)) + _LENS_TOL))
 
 
 class _CccGrid(NamedTuple):
@@ -784,8 +865,8 @@ class _CccGrid(NamedTuple):
     ``d`` the outer deflections, ``length`` their turns' lengths (one row),
     ``a`` the middle turn's centre from the start, A(d1), and ``back``
     exp(-i d3) (end3 + conj(omega2)), so that B(d3) = goal - exp(i psi)
-    back; half the lengths of both polylines' pieces, and the rings that
-    hold A and ``back``.
+    back; half the lengths of both polylines' pieces, the rings that hold A
+    and ``back``, and the points of both as plain complex numbers.
     """
 
     d: np.ndarray
@@ -796,6 +877,8 @@ class _CccGrid(NamedTuple):
     back_half: np.ndarray
     a_rings: tuple
     back_rings: tuple
+    a_points: tuple
+    back_points: tuple
 
 
 def _half_pieces(z: np.ndarray) -> np.ndarray:
@@ -823,9 +906,7 @@ def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
         # Rings whose discs are apart hold no crossing: the goal is too far for three turns.
         if abs(ring_a.centre - ring_b.centre) > (ring_a.outer + ring_b.outer) * (1.0 + _RING_TOL):
             continue
-        b = goal - turn * grid.back[w]
-        for i, j, u, v in _polyline_crossings((grid.a[w], grid.a_half[w]), ring_a,
-                                              (b, grid.back_half[w]), ring_b):
+        for i, j, u, v in _polyline_crossings(grid, w, ring_a, ring_b, goal, turn):
             p, q = d[w, i] + u * (d[w, i + 1] - d[w, i]), d[w, j] + v * (d[w, j + 1] - d[w, j])
             mid = _wrap1(psi - q - p, _CCC_SIGNS[word][1])
             approx = float(length[i] + length[j] + el.length(mid))
@@ -875,53 +956,63 @@ def _newton_ccc(x, goal, psi, om2, el):
     return None
 
 
-def _polyline_crossings(a: tuple, ring_a: _Ring, b: tuple, ring_b: _Ring) -> list:
+def _polyline_crossings(grid: '_CccGrid', w: int, ring_a: _Ring, ring_b: _Ring,
+                        goal: complex, turn: complex) -> list:
     """
-    Return (i, j, u, w): piece i of polyline ``a`` crosses piece j of ``b`` at fractions u, w.
+    Return (i, j, u, v): piece i of A(d1) crosses piece j of B(d3) at fractions u, v (row w).
 
-    ``a`` and ``b`` are (points (complex), half their pieces' lengths), each
-    held by its ring.  A crossing is a point of both, so in both rings: only
-    the pieces of each that may reach the other's ring are paired (a few of
-    the grid's where the curves are nearly circles: they cross at two places
-    at most).  Few pairs are solved in plain floats, where a numpy call would
-    cost more than a pair; many (a thick ring) in one numpy pass.
+    A crossing is a point of both curves, so of both rings: only the pieces
+    of each that may reach it are paired (``_lens_pairs``, or where the
+    rings have no sectors those of each that reach the other's ring), and
+    solved in plain floats: a few of the grid's, where a numpy call would
+    cost more than a pair.
     """
-    near_a, near_b = ring_b.pieces_near(*a), ring_a.pieces_near(*b)
-    if near_a.size * near_b.size > _PLAIN_PAIRS:
-        return _crossings_at(a[0], near_a, b[0], near_b)
-    out = []
-    za, zb = a[0].tolist(), b[0].tolist()
-    for i in near_a.tolist():
-        pa, da = za[i], za[i + 1] - za[i]
-        for j in near_b.tolist():
-            db, r = zb[j + 1] - zb[j], zb[j] - pa
-            den = da.real * db.imag - da.imag * db.real
-            if den == 0.0:
-                continue
-            u = (r.real * db.imag - r.imag * db.real) / den
-            w = (r.real * da.imag - r.imag * da.real) / den
-            if 0.0 <= u <= 1.0 and 0.0 <= w <= 1.0:
-                out.append((i, j, u, w))
-    return out
+    blocks = _lens_pairs(ring_a, ring_b)
+    if blocks is None:
+        b = goal - turn * grid.back[w]
+        blocks = [(ring_b.pieces_near(grid.a[w], grid.a_half[w]).tolist(),
+                   ring_a.pieces_near(b, grid.back_half[w]).tolist())]
+    za, back = grid.a_points[w], grid.back_points[w]
+    out: dict = {}
+    for near_a, near_b in blocks:
+        if len(near_a) * len(near_b) > _PLAIN_PAIRS:
+            for i, j, u, v in _crossings_at(grid.a[w], goal - turn * grid.back[w], near_a, near_b):
+                out.setdefault((i, j), (u, v))
+            continue
+        for i in near_a:
+            pa, da = za[i], za[i + 1] - za[i]
+            for j in near_b:
+                pb = goal - turn * back[j]
+                db, r = goal - turn * back[j + 1] - pb, pb - pa
+                den = da.real * db.imag - da.imag * db.real
+                if den == 0.0:
+                    continue
+                u = (r.real * db.imag - r.imag * db.real) / den
+                v = (r.real * da.imag - r.imag * da.real) / den
+                if 0.0 <= u <= 1.0 and 0.0 <= v <= 1.0:
+                    out.setdefault((i, j), (u, v))
+    # The lenses may share pieces (rings nearly touching): each crossing once, in order.
+    return [(i, j, *out[i, j]) for i, j in sorted(out)]
 
 
-#: Most pairs of pieces ``_polyline_crossings`` solves in plain floats.
-_PLAIN_PAIRS = 64
+#: Most pairs of pieces ``_polyline_crossings`` solves in plain floats (more: one numpy pass).
+_PLAIN_PAIRS = 32
 
 
-def _crossings_at(za: np.ndarray, near_a: np.ndarray, zb: np.ndarray, near_b: np.ndarray) -> list:
-    """Return ``_polyline_crossings``' crossings of pieces near_a of za, near_b of zb (numpy)."""
-    pa, pb = za[near_a][:, None], zb[near_b]
-    da, db, r = za[near_a + 1][:, None] - pa, zb[near_b + 1] - pb, pb - pa
+def _crossings_at(za: np.ndarray, zb: np.ndarray, near_a: list, near_b: list) -> list:
+    """Return ``_polyline_crossings``' crossings of pieces near_a of za and near_b of zb, numpy."""
+    ia, jb = np.array(near_a), np.array(near_b)
+    pa, pb = za[ia][:, None], zb[jb]
+    da, db, r = za[ia + 1][:, None] - pa, zb[jb + 1] - pb, pb - pa
 
     def cross(p, q):
         return p.real * q.imag - p.imag * q.real
     den = cross(da, db)
     with np.errstate(divide='ignore', invalid='ignore'):
         u = cross(r, db) / den
-        w = cross(r, da) / den
-    i, j = np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
-    return list(zip(near_a[i].tolist(), near_b[j].tolist(), u[i, j].tolist(), w[i, j].tolist()))
+        v = cross(r, da) / den
+    i, j = np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (v >= 0.0) & (v <= 1.0))
+    return list(zip(ia[i].tolist(), jb[j].tolist(), u[i, j].tolist(), v[i, j].tolist()))
 
 
 def dip_half(d: float, kd: float, el: Elementary) -> tuple | None:
@@ -1036,7 +1127,7 @@ def solve_dip(word: str, goal: complex, psi: float, el: Elementary) -> list:
     an angle).
     """
     sign = 1.0 if word == 'LDL' else -1.0
-    total = abs(float(_wrap(psi, sign)))
+    total = abs(_wrap1(psi, int(sign)))
     seeds = []
     for f in (0.2, 0.5, 0.8):
         for r in (0.1, 0.5, 0.85):
@@ -1092,7 +1183,7 @@ def candidates(goal: complex, psi: float, el: Elementary):
     brackets = [b for b in brackets if b.word != same]
     # The dip fills in where the same-side word's straight would be negative:
     # then LSL has no solution but ones that turn a full circle more.
-    total = abs(float(_wrap(psi, 1 if goal.imag > 0.0 else -1)))
+    total = abs(_wrap1(psi, 1 if goal.imag > 0.0 else -1))
     if not any(abs(abs(q.pieces[0]) + abs(q.pieces[2]) - total) < 1e-9 for q in solved):
         brackets.append(Bracket(float(el.length(total)), 'LDL' if goal.imag > 0.0 else 'RDR',
                                 0.0, 0.0))
