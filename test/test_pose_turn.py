@@ -357,3 +357,37 @@ def test_the_pruned_loop_test_agrees_with_every_pair_of_pieces():
             assert pt.loops(turn, joints) == pt.loops(turn) == every
             verdicts.append(every)
     assert any(verdicts) and not all(verdicts)
+
+
+@pytest.mark.parametrize('limits', [LIMITS, None], ids=['paper limits', 'no limits'])
+def test_the_lens_paired_ccc_crossings_are_every_pair_of_pieces(limits):
+    # ccc_brackets solves only the pairs of pieces of the two middle-centre
+    # curves that lie where both curves' rings overlap (_lens_pairs): on
+    # goals near and far, of both sides and headings, every crossing that
+    # all pairs of pieces have must be found, and no other.
+    from headland_turns.core import pose_turn as pt
+    _, el = pt.elementary_turns(RMIN, SPEED, Vehicle() if limits else None, limits)
+    grid = el.ccc_grid
+    rng = np.random.default_rng(13)
+    found = 0
+    for _ in range(150):
+        side = rng.choice([-1.0, 1.0])
+        goal = complex(rng.uniform(-2.0, 2.0) * RMIN, side * rng.uniform(0.3, 16.0))
+        psi = math.pi + rng.uniform(-math.pi / 4, math.pi / 4)
+        turn = complex(math.cos(psi), math.sin(psi))
+        for w in (0, 1):
+            a, b = grid.a[w], goal - turn * grid.back[w]
+            da, db = np.diff(a)[:, None], np.diff(b)[None, :]
+            r = b[None, :-1] - a[:-1, None]
+            den = da.real * db.imag - da.imag * db.real
+            with np.errstate(divide='ignore', invalid='ignore'):
+                u = (r.real * db.imag - r.imag * db.real) / den
+                v = (r.real * da.imag - r.imag * da.real) / den
+            every = set(zip(*np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0)
+                                        & (v >= 0.0) & (v <= 1.0))))
+            ring_a, ring_b = grid.a_rings[w], grid.back_rings[w].moved(goal, turn)
+            paired = {(i, j) for i, j, _, _ in
+                      pt._polyline_crossings(grid, w, ring_a, ring_b, goal, turn)}
+            assert paired == {(int(i), int(j)) for i, j in every}
+            found += len(every)
+    assert found > 50

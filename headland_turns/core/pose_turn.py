@@ -854,8 +854,8 @@ def _lens_angles(dist: float, ring: _Ring, other: _Ring) -> tuple:
     top = max(cos_at(r0, s0), cos_at(r1, s0))
     star = math.sqrt(max(0.0, dist * dist - s1 * s1))
     low = cos_at(star, s1) if r0 <= star <= r1 else min(cos_at(r0, s1), cos_at(r1, s1))
-    return (max(0.0, math.acos(min(1.0, top)) - _LENS_TOL),
-            min(math.pi, math.acos(max(-1.0, low)) + _LENS_TOL))
+    return (max(0.0, math.acos(max(-1.0, min(1.0, top))) - _LENS_TOL),
+            min(math.pi, math.acos(max(-1.0, min(1.0, low))) + _LENS_TOL))
 
 
 class _CccGrid(NamedTuple):
