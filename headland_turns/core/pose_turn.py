@@ -45,11 +45,15 @@ boundary's, or the line through the pass end and the next pass's start) and
 fits the headland depth is the turn, unless it loops (crosses itself) and a
 longer candidate that fits does not.
 
-Planning is meant to take about a millisecond: what depends on the machine
-only (the bounds, the elementary turns and their grids) is computed once per
-machine (``elementary_turns``); a candidate is checked against the edge and
-the depth in plain floats from its joints and is built as a Turn only if it
-passes; the loop test samples only turns two parts of which could cross.
+Planning is meant to take well under a millisecond: what depends on the
+machine only (the bounds, the elementary turns and their grids) is computed
+once per machine (``elementary_turns``); the two CCC curves are intersected
+only where their rings (annuli about the outer turns' centres) overlap, in
+the lenses the law of cosines bounds (``_lens_pairs``); a candidate is
+checked against the edge and the depth in plain floats from its joints and
+is built as a Turn, from those joints, only if it passes; the loop test
+pairs only the parts of a turn whose headings differ by nearly pi and
+samples only turns two parts of which could cross.
 """
 
 from dataclasses import dataclass, replace
@@ -207,8 +211,9 @@ class Elementary:
         # Where the outer turns have an arc, A(d1) runs on a circle about the
         # first turn's centre, and B(d3) on one about the last turn's.
         centre = (self.omega, self.omega.conjugate())
-        return _CccGrid(*_frozen(d, back, self.length(_CCC_T), a, _half_pieces(a),
-                                 _half_pieces(back)),
+        length, a_half, back_half = _frozen(d, back, a, self.length(_CCC_T),
+                                            _half_pieces(a), _half_pieces(back))[3:]
+        return _CccGrid(d, back, length, a, a_half, back_half,
                         tuple(_Ring.about(z, c) for z, c in zip(a, centre)),
                         tuple(_Ring.about(z, c.conjugate()) for z, c in zip(back, centre)),
                         tuple(tuple(z) for z in a.tolist()),
@@ -264,10 +269,9 @@ class Elementary:
         rot = np.exp(1j * a)
         small = np.minimum(a, self.d_lim)
         lt = np.sqrt(math.pi * small / (2.0 * self.sigma))
-        f = (np.interp(small, _SHAPE_A, _UNIT_SHAPE.real)
-             + 1j * np.interp(small, _SHAPE_A, _UNIT_SHAPE.imag))
-        z1 = f * (0.5 * lt)
-        z = np.where(a >= self.d_lim, self.omega + rot * np.conj(self.omega),
+        # np.interp of a complex table interpolates its parts as two calls would.
+        z1 = np.interp(small, _SHAPE_A, _UNIT_SHAPE) * (0.5 * lt)
+        z = np.where(a >= self.d_lim, self.omega + rot * self.omega.conjugate(),
                      z1 + rot * np.conj(z1))
         return np.where(d >= 0.0, z, np.conj(z))
 
@@ -387,8 +391,8 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     phi = _PHI
     first_ends, first_lengths, first_ok = el.csc_grid
     back = psi - phi
-    # wrap(back, +-1) (_wrap) without its products by +-1.
-    d = np.concatenate((np.mod(back, _TWO_PI), -np.mod(-back, _TWO_PI)))
+    # wrap(back, +1) and wrap(back, -1) (_wrap) in one pass.
+    d = np.mod(np.concatenate((back, -back)), _TWO_PI) * _CSC_SIGNS
     # The four words at once, rows in _CSC_WORDS order: their last turns'
     # rows of the grid by psi - phi (left, right).
     last = _CSC_LAST
@@ -420,6 +424,8 @@ _ROT = np.exp(1j * _PHI)
 _UNROT = np.conj(_ROT)
 _CSC_FIRST = np.array([0, 1, 0, 1])
 _CSC_LAST = np.array([0, 1, 1, 0])
+#: The signs of the grid by psi - phi's rows (left, right), end to end.
+_CSC_SIGNS = np.repeat([1.0, -1.0], _GRID)
 
 
 def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary):
@@ -1489,8 +1495,8 @@ def _segments_apart(segs: tuple, joints: Joints, reach: float, spacing: float) -
     too close, for both, no pieces can cross: most turns need no samples.
     """
     pos, heading, half = _parts(segs, joints)
-    lo = [min(u, v) for u, v in zip(heading, heading[1:])]
-    hi = [max(u, v) for u, v in zip(heading, heading[1:])]
+    lo = [u if u < v else v for u, v in zip(heading, heading[1:])]
+    hi = [v if u < v else u for u, v in zip(heading, heading[1:])]
     # A pair turned by more than reach has a part starting below top - reach
     # and one ending above bottom + reach: only those few are paired, in
     # plain floats (a part of a monotonic heading's turn is one or the other
