@@ -21,7 +21,8 @@ is the table of issue 13's note, ``--timing`` the planning times side by side
 with the aligned auto turn; ``--search`` the references of the rows over 1.20,
 goals given as width m, stagger in Rmin, angle in deg; ``--against`` plans the
 grid with pose_turn.py as it was at git revision REV too, and prints goal by
-goal whether the two agree (word, length, segments, candidates, refusal) and
+goal whether the two agree (word, length, segments, candidates, refusal, and
+every candidate the goal has, as a field boundary's fit may try them) and
 both planning times, wall and thread CPU, interleaved in one run).  Two references, the crop
 edge kept: the shortest chain of the paper's trigonometric transitions at the
 exact wheel-rate limit found by a multi-start search over knots (curvatures
@@ -65,6 +66,7 @@ sys.path.insert(0, str(ROOT / 'test'))
 from dubins_support import dubins_length  # noqa: E402
 from headland_turns.core import pose_turn as pt  # noqa: E402
 from headland_turns.core.analysis import _dubins_words, drive_word  # noqa: E402
+from headland_turns.core.auto import design_limits  # noqa: E402
 from headland_turns.core.curves import Segment  # noqa: E402
 from headland_turns.core.limits import (  # noqa: E402
     curvature_bounds, limit_violations, peak_wheel_rate, SteeringLimits,
@@ -251,6 +253,27 @@ def _agreement(a, b):
     return same, abs(a.length - b.length), seg
 
 
+def _same_words(old, request, goal):
+    """
+    Tell whether both modules' candidates to the goal agree, all of them in order.
+
+    Those of the goal's whole sequence (``solve_words``), not only the ones a
+    plan tries: a field boundary's fit (``headland.fit_pose_turn``) may try
+    any of them.
+    """
+    limits = None if request.limits is None else design_limits(request)
+    x, y, yaw = goal
+    psi = math.fmod(yaw, 2.0 * math.pi) % (2.0 * math.pi)
+    got = []
+    for module in (old, pt):
+        el = module.elementary_turns(request.rmin, request.speed, request.vehicle, limits)[1]
+        got.append(module.solve_words(complex(x, y), psi, el))
+    return len(got[0]) == len(got[1]) and all(
+        p.word == q.word and abs(p.length - q.length) < 1e-9
+        and max(abs(u - v) for u, v in zip(p.pieces, q.pieces)) < 1e-9
+        for p, q in zip(*got))
+
+
 def _best_times(plan):
     """Return the best wall and thread CPU time of TIMED_REPEAT plans, s."""
     wall = cpu = math.inf
@@ -284,11 +307,13 @@ def against(rev, requests):
         aligned = [(_kept(old.plan_pose_turn(request, 0.0, s * w, math.pi))
                     == _kept(pt.plan_pose_turn(request, 0.0, s * w, math.pi)))
                    for w in WIDTHS for s in (1.0, -1.0)]
+        words = sum(not _same_words(old, request, goal) for *_, goal in goals())
         t = np.array(times) * 1e3
         print(f'\n{name}: {len(list(goals()))} goals, {len(differ)} differ (word, refusal, '
               f'candidates or > 1e-9 m), {refused} refused by both; max length difference '
               f'{worst_len:.2e} m, max segment difference {worst_seg:.2e}; aligned goals '
-              f'segment for segment equal: {sum(aligned)} of {len(aligned)}')
+              f'segment for segment equal: {sum(aligned)} of {len(aligned)}; every candidate '
+              f'(solve_words: word, pieces to 1e-9, length to 1e-9 m) differs on {words} goals')
         for row in differ:
             print('  differs: W {} m, x {:+.2f} Rmin, {:+.1f} deg: {} -> {} ({:.2e}, {:.2e})'
                   .format(*row))

@@ -784,8 +784,8 @@ class _Ring(NamedTuple):
 
     def moved(self, goal: complex, turn: complex) -> '_Ring':
         """Return the ring of the polyline goal - turn z (a rigid motion of it)."""
-        return self._replace(centre=goal - turn * self.centre,
-                             offset=self.offset + math.atan2(-turn.imag, -turn.real))
+        return _Ring(goal - turn * self.centre, self.inner, self.outer, self.angles, self.turning,
+                     self.offset + math.atan2(-turn.imag, -turn.real))
 
     def pieces_near(self, z: np.ndarray, half: np.ndarray) -> np.ndarray:
         """
