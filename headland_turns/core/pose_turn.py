@@ -542,6 +542,9 @@ def _newton_2d(gap_of, x, h, steps, inside, better):
     domain and its gap is ``better`` than the last.  ``gap_of`` returns None
     where the word has no path: the solve fails there.
     """
+    # Plain floats: the unknowns are two, and numpy's per-call cost on
+    # two-element arrays was most of the price of a step.
+    x, h = (float(x[0]), float(x[1])), (float(h[0]), float(h[1]))
     gap = gap_of(x)
     for _ in range(steps):
         if gap is None:
@@ -549,27 +552,25 @@ def _newton_2d(gap_of, x, h, steps, inside, better):
         if abs(gap) < 1e-12:
             return x
         cols = []
-        for i in range(2):
-            step = np.zeros(2)
-            step[i] = h[i]
-            moved = gap_of(x + step)
+        for moved_x, step in (((x[0] + h[0], x[1]), h[0]), ((x[0], x[1] + h[1]), h[1])):
+            moved = gap_of(moved_x)
             if moved is None:
                 return None
-            cols.append((moved - gap) / h[i])
+            cols.append((moved - gap) / step)
         # The 2 x 2 system by Cramer's rule: np.linalg's call costs more than the solve.
         c0, c1 = cols
         det = c0.real * c1.imag - c1.real * c0.imag
         if det == 0.0:
             return None
-        dx = -np.array([(gap.real * c1.imag - c1.real * gap.imag) / det,
-                        (c0.real * gap.imag - gap.real * c0.imag) / det])
+        dx = (-((gap.real * c1.imag - c1.real * gap.imag) / det),
+              -((c0.real * gap.imag - gap.real * c0.imag) / det))
         for _ in range(8):
-            trial = x + dx
+            trial = (x[0] + dx[0], x[1] + dx[1])
             if inside(trial):
                 new_gap = gap_of(trial)
                 if new_gap is not None and better(new_gap, gap):
                     break
-            dx = 0.5 * dx
+            dx = (0.5 * dx[0], 0.5 * dx[1])
         else:
             return None
         x, gap = trial, new_gap
