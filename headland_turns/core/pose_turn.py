@@ -45,16 +45,22 @@ boundary's, or the line through the pass end and the next pass's start) and
 fits the headland depth is the turn, unless it loops (crosses itself) and a
 longer candidate that fits does not.
 
-Planning is meant to take about a millisecond: what depends on the machine
-only (the bounds, the elementary turns and their grids) is computed once per
-machine (``elementary_turns``); a candidate is checked against the edge and
-the depth in plain floats from its joints and is built as a Turn only if it
-passes; the loop test samples only turns two parts of which could cross.
+Planning is meant to take well under a millisecond: what depends on the
+machine only (the bounds, the elementary turns and their grids) is computed
+once per machine (``elementary_turns``); the two CCC curves are intersected
+only where their rings (annuli about the outer turns' centres) overlap, in
+the lenses the law of cosines bounds (``_lens_pairs``); a candidate is
+checked against the edge and the depth in plain floats from its joints and
+is built as a Turn, from those joints, only if it passes; the loop test
+pairs only the parts of a turn whose headings differ by nearly pi and
+samples only turns two parts of which could cross.
 """
 
 from dataclasses import dataclass, replace
+from bisect import bisect_left, bisect_right
 from functools import cached_property, lru_cache
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -193,22 +199,25 @@ class Elementary:
         return _frozen(ends[_CSC_FIRST], lengths[_CSC_FIRST], ok[_CSC_FIRST])
 
     @cached_property
-    def ccc_grid(self) -> tuple:
-        """
-        Return the part of ``ccc_brackets``' grid no goal changes: by the outer deflection.
-
-        The deflections (rows LRL, RLR), the last turn's end plus its centre
-        (end3 + conj(omega2)), the turns' lengths, and the middle turn's
-        centre from the start, A(d1), with its pieces' boxes and steps.
-        """
+    def ccc_grid(self) -> '_CccGrid':
+        """Return the part of ``ccc_brackets``' grid no goal changes: by the outer deflection."""
         left = self.ends(_CCC_T)
         s1 = np.array([1.0, -1.0])[:, None]
         om2 = np.array([self.omega.conjugate(), self.omega])[:, None]
         e = np.where(s1 > 0.0, left, np.conj(left))
         d = s1 * _CCC_T
         a = e + np.exp(1j * d) * om2
-        return _frozen(d, e + np.conj(om2), self.length(_CCC_T), a, *_boxes(a),
-                       np.diff(a, axis=1))
+        back = np.exp(-1j * d) * (e + np.conj(om2))
+        # Where the outer turns have an arc, A(d1) runs on a circle about the
+        # first turn's centre, and B(d3) on one about the last turn's.
+        centre = (self.omega, self.omega.conjugate())
+        length, a_half, back_half = _frozen(d, back, a, self.length(_CCC_T),
+                                            _half_pieces(a), _half_pieces(back))[3:]
+        return _CccGrid(d, back, length, a, a_half, back_half,
+                        tuple(_Ring.about(z, c) for z, c in zip(a, centre)),
+                        tuple(_Ring.about(z, c.conjugate()) for z, c in zip(back, centre)),
+                        tuple(tuple(z) for z in a.tolist()),
+                        tuple(tuple(z) for z in back.tolist()))
 
     def peak(self, d: float) -> float:
         """Return the peak |curvature| of the turn of deflection |d|, 1/m."""
@@ -260,10 +269,9 @@ class Elementary:
         rot = np.exp(1j * a)
         small = np.minimum(a, self.d_lim)
         lt = np.sqrt(math.pi * small / (2.0 * self.sigma))
-        f = (np.interp(small, _SHAPE_A, _UNIT_SHAPE.real)
-             + 1j * np.interp(small, _SHAPE_A, _UNIT_SHAPE.imag))
-        z1 = f * (0.5 * lt)
-        z = np.where(a >= self.d_lim, self.omega + rot * np.conj(self.omega),
+        # np.interp of a complex table interpolates its parts as two calls would.
+        z1 = np.interp(small, _SHAPE_A, _UNIT_SHAPE) * (0.5 * lt)
+        z = np.where(a >= self.d_lim, self.omega + rot * self.omega.conjugate(),
                      z1 + rot * np.conj(z1))
         return np.where(d >= 0.0, z, np.conj(z))
 
@@ -323,10 +331,12 @@ def _frozen(*arrays: np.ndarray) -> tuple:
     return arrays
 
 
-@dataclass(frozen=True)
-class PosePath:
+class PosePath(NamedTuple):
     """
     One solved word: its deflections (rad) and straight (m) in driving order.
+
+    A typed tuple, as ``Bracket``: cheaper to build than a frozen dataclass,
+    and every goal builds a few.
 
     ``peaks`` caps the outer turns' curvature (1/m) where a turn-straight-turn
     word of opposite turns had to be gentler than kappa_max to exist
@@ -351,8 +361,7 @@ def _wrap1(angle: float, sign: int) -> float:
     return sign * ((sign * angle) % _TWO_PI)
 
 
-@dataclass(frozen=True)
-class Bracket:
+class Bracket(NamedTuple):
     """
     Where a word has a solution, before it is refined: its approximate length, m.
 
@@ -382,21 +391,26 @@ def csc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     phi = _PHI
     first_ends, first_lengths, first_ok = el.csc_grid
     back = psi - phi
-    d = np.concatenate((_wrap(back, 1), _wrap(back, -1)))
+    # wrap(back, +1) and wrap(back, -1) (_wrap) in one pass.
+    d = np.mod(np.concatenate((back, -back)), _TWO_PI) * _CSC_SIGNS
     # The four words at once, rows in _CSC_WORDS order: their last turns'
     # rows of the grid by psi - phi (left, right).
     last = _CSC_LAST
+    d_last = d.reshape(2, _GRID)[last]
     v = (goal - first_ends - _ROT * el.ends(d).reshape(2, _GRID)[last]) * _UNROT
     r = v.imag
     # A sign change counts only where neither deflection wraps round, and
     # a straight well below zero at both ends of a bracket is no path.
-    ok = first_ok & (np.abs(np.diff(d.reshape(2, _GRID), axis=1)) < math.pi)[last]
+    ok = first_ok & (np.abs(d_last[:, 1:] - d_last[:, :-1]) < math.pi)
     # Opposite turns keep theirs: a gentler turn may close the gap (solve_gentle).
     ok[:2] &= np.maximum(v.real[:2, :-1], v.real[:2, 1:]) > -_NEGATIVE_STRAIGHT
-    total = first_lengths + np.maximum(v.real, 0.0) + el.length(d).reshape(2, _GRID)[last]
     sign = np.sign(r)
     rows, i = np.nonzero(ok & (sign[:, :-1] != sign[:, 1:]))
-    approx = np.minimum(total[rows, i], total[rows, i + 1]).tolist()
+    # The grid's lengths at the brackets' ends only: most of the grid has none.
+    both = (np.concatenate((rows, rows)), np.concatenate((i, i + 1)))
+    total = (first_lengths[both] + np.maximum(v.real[both], 0.0)
+             + el.length(d_last[both])).reshape(2, -1)
+    approx = np.minimum(total[0], total[1]).tolist()
     return [Bracket(a, _CSC_WORDS[w], lo, hi) for a, w, lo, hi in
             zip(approx, rows.tolist(), phi[i].tolist(), phi[i + 1].tolist())]
 
@@ -410,6 +424,8 @@ _ROT = np.exp(1j * _PHI)
 _UNROT = np.conj(_ROT)
 _CSC_FIRST = np.array([0, 1, 0, 1])
 _CSC_LAST = np.array([0, 1, 1, 0])
+#: The signs of the grid by psi - phi's rows (left, right), end to end.
+_CSC_SIGNS = np.repeat([1.0, -1.0], _GRID)
 
 
 def refine_csc(br: Bracket, goal: complex, psi: float, el: Elementary):
@@ -526,6 +542,9 @@ def _newton_2d(gap_of, x, h, steps, inside, better):
     domain and its gap is ``better`` than the last.  ``gap_of`` returns None
     where the word has no path: the solve fails there.
     """
+    # Plain floats: the unknowns are two, and numpy's per-call cost on
+    # two-element arrays was most of the price of a step.
+    x, h = (float(x[0]), float(x[1])), (float(h[0]), float(h[1]))
     gap = gap_of(x)
     for _ in range(steps):
         if gap is None:
@@ -533,27 +552,25 @@ def _newton_2d(gap_of, x, h, steps, inside, better):
         if abs(gap) < 1e-12:
             return x
         cols = []
-        for i in range(2):
-            step = np.zeros(2)
-            step[i] = h[i]
-            moved = gap_of(x + step)
+        for moved_x, step in (((x[0] + h[0], x[1]), h[0]), ((x[0], x[1] + h[1]), h[1])):
+            moved = gap_of(moved_x)
             if moved is None:
                 return None
-            cols.append((moved - gap) / h[i])
+            cols.append((moved - gap) / step)
         # The 2 x 2 system by Cramer's rule: np.linalg's call costs more than the solve.
         c0, c1 = cols
         det = c0.real * c1.imag - c1.real * c0.imag
         if det == 0.0:
             return None
-        dx = -np.array([(gap.real * c1.imag - c1.real * gap.imag) / det,
-                        (c0.real * gap.imag - gap.real * c0.imag) / det])
+        dx = (-((gap.real * c1.imag - c1.real * gap.imag) / det),
+              -((c0.real * gap.imag - gap.real * c0.imag) / det))
         for _ in range(8):
-            trial = x + dx
+            trial = (x[0] + dx[0], x[1] + dx[1])
             if inside(trial):
                 new_gap = gap_of(trial)
                 if new_gap is not None and better(new_gap, gap):
                     break
-            dx = 0.5 * dx
+            dx = (0.5 * dx[0], 0.5 * dx[1])
         else:
             return None
         x, gap = trial, new_gap
@@ -734,6 +751,148 @@ def _edge_continuation(path, which, goal, psi, el, into_of):
     return good[1]
 
 
+class _Ring(NamedTuple):
+    """
+    An annulus about ``centre`` that holds a polyline: inner <= |z - centre| <= outer, m.
+
+    Where the polyline's points turn about the centre one way, piece by
+    piece less than pi (a spiral or a circle, as the CCC curves), ``angles``
+    are their angles about it, unwrapped and times ``turning`` (+-1) so
+    that they rise, less ``offset``: piece i's points lie between angles i
+    and i + 1 (``sectors_meeting``).  Empty where they do not.
+    """
+
+    centre: complex
+    inner: float
+    outer: float
+    angles: tuple = ()
+    turning: float = 1.0
+    offset: float = 0.0
+
+    @classmethod
+    def about(cls, z: np.ndarray, centre: complex) -> '_Ring':
+        """Return the ring about ``centre`` of the polyline z (complex): nearest and farthest."""
+        p, step = z[:-1], np.diff(z)
+        t = np.clip(((centre - p) * np.conj(step)).real / np.abs(step) ** 2, 0.0, 1.0)
+        inner = float(np.abs(p + t * step - centre).min())
+        theta = np.unwrap(np.angle(z - centre))
+        turning = 1.0 if theta[-1] >= theta[0] else -1.0
+        rise = np.diff(turning * theta)
+        # A piece through (or next to) the centre spans no sector.
+        star = inner > 0.0 and bool(np.all((rise > 0.0) & (rise < 0.5 * math.pi)))
+        return cls(centre, inner, float(np.abs(z - centre).max()),
+                   tuple((turning * theta).tolist()) if star else (), turning)
+
+    def moved(self, goal: complex, turn: complex) -> '_Ring':
+        """Return the ring of the polyline goal - turn z (a rigid motion of it)."""
+        return _Ring(goal - turn * self.centre, self.inner, self.outer, self.angles, self.turning,
+                     self.offset + math.atan2(-turn.imag, -turn.real))
+
+    def pieces_near(self, z: np.ndarray, half: np.ndarray) -> np.ndarray:
+        """
+        Return the pieces of the polyline z (complex) that may have a point in the ring.
+
+        A piece's points lie within half its length (``half``) of its nearer
+        end, so no nearer to the centre than that end less ``half``, and no
+        farther than its farther end.
+        """
+        r = np.abs(z - self.centre)
+        tol = _RING_TOL * (1.0 + self.outer)
+        return np.flatnonzero((np.maximum(r[:-1], r[1:]) >= self.inner - tol)
+                              & (np.minimum(r[:-1], r[1:]) - half <= self.outer + tol))
+
+    def sectors_meeting(self, lo: float, hi: float) -> set:
+        """Return the pieces of the ring's polyline that may have points at angles in [lo, hi]."""
+        th = self.angles
+        a, b = sorted((self.turning * (lo - self.offset), self.turning * (hi - self.offset)))
+        out: set = set()
+        for n in range(math.floor((a - th[-1]) / _TWO_PI), math.ceil((b - th[0]) / _TWO_PI) + 1):
+            x, y = a - n * _TWO_PI, b - n * _TWO_PI
+            if y >= th[0] and x <= th[-1]:
+                # Piece i spans angles i to i + 1: it meets [x, y] where
+                # angle i <= y and angle i + 1 >= x.
+                out.update(range(max(0, bisect_left(th, x) - 1),
+                                 min(len(th) - 2, bisect_right(th, y) - 1) + 1))
+        return out
+
+
+#: Relative margin of the rings' tests, for rounding (a ring is 2.4 m across or more).
+_RING_TOL = 1e-9
+#: Margin of the lenses' angles, rad, for rounding.
+_LENS_TOL = 1e-9
+
+
+def _lens_pairs(ring_a: _Ring, ring_b: _Ring) -> list | None:
+    """
+    Return (pieces of A, pieces of B) per lens that may cross, of the rings' polylines; or None.
+
+    A crossing lies in both rings, so in one of the two lenses where they
+    overlap, one on either side of the line through the centres: its angle
+    about either centre is within ``_lens_angles`` of that line, on that
+    side, and the pieces holding it are those whose sectors meet those
+    angles (``_Ring.sectors_meeting``): a few.  None where a ring has no
+    sectors or the centres coincide.
+    """
+    gap = ring_b.centre - ring_a.centre
+    dist = abs(gap)
+    if not (ring_a.angles and ring_b.angles and dist > 0.0):
+        return None
+    t0, t1 = _lens_angles(dist, ring_a, ring_b)
+    s0, s1 = _lens_angles(dist, ring_b, ring_a)
+    base = math.atan2(gap.imag, gap.real)
+    return [(sorted(ring_a.sectors_meeting(base + side * t0, base + side * t1)),
+             sorted(ring_b.sectors_meeting(base + math.pi - side * s0,
+                                           base + math.pi - side * s1)))
+            for side in (1.0, -1.0)]
+
+
+def _lens_angles(dist: float, ring: _Ring, other: _Ring) -> tuple:
+    """
+    Return [t0, t1], rad: the angles about ``ring``'s centre, from the other's, of their overlap.
+
+    The law of cosines, cos t = (r^2 + D^2 - s^2) / (2 r D) for a point r
+    from one centre and s from the other (D apart), over the rings' radii:
+    it falls with s, and with r is convex or rising, so its extremes are at
+    the corners or at r = sqrt(D^2 - s^2).  Widened by _LENS_TOL.
+    """
+    def cos_at(r, s):
+        return (r * r + dist * dist - s * s) / (2.0 * r * dist)
+    r0, r1, s0, s1 = ring.inner, ring.outer, other.inner, other.outer
+    top = max(cos_at(r0, s0), cos_at(r1, s0))
+    star = math.sqrt(max(0.0, dist * dist - s1 * s1))
+    low = cos_at(star, s1) if r0 <= star <= r1 else min(cos_at(r0, s1), cos_at(r1, s1))
+    return (max(0.0, math.acos(max(-1.0, min(1.0, top))) - _LENS_TOL),
+            min(math.pi, math.acos(max(-1.0, min(1.0, low))) + _LENS_TOL))
+
+
+class _CccGrid(NamedTuple):
+    """
+    The goal-independent part of ``ccc_brackets``' grid, rows LRL and RLR.
+
+    ``d`` the outer deflections, ``length`` their turns' lengths (one row),
+    ``a`` the middle turn's centre from the start, A(d1), and ``back``
+    exp(-i d3) (end3 + conj(omega2)), so that B(d3) = goal - exp(i psi)
+    back; half the lengths of both polylines' pieces, the rings that hold A
+    and ``back``, and the points of both as plain complex numbers.
+    """
+
+    d: np.ndarray
+    back: np.ndarray
+    length: np.ndarray
+    a: np.ndarray
+    a_half: np.ndarray
+    back_half: np.ndarray
+    a_rings: tuple
+    back_rings: tuple
+    a_points: tuple
+    back_points: tuple
+
+
+def _half_pieces(z: np.ndarray) -> np.ndarray:
+    """Return half the lengths of the pieces of polylines z (complex, one a row)."""
+    return 0.5 * np.abs(np.diff(z, axis=1))
+
+
 def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     """
     Return the Brackets of LRL and RLR: crossings of two curves of the middle centre.
@@ -742,17 +901,23 @@ def ccc_brackets(goal: complex, psi: float, el: Elementary) -> list:
     on the circle about its centre) must have one centre seen from both ends:
     A(d1) = end1 + exp(i d1) omega2 from the start, B(d3) = goal -
     exp(i (psi - d3)) (end3 + conj(omega2)) from the goal.  The two curves are
-    intersected as polylines; a right turn's ends are a left one's mirrored.
+    intersected as polylines (``_polyline_crossings``); a right turn's ends
+    are a left one's mirrored.
     """
-    d, tail, length, *a = el.ccc_grid
-    b = goal - np.exp(1j * (psi - d)) * tail
+    grid = el.ccc_grid
+    turn = complex(math.cos(psi), math.sin(psi))
+    d, length = grid.d, grid.length
     out = []
-    for w, i, j, u, v in _polyline_crossings(tuple(a), b):
-        word = ('LRL', 'RLR')[w]
-        p, q = d[w, i] + u * (d[w, i + 1] - d[w, i]), d[w, j] + v * (d[w, j + 1] - d[w, j])
-        mid = _wrap1(psi - q - p, _CCC_SIGNS[word][1])
-        approx = float(length[i] + length[j] + el.length(mid))
-        out.append(Bracket(approx, word, float(p), float(q)))
+    for w, word in enumerate(('LRL', 'RLR')):
+        ring_a, ring_b = grid.a_rings[w], grid.back_rings[w].moved(goal, turn)
+        # Rings whose discs are apart hold no crossing: the goal is too far for three turns.
+        if abs(ring_a.centre - ring_b.centre) > (ring_a.outer + ring_b.outer) * (1.0 + _RING_TOL):
+            continue
+        for i, j, u, v in _polyline_crossings(grid, w, ring_a, ring_b, goal, turn):
+            p, q = d[w, i] + u * (d[w, i + 1] - d[w, i]), d[w, j] + v * (d[w, j + 1] - d[w, j])
+            mid = _wrap1(psi - q - p, _CCC_SIGNS[word][1])
+            approx = float(length[i] + length[j] + el.length(mid))
+            out.append(Bracket(approx, word, float(p), float(q)))
     return out
 
 
@@ -798,42 +963,63 @@ def _newton_ccc(x, goal, psi, om2, el):
     return None
 
 
-def _polyline_crossings(a: tuple, b: np.ndarray) -> list:
+def _polyline_crossings(grid: '_CccGrid', w: int, ring_a: _Ring, ring_b: _Ring,
+                        goal: complex, turn: complex) -> list:
     """
-    Return (k, i, j, u, w): piece i of polyline a[k] crosses piece j of b[k] at fractions u, w.
+    Return (i, j, u, v): piece i of A(d1) crosses piece j of B(d3) at fractions u, v (row w).
 
-    ``a`` is (points, its pieces' boxes (four arrays, ``_boxes``), its steps)
-    and ``b`` the other polylines' points (complex), one pair a row, all
-    crossed in one pass.  Pieces that cross share a point, so their bounding
-    boxes overlap: only those pairs are solved (most of the grid's are far
-    apart).
+    A crossing is a point of both curves, so of both rings: only the pieces
+    of each that may reach it are paired (``_lens_pairs``, or where the
+    rings have no sectors those of each that reach the other's ring), and
+    solved in plain floats: a few of the grid's, where a numpy call would
+    cost more than a pair.
     """
-    pa, ax0, ax1, ay0, ay1, da = a
-    bx0, bx1, by0, by1 = _boxes(b)
-    kk, ii, jj = np.nonzero((ax0[:, :, None] <= bx1[:, None, :])
-                            & (bx0[:, None, :] <= ax1[:, :, None])
-                            & (ay0[:, :, None] <= by1[:, None, :])
-                            & (by0[:, None, :] <= ay1[:, :, None]))
-    if kk.size == 0:
-        return []
-    da, db = da[kk, ii], np.diff(b, axis=1)[kk, jj]
-    r = b[kk, jj] - pa[kk, ii]
+    blocks = _lens_pairs(ring_a, ring_b)
+    if blocks is None:
+        b = goal - turn * grid.back[w]
+        blocks = [(ring_b.pieces_near(grid.a[w], grid.a_half[w]).tolist(),
+                   ring_a.pieces_near(b, grid.back_half[w]).tolist())]
+    za, back = grid.a_points[w], grid.back_points[w]
+    out: dict = {}
+    for near_a, near_b in blocks:
+        if len(near_a) * len(near_b) > _PLAIN_PAIRS:
+            for i, j, u, v in _crossings_at(grid.a[w], goal - turn * grid.back[w], near_a, near_b):
+                out.setdefault((i, j), (u, v))
+            continue
+        for i in near_a:
+            pa, da = za[i], za[i + 1] - za[i]
+            for j in near_b:
+                pb = goal - turn * back[j]
+                db, r = goal - turn * back[j + 1] - pb, pb - pa
+                den = da.real * db.imag - da.imag * db.real
+                if den == 0.0:
+                    continue
+                u = (r.real * db.imag - r.imag * db.real) / den
+                v = (r.real * da.imag - r.imag * da.real) / den
+                if 0.0 <= u <= 1.0 and 0.0 <= v <= 1.0:
+                    out.setdefault((i, j), (u, v))
+    # The lenses may share pieces (rings nearly touching): each crossing once, in order.
+    return [(i, j, *out[i, j]) for i, j in sorted(out)]
+
+
+#: Most pairs of pieces ``_polyline_crossings`` solves in plain floats (more: one numpy pass).
+_PLAIN_PAIRS = 32
+
+
+def _crossings_at(za: np.ndarray, zb: np.ndarray, near_a: list, near_b: list) -> list:
+    """Return ``_polyline_crossings``' crossings of pieces near_a of za and near_b of zb, numpy."""
+    ia, jb = np.array(near_a), np.array(near_b)
+    pa, pb = za[ia][:, None], zb[jb]
+    da, db, r = za[ia + 1][:, None] - pa, zb[jb + 1] - pb, pb - pa
 
     def cross(p, q):
         return p.real * q.imag - p.imag * q.real
     den = cross(da, db)
     with np.errstate(divide='ignore', invalid='ignore'):
         u = cross(r, db) / den
-        w = cross(r, da) / den
-    hit = np.flatnonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (w <= 1.0))
-    return list(zip(kk[hit].tolist(), ii[hit].tolist(), jj[hit].tolist(), u[hit].tolist(),
-                    w[hit].tolist()))
-
-
-def _boxes(z: np.ndarray) -> tuple:
-    """Return (x min, x max, y min, y max) of the pieces of polylines z (complex, one a row)."""
-    x0, x1, y0, y1 = z.real[:, :-1], z.real[:, 1:], z.imag[:, :-1], z.imag[:, 1:]
-    return np.minimum(x0, x1), np.maximum(x0, x1), np.minimum(y0, y1), np.maximum(y0, y1)
+        v = cross(r, da) / den
+    i, j = np.nonzero((den != 0.0) & (u >= 0.0) & (u <= 1.0) & (v >= 0.0) & (v <= 1.0))
+    return list(zip(ia[i].tolist(), jb[j].tolist(), u[i, j].tolist(), v[i, j].tolist()))
 
 
 def dip_half(d: float, kd: float, el: Elementary) -> tuple | None:
@@ -948,7 +1134,7 @@ def solve_dip(word: str, goal: complex, psi: float, el: Elementary) -> list:
     an angle).
     """
     sign = 1.0 if word == 'LDL' else -1.0
-    total = abs(float(_wrap(psi, sign)))
+    total = abs(_wrap1(psi, int(sign)))
     seeds = []
     for f in (0.2, 0.5, 0.8):
         for r in (0.1, 0.5, 0.85):
@@ -1004,7 +1190,7 @@ def candidates(goal: complex, psi: float, el: Elementary):
     brackets = [b for b in brackets if b.word != same]
     # The dip fills in where the same-side word's straight would be negative:
     # then LSL has no solution but ones that turn a full circle more.
-    total = abs(float(_wrap(psi, 1 if goal.imag > 0.0 else -1)))
+    total = abs(_wrap1(psi, 1 if goal.imag > 0.0 else -1))
     if not any(abs(abs(q.pieces[0]) + abs(q.pieces[2]) - total) < 1e-9 for q in solved):
         brackets.append(Bracket(float(el.length(total)), 'LDL' if goal.imag > 0.0 else 'RDR',
                                 0.0, 0.0))
@@ -1310,13 +1496,24 @@ def _segments_apart(segs: tuple, joints: Joints, reach: float, spacing: float) -
     too close, for both, no pieces can cross: most turns need no samples.
     """
     pos, heading, half = _parts(segs, joints)
-    lo, hi = np.minimum(heading[:-1], heading[1:]), np.maximum(heading[:-1], heading[1:])
-    turned = np.maximum(hi[None, :] - lo[:, None], hi[:, None] - lo[None, :]) > reach
-    gap = np.abs(pos[:, None] - pos[None, :])
-    near = np.minimum(np.minimum(gap[:-1, :-1], gap[:-1, 1:]),
-                      np.minimum(gap[1:, :-1], gap[1:, 1:]))
-    close = near - half[:, None] - half[None, :] <= 2.0 * spacing + 1e-9
-    return not bool(np.any(np.triu(turned & close)))
+    lo = [u if u < v else v for u, v in zip(heading, heading[1:])]
+    hi = [v if u < v else u for u, v in zip(heading, heading[1:])]
+    # A pair turned by more than reach has a part starting below top - reach
+    # and one ending above bottom + reach: only those few are paired, in
+    # plain floats (a part of a monotonic heading's turn is one or the other
+    # only near its ends).
+    top, bottom = max(hi), min(lo)
+    early = [i for i, x in enumerate(lo) if top - x > reach]
+    late = [j for j, x in enumerate(hi) if x - bottom > reach]
+    for i in early:
+        for j in late:
+            if max(hi[j] - lo[i], hi[i] - lo[j]) <= reach:
+                continue
+            near = min(abs(pos[i] - pos[j]), abs(pos[i] - pos[j + 1]),
+                       abs(pos[i + 1] - pos[j]), abs(pos[i + 1] - pos[j + 1]))
+            if near - half[i] - half[j] <= 2.0 * spacing + 1e-9:
+                return False
+    return True
 
 
 #: Longest part of a segment in ``_segments_apart``'s test, m.
@@ -1329,7 +1526,8 @@ def _parts(segs: tuple, joints: Joints) -> tuple:
 
     Segments are cut into equal parts at most _APART_PART m long, their
     inner cuts in closed form on arcs and straights (chords) and by
-    ``_rise_to`` on transitions, the joints as they are.
+    ``_rise_to`` on transitions, the joints as they are.  Plain lists:
+    ``_segments_apart`` pairs a few of them.
     """
     pos, heading, half = [complex(joints.x[0], joints.y[0])], [joints.heading[0]], []
     for k, (seg, theta) in enumerate(zip(segs, joints.heading)):
@@ -1348,7 +1546,7 @@ def _parts(segs: tuple, joints: Joints) -> tuple:
         pos.append(complex(joints.x[k + 1], joints.y[k + 1]))
         heading.append(joints.heading[k + 1])
         half += [0.5 * seg.length / n] * n
-    return np.array(pos), np.array(heading), np.array(half)
+    return pos, heading, half
 
 
 def _headings(turn: Turn, joints: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -1581,7 +1779,7 @@ def _turn(path: PosePath, segs: tuple, joints: Joints, speed: float, bounds,
               'E': float(starts[-1])}
     info = TurnInfo(kappa_peak=peak_curvature(segs), bounds=bounds, family=f'pose-{path.word}',
                     candidates=tried)
-    return Turn(f'auto:pose-{path.word}', segs, points, speed, info)
+    return Turn.from_chain(f'auto:pose-{path.word}', segs, points, speed, info, joints)
 
 
 def plan_between(request: TurnRequest, pass_end: Pose2D, next_start: Pose2D) -> Turn:
