@@ -30,6 +30,7 @@ d/dkappa atan(a k / (1 - b k)) = a / ((1 - b k)^2 + a^2 k^2).
 """
 
 from dataclasses import dataclass
+import functools
 import math
 
 import numpy as np
@@ -128,6 +129,16 @@ def _wheel_arrays(vehicle: Vehicle) -> tuple:
     return tuple(np.array(col) for col in zip(*rows))
 
 
+@functools.lru_cache(maxsize=16)
+def steered_terms(vehicle: Vehicle) -> tuple:
+    """Return (sign, lever a, half-track b) as arrays over the steered wheels, their order."""
+    rows = [terms for terms in _wheel_terms(vehicle) if terms is not None]
+    columns = tuple(np.array(col) for col in zip(*rows))
+    for column in columns:
+        column.flags.writeable = False   # shared by every caller (cached)
+    return columns
+
+
 def wheel_angles(vehicle: Vehicle, kappa) -> np.ndarray:
     """Steering angle of each wheel, rad, shape (N, 4) in WHEELS order."""
     # Every wheel in one broadcast: the setpoint stream calls this at control
@@ -153,9 +164,12 @@ def steered_wheel_columns(vehicle: Vehicle, kappa, dkappa_dt) -> tuple:
     what a setpoint or a trajectory sends, since an unsteered wheel has no
     joint to command.
     """
-    idx = [WHEELS.index(w) for w in vehicle.steered_wheels]
-    return (wheel_angles(vehicle, kappa)[:, idx],
-            wheel_rates(vehicle, kappa, dkappa_dt)[:, idx])
+    # The equations of wheel_angles and wheel_rates, for the steered wheels
+    # only: the follower calls this over its horizon at every tick.
+    kappa = np.atleast_1d(np.asarray(kappa, dtype=float))[..., None]
+    dkappa_dt = np.atleast_1d(np.asarray(dkappa_dt, dtype=float))[..., None]
+    sign, a, b = steered_terms(vehicle)
+    return sign * _angle(a, b, kappa), sign * _dangle_dkappa(a, b, kappa) * dkappa_dt
 
 
 def steered_wheels_at(vehicle: Vehicle, kappa: float, dkappa_dt: float) -> tuple:

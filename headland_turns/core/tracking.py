@@ -53,13 +53,31 @@ import math
 import numpy as np
 
 from headland_turns.core.frames import wrap_angle
-from headland_turns.core.steering import _wheel_terms
+from headland_turns.core.steering import steered_terms
 from headland_turns.core.validation import require_finite, require_non_negative, require_positive
 
 #: Spacing of the coarse search along the window, m.
 SEARCH_RESOLUTION = 0.05
 #: Newton steps refining the nearest grid point (quadratic: 3 reach 1e-10 m).
 NEWTON_STEPS = 4
+
+
+def clip(values, low, high) -> np.ndarray:
+    """
+    Return ``values`` clipped to [``low``, ``high``], as np.clip (signed zeros and NaN too).
+
+    A control tick clips a dozen small arrays, where np.clip's own overhead
+    would cost more than the clipping.
+    """
+    return np.minimum(high, np.maximum(low, values))
+
+
+def linspace(start: float, stop: float, n: int) -> np.ndarray:
+    """Return np.linspace(start, stop, n) (n >= 2), the same values at a tenth of its cost."""
+    # numpy's own steps: the step times the index, plus the start; the end exact.
+    values = np.arange(n) * ((stop - start) / (n - 1)) + start
+    values[-1] = stop
+    return values
 
 
 @dataclass(frozen=True)
@@ -138,59 +156,92 @@ class PathTable:
         """Return the turn's length, m."""
         return float(self.s[-1])
 
-    def _segment(self, s: float) -> tuple:
+    def _index(self, s: float) -> int:
+        """Return the index of the segment holding arc length ``s`` (a joint: the next one)."""
         i = bisect.bisect_right(self.starts, s + _JOINT_EPS) - 1
-        return self.segments[min(max(i, 0), len(self.segments) - 1)]
+        return min(max(i, 0), len(self.segments) - 1)
+
+    def _segment(self, s: float) -> tuple:
+        return self.segments[self._index(s)]
 
     def heading_at(self, s: float) -> float:
         """Return the path's heading at arc length ``s`` (eq. 3 integrated), rad."""
-        start, theta0, mean, half, w = self._segment(s)
-        u = s - start
-        return theta0 + mean * u - half / w * math.sin(w * u)
+        return _heading(self._segment(s), s)
 
     def curvature_at(self, s: float) -> tuple:
         """Return (kappa, dkappa/ds) at arc length ``s`` (clipped to the turn), as floats."""
         s = min(max(float(s), 0.0), self.length)
-        start, _, mean, half, w = self._segment(s)
-        u = s - start
-        return mean - half * math.cos(w * u), half * w * math.sin(w * u)
+        return _curvature(self._segment(s), s)
 
     def pose_at(self, s: float) -> tuple:
         """Return (x, y, heading, kappa, dkappa/ds) at arc length ``s`` (clipped), floats."""
         s = min(max(float(s), 0.0), self.length)
-        j = min(max(bisect.bisect_right(self._grid, s) - 1, 0), len(self._grid) - 1)
-        s0, d = self._grid[j], s - self._grid[j]
-        x, y = float(self.x[j]), float(self.y[j])
+        grid = self._grid
+        j = min(max(bisect.bisect_right(grid, s) - 1, 0), len(grid) - 1)
+        x, y = self._points[j]
+        d = s - grid[j]
         if d > 0.0:
-            cx = cy = 0.0
-            for u, w in zip(_GL_NODES, _GL_WEIGHTS):
-                h = self.heading_at(s0 + u * d)
-                cx += w * math.cos(h)
-                cy += w * math.sin(h)
+            cx, cy = self._chord(grid[j], d)
             x, y = x + d * cx, y + d * cy
-        kappa, dkappa = self.curvature_at(s)
-        return x, y, self.heading_at(s), kappa, dkappa
+        segment = self._segment(s)
+        return (x, y, _heading(segment, s)) + _curvature(segment, s)
+
+    def _chord(self, s0: float, d: float) -> tuple:
+        """
+        Return the mean (cos, sin) of the heading over [s0, s0 + d], within one table cell.
+
+        Eq. (4) by 4-point Gauss-Legendre.  The nodes increase: when the first
+        and the last are on one segment, so are all four, looked up once.
+        """
+        first, last = (self._index(s0 + u * d) for u in (_GL_NODES[0], _GL_NODES[-1]))
+        cx = cy = 0.0
+        for u, weight in zip(_GL_NODES, _GL_WEIGHTS):
+            at = s0 + u * d
+            h = _heading(self.segments[first] if first == last else self._segment(at), at)
+            cx += weight * math.cos(h)
+            cy += weight * math.sin(h)
+        return cx, cy
 
     def curvatures(self, s) -> tuple:
         """Return (kappa, dkappa/ds) arrays at arc lengths ``s`` (clipped), vectorised."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        i = np.clip(np.searchsorted(self._starts, s + _JOINT_EPS, side='right') - 1, 0,
-                    len(self.segments) - 1)
-        start, _, mean, half, w = self._columns
-        u = s - start[i]
-        return mean[i] - half[i] * np.cos(w[i] * u), half[i] * w[i] * np.sin(w[i] * u)
+        s = clip(np.asarray(s, dtype=float), 0.0, self.length)
+        i = clip(np.searchsorted(self._starts, s + _JOINT_EPS, side='right') - 1, 0,
+                 len(self.segments) - 1)
+        start, mean, half, w, hw = self._columns[i].T
+        wu = w * (s - start)
+        return mean - half * np.cos(wu), hw * np.sin(wu)
 
     @functools.cached_property
     def _grid(self) -> list:
         return [float(v) for v in self.s]
 
     @functools.cached_property
+    def _points(self) -> list:
+        return list(zip(self.x.tolist(), self.y.tolist()))
+
+    @functools.cached_property
     def _starts(self) -> np.ndarray:
         return np.array(self.starts)
 
     @functools.cached_property
-    def _columns(self) -> tuple:
-        return tuple(np.array(c) for c in zip(*self.segments))
+    def _columns(self) -> np.ndarray:
+        """Each segment's (start, mean, half, w, half w): one row a segment."""
+        return np.array([(start, mean, half, w, half * w)
+                         for start, _, mean, half, w in self.segments])
+
+
+def _heading(segment: tuple, s: float) -> float:
+    """Return the heading at ``s`` on ``segment`` (a ``PathTable`` row): eq. (3), rad."""
+    start, theta0, mean, half, w = segment
+    u = s - start
+    return theta0 + mean * u - half / w * math.sin(w * u)
+
+
+def _curvature(segment: tuple, s: float) -> tuple:
+    """Return (kappa, dkappa/ds) at ``s`` on ``segment``, plain floats."""
+    start, _, mean, half, w = segment
+    u = s - start
+    return mean - half * math.cos(w * u), half * w * math.sin(w * u)
 
 
 def project(turn, x: float, y: float, heading: float, s_prev: float,
@@ -222,23 +273,24 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
     gy = np.concatenate(([ends[0][1]], table.y[j0:j1], [ends[1][1]]))
     i = int(np.argmin((gx - x) ** 2 + (gy - y) ** 2))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    s = _abeam(lambda u: table.pose_at(u)[:4], x, y, grid[i], a, b)
-    px, py, ph, kappa, dkappa = table.pose_at(s)
+    s, (px, py, ph, kappa, dkappa) = _abeam(table.pose_at, x, y, grid[i], a, b)
     lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
     heading_error = wrap_angle(float(heading) - ph)
     return Progress(s, lateral, heading_error, kappa, dkappa)
 
 
-def _abeam(pose_at, x, y, s, a, b) -> float:
+def _abeam(pose_at, x, y, s, a, b) -> tuple:
     """
-    Return the arc length in [a, b] where the machine at (x, y) is abeam of the path.
+    Return (s, its pose): where in [a, b] the machine at (x, y) is abeam of the path.
 
     Newton on the along-track offset from ``s``: the nearest point is where
     d/ds |p(s) - m|^2 = 0, whose slope is 1 - kappa e; ``pose_at(s)`` gives
-    the path's x, y, heading and curvature there.
+    the path's x, y, heading and curvature there (and whatever follows them,
+    returned as it is: the caller's pose at the answer).
     """
+    pose = pose_at(s)
     for _ in range(NEWTON_STEPS):
-        px, py, h, k = pose_at(s)
+        px, py, h, k = pose[:4]
         dx, dy = x - px, y - py
         along = dx * math.cos(h) + dy * math.sin(h)
         lateral = -dx * math.sin(h) + dy * math.cos(h)
@@ -248,7 +300,8 @@ def _abeam(pose_at, x, y, s, a, b) -> float:
         if abs(s_new - s) < 1e-10:
             break
         s = s_new
-    return s
+        pose = pose_at(s)
+    return s, pose
 
 
 def _project_turn(turn, x, y, heading, s_prev, max_advance) -> Progress:
@@ -263,13 +316,12 @@ def _project_turn(turn, x, y, heading, s_prev, max_advance) -> Progress:
 
     def pose_at(u):
         p = turn.at_s(np.array([u]))
-        return float(p.x[0]), float(p.y[0]), float(p.heading[0]), float(p.kappa[0])
-    s = _abeam(pose_at, x, y, float(grid[i]), a, b)
-    p = turn.at_s(np.array([s]))
-    px, py, ph = float(p.x[0]), float(p.y[0]), float(p.heading[0])
+        return (float(p.x[0]), float(p.y[0]), float(p.heading[0]), float(p.kappa[0]),
+                float(p.dkappa_ds[0]))
+    s, (px, py, ph, kappa, dkappa) = _abeam(pose_at, x, y, float(grid[i]), a, b)
     lateral = -(x - px) * math.sin(ph) + (y - py) * math.cos(ph)
     heading_error = wrap_angle(float(heading) - ph)
-    return Progress(s, lateral, heading_error, float(p.kappa[0]), float(p.dkappa_ds[0]))
+    return Progress(s, lateral, heading_error, kappa, dkappa)
 
 
 @dataclass(frozen=True)
@@ -415,13 +467,15 @@ def wheel_curvature_of_angles(vehicle, angles) -> np.ndarray:
     the result is the mean of every wheel's curvature (the inverse of eqs.
     15-18, as ``kinematic_model.curvature_from_wheels``), vectorised.
     """
-    angles = np.asarray(angles, dtype=float)
-    terms = [t for t in _wheel_terms(vehicle) if t is not None]
-    total = np.zeros(angles.shape[:-1])
-    for i, (sign, a, b) in enumerate(terms):
-        t = np.tan(sign * angles[..., i])
-        total = total + t / (a + b * t)
-    return total / len(terms)
+    sign, a, b = steered_terms(vehicle)
+    # Any column after the steered wheels' (the bicycle angle) is not a wheel.
+    t = np.tan(sign * np.asarray(angles, dtype=float)[..., :len(sign)])
+    each = t / (a + b * t)
+    # Summed wheel by wheel from 0, as one wheel at a time would.
+    total = 0.0 + each[..., 0]
+    for i in range(1, len(sign)):
+        total = total + each[..., i]
+    return total / len(sign)
 
 
 @dataclass(frozen=True)
@@ -609,17 +663,18 @@ def actuator_response(y0, u0, t, tau, max_rate=None):
     """
     y0, u0, t, tau = (np.asarray(a, dtype=float) for a in (y0, u0, t, tau))
     error = u0 - y0
+    lagging = tau > 0.0
     with np.errstate(divide='ignore', invalid='ignore'):
         if max_rate is None:
-            keep = np.where(tau > 0.0, np.exp(-t / np.where(tau > 0.0, tau, 1.0)), 0.0)
+            keep = np.where(lagging, np.exp(-t / np.where(lagging, tau, 1.0)), 0.0)
             return u0 - error * keep
-        size = np.abs(error)
-        t_linear = np.maximum(0.0, (size - max_rate * tau) / max_rate)
-        left = np.minimum(size, max_rate * tau)
-        keep = np.where(tau > 0.0, np.exp(-np.maximum(t - t_linear, 0.0)
-                                          / np.where(tau > 0.0, tau, 1.0)), 0.0)
-        ramp = y0 + np.sign(error) * max_rate * t
-        settle = u0 - np.sign(error) * left * keep
+        size, sign, reach = np.abs(error), np.sign(error), max_rate * tau
+        t_linear = np.maximum(0.0, (size - reach) / max_rate)
+        left = np.minimum(size, reach)
+        keep = np.where(lagging, np.exp(-np.maximum(t - t_linear, 0.0)
+                                        / np.where(lagging, tau, 1.0)), 0.0)
+        ramp = y0 + sign * max_rate * t
+        settle = u0 - sign * left * keep
         return np.where(t < t_linear, ramp, settle)
 
 
@@ -714,9 +769,9 @@ def rate_limited(commands, previous, period: float, max_rate: float, future=None
         future = np.asarray(future, dtype=float)
         reach = max_rate * period * np.arange(1, len(future) + 1)[:, None]
         lo, hi = np.max(future - reach, axis=0), np.min(future + reach, axis=0)
-        u = np.where(lo <= hi, np.clip(u, lo, hi), 0.5 * (lo + hi))
+        u = np.where(lo <= hi, clip(u, lo, hi), 0.5 * (lo + hi))
     step = max_rate * period
-    return np.clip(u, prev - step, prev + step)
+    return clip(u, prev - step, prev + step)
 
 
 @dataclass(frozen=True)
@@ -764,7 +819,7 @@ def predict_miss(turn, progress: Progress, gains: FeedbackGains, kappa_limit: fl
     slope = float(e0 * (-wn * wn * h) + de0 * dh)   # e' of the free response
     if remaining > 0.0:
         n = max(2, math.ceil(remaining / 0.1) + 1)
-        s = np.linspace(progress.s, turn.length, n)
+        s = linspace(progress.s, turn.length, n)
         k = turn.curvatures(s)[0] if isinstance(turn, PathTable) else turn.at_s(s).kappa
         deficit = np.abs(k) - kappa_limit
         d = np.where(deficit > 0.0, np.sign(k) * deficit, 0.0)
