@@ -55,6 +55,7 @@ from headland_turns.core.tracking import (
     commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
     PathTable, predict_miss, PredictedMiss, predictive_curvature, project, Progress,
     rate_limited, rate_matched, update_grip, wheel_curvature_of_angles)
+from headland_turns.core.tracking import clip
 from headland_turns.core.turn import Turn
 from headland_turns.core.validation import require_non_negative, require_positive
 
@@ -396,12 +397,25 @@ class Follower:
             raise ValueError(f'this turn is indexed by {index} (follow.odometry is '
                              f'{str(self.options.odometry).lower()}): call {step}')
 
-    def _rate_limited(self, now_ns: int, sp: Setpoint, future=None) -> tuple:
+    def _rate_limited(self, now_ns: int, sp: Setpoint) -> tuple:
         """Return (the follower, ``sp``) with its commands within follow.max_rate."""
-        o = self.options
         wanted = sp.commands + (sp.steer,)
-        if o.max_rate is None:
+        if self.options.max_rate is None:
             return replace(self, commands=wanted, tick_ns=now_ns), sp
+        limited = self._limited(now_ns, wanted)
+        return (replace(self, commands=limited, tick_ns=now_ns),
+                replace(sp, commands=limited[:-1], steer=limited[-1]))
+
+    def _limited(self, now_ns: int, wanted: tuple, future=None) -> tuple:
+        """
+        Return the commands and bicycle angle ``wanted``, within follow.max_rate of the last.
+
+        ``future`` (the ones wanted the next periods) anticipates the limit
+        (``tracking.rate_limited``).
+        """
+        o = self.options
+        if o.max_rate is None:
+            return wanted
         previous = self.commands or (0.0,) * len(wanted)
         period = 1.0 / o.control_rate if self.tick_ns is None else max(
             (now_ns - self.tick_ns) * 1e-9, 0.0)
@@ -413,8 +427,7 @@ class Follower:
         else:
             limited = tuple(float(c) for c in rate_limited(wanted, previous, period,
                                                            o.max_rate, future))
-        return (replace(self, commands=limited, tick_ns=now_ns),
-                replace(sp, commands=limited[:-1], steer=limited[-1]))
+        return limited
 
     def _follow(self, now_ns, sample):
         o = self.options
@@ -556,29 +569,33 @@ class Follower:
         kappa_ff, dkappa_ff = feedforward(self.path, prog.s, v * lead)
         kappa = commanded_curvature(prog, o.gains, o.kappa_max * grip, kappa_ff)
         sp = setpoint(o, kappa, dkappa_ff * v, o.speed, grip, lag=lag)
+        wanted = sp.commands + (sp.steer,)
         angles = ident.wheel_angles_now(now_ns)
         if o.max_rate is not None and angles is not None and self.commands:
             # A rate-limited actuator ramps to each command: its wheels'
             # mean over the period falls short of an unlimited one's, a lag
             # the identification would see as a few ms and the feedback as a
             # heading error (0.03 deg at nominal).  Make the shortfall up.
-            matched = rate_matched(angles, sp.commands + (sp.steer,), self.commands,
-                                   1.0 / o.control_rate, lag, o.max_rate)
-            sp = replace(sp, commands=tuple(float(c) for c in matched[:-1]),
-                         steer=float(matched[-1]))
-        follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip)
+            matched = rate_matched(angles, wanted, self.commands, 1.0 / o.control_rate, lag,
+                                   o.max_rate)
+            wanted = tuple(float(c) for c in matched)
+        faces = self.faces
         if o.max_rate is None:
-            follower, sp = follower._rate_limited(now_ns, sp)
+            commands = self._limited(now_ns, wanted)
         else:
-            follower, sp = follower._within_rate(now_ns, sp, prog.s + v * lead, v,
-                                                 kappa - kappa_ff, grip, lag)
+            commands, faces = self._within_rate(now_ns, wanted, prog.s + v * lead, v,
+                                                kappa - kappa_ff, grip, lag)
         miss = predict_miss(self.path, prog, o.gains, o.kappa_max * grip,
                             (o.miss_lateral, o.miss_heading))
         factor = self._governed(now_ns, prog.s + v * lead, v, kappa - kappa_ff, grip, lag)
-        follower = replace(follower, identified=ident.commanded(now_ns, follower.commands),
-                           predicted_miss=miss,
+        # One new follower and one setpoint a tick: each copy of these
+        # records costs as much as a numpy call.
+        follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip, commands=commands,
+                           tick_ns=now_ns, faces=faces,
+                           identified=ident.commanded(now_ns, commands), predicted_miss=miss,
                            speeds=(self.speeds + ((now_ns, factor),))[-ident.HISTORY:])
-        return follower, replace(sp, predicted_miss=miss, speed=o.speed * factor)
+        return follower, replace(sp, commands=commands[:-1], steer=commands[-1],
+                                 predicted_miss=miss, speed=o.speed * factor)
 
     def _speed_factor_at(self, t_ns: int, strict: bool = False) -> float:
         """
@@ -631,22 +648,23 @@ class Follower:
         # Monotone: the speed once cut is held to the end of the turn.
         return min(last, max(last - SPEED_FACTOR_RATE * period, wanted))
 
-    def _within_rate(self, now_ns, sp, s, v, correction, grip, lag):
+    def _within_rate(self, now_ns, wanted, s, v, correction, grip, lag):
         """
-        Return (the follower, ``sp``) with commands the rate limit lets the wheels follow.
+        Return (the commands ``wanted`` as the rate limit lets the wheels follow, the faces).
 
         Where the lag inversion over the next ANTICIPATION seconds asks no
         more than follow.max_rate, it is streamed as it is; otherwise a small
         model-predictive step (``tracking.predictive_commands``) steers the
-        lagging wheels as close to the plan as the rate limit lets them.
+        lagging wheels as close to the plan as the rate limit lets them; its
+        moves at the rate limit (``faces``) are the next tick's warm start.
         """
         o = self.options
         period = 1.0 / o.control_rate
-        previous = np.asarray(self.commands or (0.0,) * (len(sp.commands) + 1))
+        previous = np.asarray(self.commands or (0.0,) * len(wanted))
         inverted = self._wanted_ahead(s, v, correction, grip, lag)
         steps = np.abs(np.diff(np.vstack([previous, inverted]), axis=0))
         if np.all(steps <= o.max_rate * period * (1.0 + 1e-9)) or self.identified is None:
-            return self._rate_limited(now_ns, sp, inverted[1:])
+            return self._limited(now_ns, wanted, inverted[1:]), self.faces
         # In curvature, the one input both models share: the wheels' now and
         # last commanded, and the rate limit through the steepest wheel.
         plain = self._wanted_curvature(s, v, correction, grip)
@@ -662,10 +680,9 @@ class Follower:
         commands, _ = steered_wheel_columns(vehicle, [k], [0.0])
         wanted = np.append(commands[0], math.atan(vehicle.ltf * k))
         if o.max_angle is not None:
-            wanted = np.clip(wanted, -o.max_angle, o.max_angle)
+            wanted = clip(wanted, -o.max_angle, o.max_angle)
         limited = tuple(float(c) for c in rate_limited(wanted, previous, period, o.max_rate))
-        return (replace(self, commands=limited, tick_ns=now_ns, faces=faces),
-                replace(sp, commands=limited[:-1], steer=limited[-1]))
+        return limited, faces
 
     def _steepest_steps(self, s: float, speeds, correction: float, grip: float,
                         lag: float) -> np.ndarray:
@@ -680,15 +697,13 @@ class Follower:
         speeds = np.asarray(speeds, dtype=float)
         at = s + np.outer(speeds, np.arange(n) / o.control_rate)       # (m, n)
         kappa, dkappa_ds = self.path.curvatures(at.ravel())
-        kappa = np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
-        kw = kappa / grip
+        kw = self._wheels_kappa(kappa, correction, grip)
         dkw = (dkappa_ds.reshape(at.shape) * speeds[:, None]).ravel() / grip
         angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
         a = o.vehicle.ltf
-        steer = np.arctan(a * kw) + lag * a * dkw / (1.0 + (a * kw) ** 2)
-        wanted = np.column_stack([angles + lag * rates, steer])
-        if o.max_angle is not None:
-            wanted = np.clip(wanted, -o.max_angle, o.max_angle)
+        ak = a * kw
+        steer = np.arctan(ak) + lag * a * dkw / (1.0 + ak ** 2)
+        wanted = self._clipped_columns(angles + lag * rates, steer)
         wanted = wanted.reshape(len(speeds), n, -1)
         return np.max(np.abs(np.diff(wanted, axis=1)), axis=(1, 2))
 
@@ -697,7 +712,18 @@ class Follower:
         o = self.options
         n = max(2, round(ANTICIPATION * o.control_rate))
         kappa, _ = self.path.curvatures(s + v / o.control_rate * np.arange(n))
-        return np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip) / grip
+        return self._wheels_kappa(kappa, correction, grip)
+
+    def _wheels_kappa(self, kappa, correction: float, grip: float) -> np.ndarray:
+        """Return the wheels' curvature for the plan's ``kappa`` plus the feedback's, 1/m."""
+        limit = self.options.kappa_max * grip
+        return clip(kappa + correction, -limit, limit) / grip
+
+    def _clipped_columns(self, commands, steer) -> np.ndarray:
+        """Return the rows (the wheels' ``commands``, ``steer``) within the largest angle."""
+        wanted = np.concatenate([commands, steer[:, None]], axis=1)
+        limit = self.options.max_angle
+        return wanted if limit is None else clip(wanted, -limit, limit)
 
     def _wanted_ahead(self, s: float, v: float, correction: float, grip: float, lag: float):
         """
@@ -710,16 +736,12 @@ class Follower:
         n = max(2, round(ANTICIPATION * o.control_rate))
         period = 1.0 / o.control_rate
         kappa, dkappa_ds = self.path.curvatures(s + v * period * np.arange(n))
-        kappa = np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
-        kw, dkw = kappa / grip, dkappa_ds * v / grip
+        kw, dkw = self._wheels_kappa(kappa, correction, grip), dkappa_ds * v / grip
         angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
         a = o.vehicle.ltf
-        steer = np.arctan(a * kw)
-        steer_rate = a * dkw / (1.0 + (a * kw) ** 2)
-        wanted = np.column_stack([angles + lag * rates, steer + lag * steer_rate])
-        if o.max_angle is not None:
-            wanted = np.clip(wanted, -o.max_angle, o.max_angle)
-        return wanted
+        ak = a * kw
+        steer_rate = a * dkw / (1.0 + ak ** 2)
+        return self._clipped_columns(angles + lag * rates, np.arctan(ak) + lag * steer_rate)
 
     def progress(self, x: float, y: float, yaw: float) -> Progress:
         """Return where a machine at (x, y, yaw) in the fixed frame is on the turn."""

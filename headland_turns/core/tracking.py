@@ -205,9 +205,10 @@ class PathTable:
     def curvatures(self, s) -> tuple:
         """Return (kappa, dkappa/ds) arrays at arc lengths ``s`` (clipped), vectorised."""
         s = clip(np.asarray(s, dtype=float), 0.0, self.length)
-        i = clip(np.searchsorted(self._starts, s + _JOINT_EPS, side='right') - 1, 0,
-                 len(self.segments) - 1)
-        start, mean, half, w, hw = self._columns[i].T
+        # Counted among the starts after the first: the segment's index,
+        # clipped to the segments (as _index).
+        i = np.searchsorted(self._starts[1:], s + _JOINT_EPS, side='right')
+        start, mean, half, w, hw = (column[i] for column in self._columns)
         wu = w * (s - start)
         return mean - half * np.cos(wu), hw * np.sin(wu)
 
@@ -224,10 +225,10 @@ class PathTable:
         return np.array(self.starts)
 
     @functools.cached_property
-    def _columns(self) -> np.ndarray:
-        """Each segment's (start, mean, half, w, half w): one row a segment."""
-        return np.array([(start, mean, half, w, half * w)
-                         for start, _, mean, half, w in self.segments])
+    def _columns(self) -> tuple:
+        """The segments' start, mean, half, w and half w: one array each."""
+        return tuple(np.array(c) for c in zip(*[(start, mean, half, w, half * w)
+                                                for start, _, mean, half, w in self.segments]))
 
 
 def _heading(segment: tuple, s: float) -> float:
@@ -523,15 +524,30 @@ class Identification:
         """Return each candidate's (or ``rows``') wheel angles at ``t_ns``, (lags, wheels)."""
         if not self.history:
             return None
+        # A tick asks for the wheels at its own instant several times (the fix
+        # of a sensor without latency is stamped then): computed once.
+        if t_ns not in self._filtered:
+            self._filtered[t_ns] = self._filter(t_ns)
+        return self._filtered[t_ns][rows]
+
+    def _filter(self, t_ns: int) -> np.ndarray:
         for t0, y0, u0 in reversed(self.history):
             if t0 <= t_ns:
-                return _lagged(y0[rows], u0, (t_ns - t0) * 1e-9, LAG_CANDIDATES[rows],
-                               self.max_rate)
-        t0, y0, _ = self.history[0]
-        return y0[rows]
+                return _lagged(y0, u0, (t_ns - t0) * 1e-9, LAG_CANDIDATES, self.max_rate)
+        return self.history[0][1]
 
+    @functools.cached_property
+    def _filtered(self) -> dict:
+        """The bank's wheel angles by instant, t_ns: this estimate's, its history's."""
+        return {}
+
+    @functools.cached_property
+    def _stamps(self) -> np.ndarray:
+        return np.array([t for t, _, _ in self.history], dtype=np.int64)
+
+    @functools.cached_property
     def _between(self) -> tuple:
-        """Return (j, f): the identified lag is candidate j's, f of the way to j + 1's."""
+        """(j, f): the identified lag is candidate j's, f of the way to j + 1's."""
         i = float(np.interp(self.lag, LAG_CANDIDATES, np.arange(len(LAG_CANDIDATES))))
         j = min(int(i), len(LAG_CANDIDATES) - 2)
         return j, i - j
@@ -571,8 +587,11 @@ class Identification:
                 i = float(np.interp(lag, LAG_CANDIDATES, index))
             grip = float(np.interp(i, index, sxy / np.maximum(sxx, 1e-300)))
             grip = min(MAX_GRIP, max(MIN_GRIP, grip))
-        return replace(self, lag=lag, grip=grip, sxy=sxy, sxx=sxx, spread=spread,
-                       square=square, stamp_ns=stamp_ns, s=max(s, self.s))
+        updated = replace(self, lag=lag, grip=grip, sxy=sxy, sxx=sxx, spread=spread,
+                          square=square, stamp_ns=stamp_ns, s=max(s, self.s))
+        # The same commands held: the same wheels at every instant.
+        updated._filtered.update(self._filtered)
+        return updated
 
     def curvature_between(self, vehicle, t0_ns: int, t1_ns: int) -> float:
         """Return the mean curvature the machine drives from t0 to t1 by this estimate, 1/m."""
@@ -592,8 +611,8 @@ class Identification:
         times = np.asarray(times_ns, dtype=np.int64)
         if not self.history:
             return np.zeros(len(times) - 1)
-        j, f = self._between()
-        stamps = np.array([t for t, _, _ in self.history], dtype=np.int64)
+        j, f = self._between
+        stamps = self._stamps
         start, end = times[:-1], times[1:]
         k = np.searchsorted(stamps, start, side='right') - 1
         before = k < 0
@@ -620,8 +639,8 @@ class Identification:
         times = np.asarray(times_ns, dtype=np.int64)
         if not self.history:
             return np.zeros(times.shape)
-        j, f = self._between()
-        stamps = np.array([t for t, _, _ in self.history], dtype=np.int64)
+        j, f = self._between
+        stamps = self._stamps
         k = np.searchsorted(stamps, times, side='right') - 1
         before = k < 0
         k = np.maximum(k, 0)
@@ -636,7 +655,7 @@ class Identification:
 
     def wheel_angles_now(self, t_ns: int) -> np.ndarray | None:
         """Return the wheel angles this estimate expects at ``t_ns``, rad (steered wheels)."""
-        j, f = self._between()
+        j, f = self._between
         y = self.filtered_at(t_ns, slice(j, j + 2))
         if y is None:
             return None
