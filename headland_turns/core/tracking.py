@@ -212,6 +212,23 @@ class PathTable:
         wu = w * (s - start)
         return mean - half * np.cos(wu), hw * np.sin(wu)
 
+    def peak_curvature(self, s: float) -> float:
+        """
+        Return a bound on |kappa| from arc length ``s`` to the end, 1/m.
+
+        Each segment's curvature runs between its ends' (eq. 3's cosine):
+        the largest of theirs from the segment holding ``s`` on, made a
+        little larger for the rounding of the curvature evaluated.
+        """
+        return self._peaks[self._index(s)]
+
+    @functools.cached_property
+    def _peaks(self) -> list:
+        peaks = [(abs(mean) + abs(half)) * (1.0 + 1e-9) for _, _, mean, half, _ in self.segments]
+        for i in range(len(peaks) - 2, -1, -1):
+            peaks[i] = max(peaks[i], peaks[i + 1])
+        return peaks
+
     @functools.cached_property
     def _grid(self) -> list:
         return [float(v) for v in self.s]
@@ -836,7 +853,10 @@ def predict_miss(turn, progress: Progress, gains: FeedbackGains, kappa_limit: fl
     # Free response: e(x) = e0 (dh + 2 zeta wn h) + de0 h.
     lateral = float(e0 * (dh + 2 * zeta * wn * h) + de0 * h)
     slope = float(e0 * (-wn * wn * h) + de0 * dh)   # e' of the free response
-    if remaining > 0.0:
+    # Where the plan never asks more than the machine can drive, the
+    # deficit is nothing (and costs the most of the estimate to find so).
+    if remaining > 0.0 and not (isinstance(turn, PathTable)
+                                and turn.peak_curvature(progress.s) < kappa_limit):
         n = max(2, math.ceil(remaining / 0.1) + 1)
         s = linspace(progress.s, turn.length, n)
         k = turn.curvatures(s)[0] if isinstance(turn, PathTable) else turn.at_s(s).kappa
