@@ -151,7 +151,7 @@ class PathTable:
         return cls(turn, grid, smp.x, smp.y, tuple(float(v) for v in joints[:-1]),
                    tuple(segments))
 
-    @property
+    @functools.cached_property
     def length(self) -> float:
         """Return the turn's length, m."""
         return float(self.s[-1])
@@ -176,6 +176,14 @@ class PathTable:
     def pose_at(self, s: float) -> tuple:
         """Return (x, y, heading, kappa, dkappa/ds) at arc length ``s`` (clipped), floats."""
         s = min(max(float(s), 0.0), self.length)
+        segment = self._segment(s)
+        return self._point(s) + (_heading(segment, s),) + _curvature(segment, s)
+
+    def point_at(self, s: float) -> tuple:
+        """Return (x, y) at arc length ``s`` (clipped), floats."""
+        return self._point(min(max(float(s), 0.0), self.length))
+
+    def _point(self, s: float) -> tuple:
         grid = self._grid
         j = min(max(bisect.bisect_right(grid, s) - 1, 0), len(grid) - 1)
         x, y = self._points[j]
@@ -183,8 +191,7 @@ class PathTable:
         if d > 0.0:
             cx, cy = self._chord(grid[j], d)
             x, y = x + d * cx, y + d * cy
-        segment = self._segment(s)
-        return (x, y, _heading(segment, s)) + _curvature(segment, s)
+        return x, y
 
     def _chord(self, s0: float, d: float) -> tuple:
         """
@@ -193,11 +200,17 @@ class PathTable:
         Eq. (4) by 4-point Gauss-Legendre.  The nodes increase: when the first
         and the last are on one segment, so are all four, looked up once.
         """
-        first, last = (self._index(s0 + u * d) for u in (_GL_NODES[0], _GL_NODES[-1]))
+        nodes = [s0 + u * d for u in _GL_NODES]
+        first, last = self._index(nodes[0]), self._index(nodes[-1])
+        if first == last:
+            start, theta0, mean, half, w = self.segments[first]
+            # _heading, written out: the hottest loop of a tick.
+            headings = [theta0 + mean * (at - start) - half / w * math.sin(w * (at - start))
+                        for at in nodes]
+        else:
+            headings = [_heading(self._segment(at), at) for at in nodes]
         cx = cy = 0.0
-        for u, weight in zip(_GL_NODES, _GL_WEIGHTS):
-            at = s0 + u * d
-            h = _heading(self.segments[first] if first == last else self._segment(at), at)
+        for h, weight in zip(headings, _GL_WEIGHTS):
             cx += weight * math.cos(h)
             cy += weight * math.sin(h)
         return cx, cy
@@ -285,7 +298,7 @@ def project(turn, x: float, y: float, heading: float, s_prev: float,
     hi = min(lo + max_advance, table.length)
     j0 = bisect.bisect_right(table._grid, lo)
     j1 = bisect.bisect_left(table._grid, hi, lo=j0)
-    ends = [table.pose_at(lo), table.pose_at(hi)]
+    ends = [table.point_at(lo), table.point_at(hi)]
     grid = [lo] + table._grid[j0:j1] + [hi]
     gx = np.concatenate(([ends[0][0]], table.x[j0:j1], [ends[1][0]]))
     gy = np.concatenate(([ends[0][1]], table.y[j0:j1], [ends[1][1]]))
