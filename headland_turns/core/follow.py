@@ -579,15 +579,19 @@ class Follower:
             matched = rate_matched(angles, wanted, self.commands, 1.0 / o.control_rate, lag,
                                    o.max_rate)
             wanted = tuple(float(c) for c in matched)
-        faces = self.faces
+        faces, steepest = self.faces, None
+        ahead = (prog.s + v * lead, v, kappa - kappa_ff, grip, lag)
         if o.max_rate is None:
             commands = self._limited(now_ns, wanted)
         else:
-            commands, faces = self._within_rate(now_ns, wanted, prog.s + v * lead, v,
-                                                kappa - kappa_ff, grip, lag)
+            # The commands the plan will want, and the governor's look ahead
+            # at the speed held: one pass over both horizons.
+            inverted, steepest = self._ahead(ahead[0], v, self._held_speed(now_ns, v),
+                                             *ahead[2:])
+            commands, faces = self._within_rate(now_ns, wanted, inverted, *ahead)
         miss = predict_miss(self.path, prog, o.gains, o.kappa_max * grip,
                             (o.miss_lateral, o.miss_heading))
-        factor = self._governed(now_ns, prog.s + v * lead, v, kappa - kappa_ff, grip, lag)
+        factor = self._governed(now_ns, steepest, *ahead)
         # One new follower and one setpoint a tick: each copy of these
         # records costs as much as a numpy call.
         follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip, commands=commands,
@@ -609,7 +613,25 @@ class Follower:
                 return factor
         return 1.0
 
-    def _governed(self, now_ns, s, v, correction, grip, lag) -> float:
+    def _held_speed(self, now_ns: int, v: float) -> float | None:
+        """
+        Return the speed the share commanded now drives at, m/s (None: no governor looks).
+
+        ``v`` is the measured speed: the governor looks ahead at it scaled
+        from the share commanded when it was measured to the share held.
+        """
+        o = self.options
+        if not o.govern_speed or o.max_rate is None or v <= MIN_GRIP_SPEED or self.fix is None:
+            return None
+        scale = v / (o.speed * self._speed_factor_at(now_ns))
+        return scale * self._held_share * o.speed
+
+    @property
+    def _held_share(self) -> float:
+        """Return the share of the plan's speed last commanded (1: none yet)."""
+        return self.speeds[-1][1] if self.speeds else 1.0
+
+    def _governed(self, now_ns, steepest, s, v, correction, grip, lag) -> float:
         """
         Return the share of the plan's speed to command: GOVERNED_RATE's governor.
 
@@ -618,19 +640,20 @@ class Follower:
         at least MIN_SPEED_FACTOR) at which the lag-inverted commands over
         the next GOVERNOR_HORIZON s ask no more than GOVERNED_RATE of
         follow.max_rate, reached at SPEED_FACTOR_RATE a second, and never
-        raised again within the turn (see GOVERNOR_HORIZON).
+        raised again within the turn (see GOVERNOR_HORIZON).  ``steepest``
+        is the largest step of those commands at the speed held
+        (``_held_speed``; None: the governor does not look).
         """
         o = self.options
-        last = self.speeds[-1][1] if self.speeds else 1.0
-        if not o.govern_speed or o.max_rate is None or v <= MIN_GRIP_SPEED or self.fix is None:
+        last = self._held_share
+        if steepest is None:
             return last
         period = 1.0 / o.control_rate
         scale = v / (o.speed * self._speed_factor_at(now_ns))
         allowed = GOVERNED_RATE * o.max_rate * period
         # Monotone: the speed held now asks no more than allowed, so it stays
         # (one speed looked at, not the grid's nine: most ticks).
-        if self._steepest_steps(s, [scale * last * o.speed], correction, grip, lag)[0] \
-                <= allowed:
+        if steepest <= allowed:
             return last
         # One vectorised look ahead at every share on a grid, the crossing
         # of the limit interpolated between the two about it.
@@ -648,7 +671,7 @@ class Follower:
         # Monotone: the speed once cut is held to the end of the turn.
         return min(last, max(last - SPEED_FACTOR_RATE * period, wanted))
 
-    def _within_rate(self, now_ns, wanted, s, v, correction, grip, lag):
+    def _within_rate(self, now_ns, wanted, inverted, s, v, correction, grip, lag):
         """
         Return (the commands ``wanted`` as the rate limit lets the wheels follow, the faces).
 
@@ -657,11 +680,11 @@ class Follower:
         model-predictive step (``tracking.predictive_commands``) steers the
         lagging wheels as close to the plan as the rate limit lets them; its
         moves at the rate limit (``faces``) are the next tick's warm start.
+        ``inverted`` is ``_wanted_ahead`` from ``s`` at ``v``.
         """
         o = self.options
         period = 1.0 / o.control_rate
         previous = np.asarray(self.commands or (0.0,) * len(wanted))
-        inverted = self._wanted_ahead(s, v, correction, grip, lag)
         steps = np.abs(np.diff(np.vstack([previous, inverted]), axis=0))
         if np.all(steps <= o.max_rate * period * (1.0 + 1e-9)) or self.identified is None:
             return self._limited(now_ns, wanted, inverted[1:]), self.faces
@@ -692,38 +715,36 @@ class Follower:
         The commands of ``_wanted_ahead`` (the lag inverted) over
         GOVERNOR_HORIZON s from ``s`` on, every speed in one vectorised pass, rad.
         """
-        o = self.options
-        n = max(2, round(GOVERNOR_HORIZON * o.control_rate))
+        n = self._governor_rows
         speeds = np.asarray(speeds, dtype=float)
-        at = s + np.outer(speeds, np.arange(n) / o.control_rate)       # (m, n)
-        kappa, dkappa_ds = self.path.curvatures(at.ravel())
-        kw = self._wheels_kappa(kappa, correction, grip)
-        dkw = (dkappa_ds.reshape(at.shape) * speeds[:, None]).ravel() / grip
-        angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
-        a = o.vehicle.ltf
-        ak = a * kw
-        steer = np.arctan(ak) + lag * a * dkw / (1.0 + ak ** 2)
-        wanted = self._clipped_columns(angles + lag * rates, steer)
-        wanted = wanted.reshape(len(speeds), n, -1)
-        return np.max(np.abs(np.diff(wanted, axis=1)), axis=(1, 2))
+        at = s + np.outer(speeds, np.arange(n) / self.options.control_rate)       # (m, n)
+        wanted = self._inverted_rows(at.ravel(), np.repeat(speeds, n), correction, grip, lag)
+        return self._steepest(wanted.reshape(len(speeds), n, -1))
+
+    @staticmethod
+    def _steepest(wanted) -> np.ndarray:
+        """Return the largest step between two rows of each of ``wanted``'s (.., rows, wheels)."""
+        return np.max(np.abs(np.diff(wanted, axis=-2)), axis=(-2, -1))
+
+    @property
+    def _anticipation_rows(self) -> int:
+        return max(2, round(ANTICIPATION * self.options.control_rate))
+
+    @property
+    def _governor_rows(self) -> int:
+        return max(2, round(GOVERNOR_HORIZON * self.options.control_rate))
 
     def _wanted_curvature(self, s: float, v: float, correction: float, grip: float):
         """Return the wheels' curvature wanted over ANTICIPATION s from ``s`` on, 1/m."""
         o = self.options
-        n = max(2, round(ANTICIPATION * o.control_rate))
-        kappa, _ = self.path.curvatures(s + v / o.control_rate * np.arange(n))
+        at = s + v / o.control_rate * np.arange(self._anticipation_rows)
+        kappa, _ = self.path.curvatures(at)
         return self._wheels_kappa(kappa, correction, grip)
 
     def _wheels_kappa(self, kappa, correction: float, grip: float) -> np.ndarray:
         """Return the wheels' curvature for the plan's ``kappa`` plus the feedback's, 1/m."""
         limit = self.options.kappa_max * grip
         return clip(kappa + correction, -limit, limit) / grip
-
-    def _clipped_columns(self, commands, steer) -> np.ndarray:
-        """Return the rows (the wheels' ``commands``, ``steer``) within the largest angle."""
-        wanted = np.concatenate([commands, steer[:, None]], axis=1)
-        limit = self.options.max_angle
-        return wanted if limit is None else clip(wanted, -limit, limit)
 
     def _wanted_ahead(self, s: float, v: float, correction: float, grip: float, lag: float):
         """
@@ -732,16 +753,52 @@ class Follower:
         One row a control period, the first at ``s`` itself; ``lag`` (s) is
         inverted in them (0: the angles the wheels should have).
         """
+        return self._ahead(s, v, None, correction, grip, lag)[0]
+
+    def _ahead(self, s: float, v: float, held: float | None, correction: float, grip: float,
+               lag: float) -> tuple:
+        """
+        Return (``_wanted_ahead``, the governor's steepest step at ``held`` m/s or None).
+
+        Both horizons in one vectorised pass (they share every step from the
+        plan's curvature to the clipped commands): the anticipation's rows
+        first, then those of ``_steepest_steps`` at the one speed ``held``.
+        """
         o = self.options
-        n = max(2, round(ANTICIPATION * o.control_rate))
-        period = 1.0 / o.control_rate
-        kappa, dkappa_ds = self.path.curvatures(s + v * period * np.arange(n))
-        kw, dkw = self._wheels_kappa(kappa, correction, grip), dkappa_ds * v / grip
+        n = self._anticipation_rows
+        at = s + v * (1.0 / o.control_rate) * np.arange(n)
+        if held is None:
+            return self._inverted_rows(at, v, correction, grip, lag, n), None
+        m = self._governor_rows
+        at = np.concatenate([at, s + held * (np.arange(m) / o.control_rate)])
+        speeds = np.concatenate([np.full(n, v), np.full(m, held)])
+        wanted = self._inverted_rows(at, speeds, correction, grip, lag, n)
+        return wanted[:n], float(self._steepest(wanted[n:]))
+
+    def _inverted_rows(self, at, speed, correction: float, grip: float, lag: float,
+                       anticipation: int = 0) -> np.ndarray:
+        """
+        Return the lag-inverted commands and bicycle angle at arc lengths ``at``, one row each.
+
+        ``speed`` (m/s, one or one a row) turns the plan's dkappa/ds into a
+        rate.  The first ``anticipation`` rows' bicycle angle leads by
+        lag * (its rate), the others' by (lag a) dkappa / (1 + (a kappa)^2):
+        the same lead, which the anticipation and the governor have always
+        rounded each its own way (kept to the last bit).
+        """
+        o = self.options
+        kappa, dkappa_ds = self.path.curvatures(at)
+        kw, dkw = self._wheels_kappa(kappa, correction, grip), dkappa_ds * speed / grip
         angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
         a = o.vehicle.ltf
         ak = a * kw
-        steer_rate = a * dkw / (1.0 + ak ** 2)
-        return self._clipped_columns(angles + lag * rates, np.arctan(ak) + lag * steer_rate)
+        spread = 1.0 + ak ** 2
+        steer = np.arctan(ak)
+        k = anticipation
+        steer[:k] += lag * (a * dkw[:k] / spread[:k])
+        steer[k:] += lag * a * dkw[k:] / spread[k:]
+        wanted = np.concatenate([angles + lag * rates, steer[:, None]], axis=1)
+        return wanted if o.max_angle is None else clip(wanted, -o.max_angle, o.max_angle)
 
     def progress(self, x: float, y: float, yaw: float) -> Progress:
         """Return where a machine at (x, y, yaw) in the fixed frame is on the turn."""
