@@ -22,9 +22,9 @@ import pytest
 
 from headland_turns.core.kinematic_model import Actuator, arc
 from headland_turns.core.plan import plan_turn, TurnRequest
-from headland_turns.core.tracking import (commanded_curvature, FeedbackGains, feedforward,
-                                          GripEstimate, lag_compensated, MAX_GRIP, MIN_GRIP,
-                                          PathTable, project, update_grip)
+from headland_turns.core.tracking import (clip, commanded_curvature, FeedbackGains,
+                                          feedforward, GripEstimate, lag_compensated, linspace,
+                                          MAX_GRIP, MIN_GRIP, PathTable, project, update_grip)
 
 KINDS = st.sampled_from([('u', 16.0), ('omega', 2.0), ('auto', 8.0), ('auto', 0.5)])
 
@@ -191,3 +191,33 @@ def test_a_path_table_projects_as_the_turn_itself():
         assert b.s == pytest.approx(a.s, abs=1e-9)
         assert b.lateral_error == pytest.approx(a.lateral_error, abs=1e-9)
         assert b.heading_error == pytest.approx(a.heading_error, abs=1e-9)
+
+
+def test_the_path_tables_horizon_queries_are_its_one_point_queries():
+    # A tick evaluates its horizons vectorised and its projection in plain
+    # floats: the same curvature either way (joints and ends included), and
+    # the bound on the curvature ahead that lets predict_miss skip the
+    # deficit holds at every point ahead.
+    turn = plan_turn(TurnRequest('omega', 2.0, 3.25, 2.0, 'left'))
+    table = PathTable.of(turn)
+    joints = np.asarray(turn.segment_starts)
+    s = np.concatenate([np.linspace(-0.5, turn.length + 0.5, 601), joints, joints - 1e-13])
+    kappa, dkappa = table.curvatures(s)
+    for u, k, dk in zip(s, kappa, dkappa):
+        assert (k, dk) == pytest.approx(table.curvature_at(u), rel=1e-15, abs=1e-15)
+        assert table.point_at(u) == table.pose_at(u)[:2]
+        assert np.all(np.abs(kappa[s >= u]) < table.peak_curvature(u))
+
+
+def test_the_ticks_clip_and_linspace_are_numpys():
+    values = np.array([-0.0, 0.0, -2.0, 0.3, 2.0, np.nan])
+    for low, high in ((0.0, 1.0), (-1.0, -0.0), (-0.5, 0.5)):
+        assert np.array_equal(clip(values, low, high), np.clip(values, low, high),
+                              equal_nan=True)
+        assert np.array_equal(np.signbit(clip(values, low, high)),
+                              np.signbit(np.clip(values, low, high)))
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        a, b = rng.uniform(-30.0, 30.0, 2)
+        n = int(rng.integers(2, 400))
+        assert np.array_equal(linspace(a, b, n), np.linspace(a, b, n))
