@@ -52,10 +52,9 @@ from headland_turns.core.kinematic_model import arc
 from headland_turns.core.steering import (
     max_rate_per_curvature_rate, steered_wheel_columns, steered_wheels_at, Vehicle)
 from headland_turns.core.tracking import (
-    commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
+    clip, commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
     PathTable, predict_miss, PredictedMiss, predictive_curvature, project, Progress,
     rate_limited, rate_matched, update_grip, wheel_curvature_of_angles)
-from headland_turns.core.tracking import clip
 from headland_turns.core.turn import Turn
 from headland_turns.core.validation import require_non_negative, require_positive
 
@@ -646,7 +645,7 @@ class Follower:
         """
         o = self.options
         last = self._held_share
-        if steepest is None:
+        if steepest is None or o.max_rate is None:
             return last
         period = 1.0 / o.control_rate
         scale = v / (o.speed * self._speed_factor_at(now_ns))

@@ -64,7 +64,7 @@ NEWTON_STEPS = 4
 
 def clip(values, low, high) -> np.ndarray:
     """
-    Return ``values`` clipped to [``low``, ``high``], as np.clip (signed zeros and NaN too).
+    Clip ``values`` to [``low``, ``high``]: np.clip's values, signed zeros and NaN too.
 
     A control tick clips a dozen small arrays, where np.clip's own overhead
     would cost more than the clipping.
@@ -73,7 +73,7 @@ def clip(values, low, high) -> np.ndarray:
 
 
 def linspace(start: float, stop: float, n: int) -> np.ndarray:
-    """Return np.linspace(start, stop, n) (n >= 2), the same values at a tenth of its cost."""
+    """Return ``n`` >= 2 points evenly from ``start`` to ``stop``: np.linspace's, cheaper."""
     # numpy's own steps: the step times the index, plus the start; the end exact.
     values = np.arange(n) * ((stop - start) / (n - 1)) + start
     values[-1] = stop
@@ -256,7 +256,7 @@ class PathTable:
 
     @functools.cached_property
     def _columns(self) -> tuple:
-        """The segments' start, mean, half, w and half w: one array each."""
+        """Return the segments' start, mean, half, w and half w: one array each."""
         return tuple(np.array(c) for c in zip(*[(start, mean, half, w, half * w)
                                                 for start, _, mean, half, w in self.segments]))
 
@@ -568,7 +568,7 @@ class Identification:
 
     @functools.cached_property
     def _filtered(self) -> dict:
-        """The bank's wheel angles by instant, t_ns: this estimate's, its history's."""
+        """Return the bank's wheel angles memoised by instant, t_ns (this history's)."""
         return {}
 
     @functools.cached_property
