@@ -649,9 +649,11 @@ class Identification:
         k = np.maximum(k, 0)
         y0 = np.stack([self.history[i][1][j:j + 2] for i in k])     # (n, 2, wheels)
         u0 = np.stack([self.history[i][2] for i in k])[:, None, :]  # (n, 1, wheels)
-        # Before the first command the wheels are where it found them.
-        u0 = np.where(before[:, None, None], y0, u0)
-        dt = np.where(before, 0.0, (start - stamps[k]) * 1e-9)
+        dt = (start - stamps[k]) * 1e-9
+        if before.any():
+            # Before the first command the wheels are where it found them.
+            u0 = np.where(before[:, None, None], y0, u0)
+            dt = np.where(before, 0.0, dt)
         tau = LAG_CANDIDATES[j:j + 2][None, :, None]
         y = actuator_response(y0, u0, dt[:, None, None], tau, self.max_rate)
         span = np.maximum((end - start) * 1e-9, 1e-12)[:, None, None]
@@ -720,8 +722,9 @@ def actuator_response(y0, u0, t, tau, max_rate=None):
         size, sign, reach = np.abs(error), np.sign(error), max_rate * tau
         t_linear = np.maximum(0.0, (size - reach) / max_rate)
         left = np.minimum(size, reach)
-        keep = np.where(lagging, np.exp(-np.maximum(t - t_linear, 0.0)
-                                        / np.where(lagging, tau, 1.0)), 0.0)
+        # An exponential within [0, 1], so masking by the lag multiplies
+        # (np.where's values, at a numpy call less).
+        keep = np.exp(-np.maximum(t - t_linear, 0.0) / np.where(lagging, tau, 1.0)) * lagging
         ramp = y0 + sign * max_rate * t
         settle = u0 - sign * left * keep
         return np.where(t < t_linear, ramp, settle)
@@ -743,9 +746,10 @@ def period_mean(y0, u0, period: float, tau, max_rate=None):
         t_linear = np.minimum(period, np.maximum(0.0, (size - max_rate * tau) / max_rate))
         left, ramp = np.minimum(size, max_rate * tau), max_rate * t_linear ** 2 / 2.0
     rest = period - t_linear
+    lagging = tau > 0.0
     with np.errstate(divide='ignore', invalid='ignore'):
-        safe = np.where(tau > 0.0, tau, 1.0)
-        settled = np.where(tau > 0.0, tau * (1.0 - np.exp(-rest / safe)), 0.0)
+        # Within [0, tau]: masking by the lag multiplies (np.where's values).
+        settled = tau * (1.0 - np.exp(-rest / np.where(lagging, tau, 1.0))) * lagging
     area = y0 * t_linear + sign * ramp + u0 * rest - sign * left * settled
     return area / period
 
