@@ -52,7 +52,7 @@ from headland_turns.core.kinematic_model import arc
 from headland_turns.core.steering import (
     max_rate_per_curvature_rate, steered_wheel_columns, steered_wheels_at, Vehicle)
 from headland_turns.core.tracking import (
-    commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
+    clip, commanded_curvature, FeedbackGains, feedforward, GripEstimate, Identification,
     PathTable, predict_miss, PredictedMiss, predictive_curvature, project, Progress,
     rate_limited, rate_matched, update_grip, wheel_curvature_of_angles)
 from headland_turns.core.turn import Turn
@@ -396,12 +396,25 @@ class Follower:
             raise ValueError(f'this turn is indexed by {index} (follow.odometry is '
                              f'{str(self.options.odometry).lower()}): call {step}')
 
-    def _rate_limited(self, now_ns: int, sp: Setpoint, future=None) -> tuple:
+    def _rate_limited(self, now_ns: int, sp: Setpoint) -> tuple:
         """Return (the follower, ``sp``) with its commands within follow.max_rate."""
-        o = self.options
         wanted = sp.commands + (sp.steer,)
-        if o.max_rate is None:
+        if self.options.max_rate is None:
             return replace(self, commands=wanted, tick_ns=now_ns), sp
+        limited = self._limited(now_ns, wanted)
+        return (replace(self, commands=limited, tick_ns=now_ns),
+                replace(sp, commands=limited[:-1], steer=limited[-1]))
+
+    def _limited(self, now_ns: int, wanted: tuple, future=None) -> tuple:
+        """
+        Return the commands and bicycle angle ``wanted``, within follow.max_rate of the last.
+
+        ``future`` (the ones wanted the next periods) anticipates the limit
+        (``tracking.rate_limited``).
+        """
+        o = self.options
+        if o.max_rate is None:
+            return wanted
         previous = self.commands or (0.0,) * len(wanted)
         period = 1.0 / o.control_rate if self.tick_ns is None else max(
             (now_ns - self.tick_ns) * 1e-9, 0.0)
@@ -413,8 +426,7 @@ class Follower:
         else:
             limited = tuple(float(c) for c in rate_limited(wanted, previous, period,
                                                            o.max_rate, future))
-        return (replace(self, commands=limited, tick_ns=now_ns),
-                replace(sp, commands=limited[:-1], steer=limited[-1]))
+        return limited
 
     def _follow(self, now_ns, sample):
         o = self.options
@@ -556,29 +568,37 @@ class Follower:
         kappa_ff, dkappa_ff = feedforward(self.path, prog.s, v * lead)
         kappa = commanded_curvature(prog, o.gains, o.kappa_max * grip, kappa_ff)
         sp = setpoint(o, kappa, dkappa_ff * v, o.speed, grip, lag=lag)
+        wanted = sp.commands + (sp.steer,)
         angles = ident.wheel_angles_now(now_ns)
         if o.max_rate is not None and angles is not None and self.commands:
             # A rate-limited actuator ramps to each command: its wheels'
             # mean over the period falls short of an unlimited one's, a lag
             # the identification would see as a few ms and the feedback as a
             # heading error (0.03 deg at nominal).  Make the shortfall up.
-            matched = rate_matched(angles, sp.commands + (sp.steer,), self.commands,
-                                   1.0 / o.control_rate, lag, o.max_rate)
-            sp = replace(sp, commands=tuple(float(c) for c in matched[:-1]),
-                         steer=float(matched[-1]))
-        follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip)
+            matched = rate_matched(angles, wanted, self.commands, 1.0 / o.control_rate, lag,
+                                   o.max_rate)
+            wanted = tuple(float(c) for c in matched)
+        faces, steepest = self.faces, None
+        ahead = (prog.s + v * lead, v, kappa - kappa_ff, grip, lag)
         if o.max_rate is None:
-            follower, sp = follower._rate_limited(now_ns, sp)
+            commands = self._limited(now_ns, wanted)
         else:
-            follower, sp = follower._within_rate(now_ns, sp, prog.s + v * lead, v,
-                                                 kappa - kappa_ff, grip, lag)
+            # The commands the plan will want, and the governor's look ahead
+            # at the speed held: one pass over both horizons.
+            inverted, steepest = self._ahead(ahead[0], v, self._held_speed(now_ns, v),
+                                             *ahead[2:])
+            commands, faces = self._within_rate(now_ns, wanted, inverted, *ahead)
         miss = predict_miss(self.path, prog, o.gains, o.kappa_max * grip,
                             (o.miss_lateral, o.miss_heading))
-        factor = self._governed(now_ns, prog.s + v * lead, v, kappa - kappa_ff, grip, lag)
-        follower = replace(follower, identified=ident.commanded(now_ns, follower.commands),
-                           predicted_miss=miss,
+        factor = self._governed(now_ns, steepest, *ahead)
+        # One new follower and one setpoint a tick: each copy of these
+        # records costs as much as a numpy call.
+        follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip, commands=commands,
+                           tick_ns=now_ns, faces=faces,
+                           identified=ident.commanded(now_ns, commands), predicted_miss=miss,
                            speeds=(self.speeds + ((now_ns, factor),))[-ident.HISTORY:])
-        return follower, replace(sp, predicted_miss=miss, speed=o.speed * factor)
+        return follower, replace(sp, commands=commands[:-1], steer=commands[-1],
+                                 predicted_miss=miss, speed=o.speed * factor)
 
     def _speed_factor_at(self, t_ns: int, strict: bool = False) -> float:
         """
@@ -592,7 +612,25 @@ class Follower:
                 return factor
         return 1.0
 
-    def _governed(self, now_ns, s, v, correction, grip, lag) -> float:
+    def _held_speed(self, now_ns: int, v: float) -> float | None:
+        """
+        Return the speed the share commanded now drives at, m/s (None: no governor looks).
+
+        ``v`` is the measured speed: the governor looks ahead at it scaled
+        from the share commanded when it was measured to the share held.
+        """
+        o = self.options
+        if not o.govern_speed or o.max_rate is None or v <= MIN_GRIP_SPEED or self.fix is None:
+            return None
+        scale = v / (o.speed * self._speed_factor_at(now_ns))
+        return scale * self._held_share * o.speed
+
+    @property
+    def _held_share(self) -> float:
+        """Return the share of the plan's speed last commanded (1: none yet)."""
+        return self.speeds[-1][1] if self.speeds else 1.0
+
+    def _governed(self, now_ns, steepest, s, v, correction, grip, lag) -> float:
         """
         Return the share of the plan's speed to command: GOVERNED_RATE's governor.
 
@@ -601,19 +639,20 @@ class Follower:
         at least MIN_SPEED_FACTOR) at which the lag-inverted commands over
         the next GOVERNOR_HORIZON s ask no more than GOVERNED_RATE of
         follow.max_rate, reached at SPEED_FACTOR_RATE a second, and never
-        raised again within the turn (see GOVERNOR_HORIZON).
+        raised again within the turn (see GOVERNOR_HORIZON).  ``steepest``
+        is the largest step of those commands at the speed held
+        (``_held_speed``; None: the governor does not look).
         """
         o = self.options
-        last = self.speeds[-1][1] if self.speeds else 1.0
-        if not o.govern_speed or o.max_rate is None or v <= MIN_GRIP_SPEED or self.fix is None:
+        last = self._held_share
+        if steepest is None or o.max_rate is None:
             return last
         period = 1.0 / o.control_rate
         scale = v / (o.speed * self._speed_factor_at(now_ns))
         allowed = GOVERNED_RATE * o.max_rate * period
         # Monotone: the speed held now asks no more than allowed, so it stays
         # (one speed looked at, not the grid's nine: most ticks).
-        if self._steepest_steps(s, [scale * last * o.speed], correction, grip, lag)[0] \
-                <= allowed:
+        if steepest <= allowed:
             return last
         # One vectorised look ahead at every share on a grid, the crossing
         # of the limit interpolated between the two about it.
@@ -631,22 +670,23 @@ class Follower:
         # Monotone: the speed once cut is held to the end of the turn.
         return min(last, max(last - SPEED_FACTOR_RATE * period, wanted))
 
-    def _within_rate(self, now_ns, sp, s, v, correction, grip, lag):
+    def _within_rate(self, now_ns, wanted, inverted, s, v, correction, grip, lag):
         """
-        Return (the follower, ``sp``) with commands the rate limit lets the wheels follow.
+        Return (the commands ``wanted`` as the rate limit lets the wheels follow, the faces).
 
         Where the lag inversion over the next ANTICIPATION seconds asks no
         more than follow.max_rate, it is streamed as it is; otherwise a small
         model-predictive step (``tracking.predictive_commands``) steers the
-        lagging wheels as close to the plan as the rate limit lets them.
+        lagging wheels as close to the plan as the rate limit lets them; its
+        moves at the rate limit (``faces``) are the next tick's warm start.
+        ``inverted`` is ``_wanted_ahead`` from ``s`` at ``v``.
         """
         o = self.options
         period = 1.0 / o.control_rate
-        previous = np.asarray(self.commands or (0.0,) * (len(sp.commands) + 1))
-        inverted = self._wanted_ahead(s, v, correction, grip, lag)
+        previous = np.asarray(self.commands or (0.0,) * len(wanted))
         steps = np.abs(np.diff(np.vstack([previous, inverted]), axis=0))
         if np.all(steps <= o.max_rate * period * (1.0 + 1e-9)) or self.identified is None:
-            return self._rate_limited(now_ns, sp, inverted[1:])
+            return self._limited(now_ns, wanted, inverted[1:]), self.faces
         # In curvature, the one input both models share: the wheels' now and
         # last commanded, and the rate limit through the steepest wheel.
         plain = self._wanted_curvature(s, v, correction, grip)
@@ -662,10 +702,9 @@ class Follower:
         commands, _ = steered_wheel_columns(vehicle, [k], [0.0])
         wanted = np.append(commands[0], math.atan(vehicle.ltf * k))
         if o.max_angle is not None:
-            wanted = np.clip(wanted, -o.max_angle, o.max_angle)
+            wanted = clip(wanted, -o.max_angle, o.max_angle)
         limited = tuple(float(c) for c in rate_limited(wanted, previous, period, o.max_rate))
-        return (replace(self, commands=limited, tick_ns=now_ns, faces=faces),
-                replace(sp, commands=limited[:-1], steer=limited[-1]))
+        return limited, faces
 
     def _steepest_steps(self, s: float, speeds, correction: float, grip: float,
                         lag: float) -> np.ndarray:
@@ -675,29 +714,36 @@ class Follower:
         The commands of ``_wanted_ahead`` (the lag inverted) over
         GOVERNOR_HORIZON s from ``s`` on, every speed in one vectorised pass, rad.
         """
-        o = self.options
-        n = max(2, round(GOVERNOR_HORIZON * o.control_rate))
+        n = self._governor_rows
         speeds = np.asarray(speeds, dtype=float)
-        at = s + np.outer(speeds, np.arange(n) / o.control_rate)       # (m, n)
-        kappa, dkappa_ds = self.path.curvatures(at.ravel())
-        kappa = np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
-        kw = kappa / grip
-        dkw = (dkappa_ds.reshape(at.shape) * speeds[:, None]).ravel() / grip
-        angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
-        a = o.vehicle.ltf
-        steer = np.arctan(a * kw) + lag * a * dkw / (1.0 + (a * kw) ** 2)
-        wanted = np.column_stack([angles + lag * rates, steer])
-        if o.max_angle is not None:
-            wanted = np.clip(wanted, -o.max_angle, o.max_angle)
-        wanted = wanted.reshape(len(speeds), n, -1)
-        return np.max(np.abs(np.diff(wanted, axis=1)), axis=(1, 2))
+        at = s + np.outer(speeds, np.arange(n) / self.options.control_rate)       # (m, n)
+        wanted = self._inverted_rows(at.ravel(), np.repeat(speeds, n), correction, grip, lag)
+        return self._steepest(wanted.reshape(len(speeds), n, -1))
+
+    @staticmethod
+    def _steepest(wanted) -> np.ndarray:
+        """Return the largest step between two rows of each of ``wanted``'s (.., rows, wheels)."""
+        return np.max(np.abs(np.diff(wanted, axis=-2)), axis=(-2, -1))
+
+    @property
+    def _anticipation_rows(self) -> int:
+        return max(2, round(ANTICIPATION * self.options.control_rate))
+
+    @property
+    def _governor_rows(self) -> int:
+        return max(2, round(GOVERNOR_HORIZON * self.options.control_rate))
 
     def _wanted_curvature(self, s: float, v: float, correction: float, grip: float):
         """Return the wheels' curvature wanted over ANTICIPATION s from ``s`` on, 1/m."""
         o = self.options
-        n = max(2, round(ANTICIPATION * o.control_rate))
-        kappa, _ = self.path.curvatures(s + v / o.control_rate * np.arange(n))
-        return np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip) / grip
+        at = s + v / o.control_rate * np.arange(self._anticipation_rows)
+        kappa, _ = self.path.curvatures(at)
+        return self._wheels_kappa(kappa, correction, grip)
+
+    def _wheels_kappa(self, kappa, correction: float, grip: float) -> np.ndarray:
+        """Return the wheels' curvature for the plan's ``kappa`` plus the feedback's, 1/m."""
+        limit = self.options.kappa_max * grip
+        return clip(kappa + correction, -limit, limit) / grip
 
     def _wanted_ahead(self, s: float, v: float, correction: float, grip: float, lag: float):
         """
@@ -706,20 +752,52 @@ class Follower:
         One row a control period, the first at ``s`` itself; ``lag`` (s) is
         inverted in them (0: the angles the wheels should have).
         """
+        return self._ahead(s, v, None, correction, grip, lag)[0]
+
+    def _ahead(self, s: float, v: float, held: float | None, correction: float, grip: float,
+               lag: float) -> tuple:
+        """
+        Return (``_wanted_ahead``, the governor's steepest step at ``held`` m/s or None).
+
+        Both horizons in one vectorised pass (they share every step from the
+        plan's curvature to the clipped commands): the anticipation's rows
+        first, then those of ``_steepest_steps`` at the one speed ``held``.
+        """
         o = self.options
-        n = max(2, round(ANTICIPATION * o.control_rate))
-        period = 1.0 / o.control_rate
-        kappa, dkappa_ds = self.path.curvatures(s + v * period * np.arange(n))
-        kappa = np.clip(kappa + correction, -o.kappa_max * grip, o.kappa_max * grip)
-        kw, dkw = kappa / grip, dkappa_ds * v / grip
+        n = self._anticipation_rows
+        at = s + v * (1.0 / o.control_rate) * np.arange(n)
+        if held is None:
+            return self._inverted_rows(at, v, correction, grip, lag, n), None
+        m = self._governor_rows
+        at = np.concatenate([at, s + held * (np.arange(m) / o.control_rate)])
+        speeds = np.concatenate([np.full(n, v), np.full(m, held)])
+        wanted = self._inverted_rows(at, speeds, correction, grip, lag, n)
+        return wanted[:n], float(self._steepest(wanted[n:]))
+
+    def _inverted_rows(self, at, speed, correction: float, grip: float, lag: float,
+                       anticipation: int = 0) -> np.ndarray:
+        """
+        Return the lag-inverted commands and bicycle angle at arc lengths ``at``, one row each.
+
+        ``speed`` (m/s, one or one a row) turns the plan's dkappa/ds into a
+        rate.  The first ``anticipation`` rows' bicycle angle leads by
+        lag * (its rate), the others' by (lag a) dkappa / (1 + (a kappa)^2):
+        the same lead, which the anticipation and the governor have always
+        rounded each its own way (kept to the last bit).
+        """
+        o = self.options
+        kappa, dkappa_ds = self.path.curvatures(at)
+        kw, dkw = self._wheels_kappa(kappa, correction, grip), dkappa_ds * speed / grip
         angles, rates = steered_wheel_columns(o.vehicle, kw, dkw)
         a = o.vehicle.ltf
-        steer = np.arctan(a * kw)
-        steer_rate = a * dkw / (1.0 + (a * kw) ** 2)
-        wanted = np.column_stack([angles + lag * rates, steer + lag * steer_rate])
-        if o.max_angle is not None:
-            wanted = np.clip(wanted, -o.max_angle, o.max_angle)
-        return wanted
+        ak = a * kw
+        spread = 1.0 + ak ** 2
+        steer = np.arctan(ak)
+        k = anticipation
+        steer[:k] += lag * (a * dkw[:k] / spread[:k])
+        steer[k:] += lag * a * dkw[k:] / spread[k:]
+        wanted = np.concatenate([angles + lag * rates, steer[:, None]], axis=1)
+        return wanted if o.max_angle is None else clip(wanted, -o.max_angle, o.max_angle)
 
     def progress(self, x: float, y: float, yaw: float) -> Progress:
         """Return where a machine at (x, y, yaw) in the fixed frame is on the turn."""
