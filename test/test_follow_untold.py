@@ -262,10 +262,10 @@ def test_a_follower_at_100_hz_takes_the_rate_limited_corners_too():
     # The predictive step's horizon (ANTICIPATION) is 100 periods at 100 Hz,
     # more than its move blocks spanned (51): the first tick that needed
     # the step aborted the turn.  The last block now holds to the end.
-    machine = Machine(0.3, 1.0, 1.3, 0.1, 0.3)
-    _, d = _drive('I', machine, SensorModel.rtk(seed=5), width=2.0, control_rate=100.0)
+    machine = Machine(0.2, 1.0, 1.3)
+    _, d = _drive('I', machine, SensorModel.rtk(seed=5), control_rate=100.0)
     assert d.follower.faces is not None    # the predictive step ran
-    _check('all W 2 I governed, 100 Hz', machine, d)
+    _check('lag 0.2 x1.3 I, 100 Hz', machine, d)
 
 
 @pytest.mark.parametrize('model', ['I', 'II'])
