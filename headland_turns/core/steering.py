@@ -164,14 +164,12 @@ def steered_wheel_columns(vehicle: Vehicle, kappa, dkappa_dt) -> tuple:
     what a setpoint or a trajectory sends, since an unsteered wheel has no
     joint to command.
     """
-    # The equations of wheel_angles and wheel_rates, for the steered wheels
-    # only: the follower calls this over its horizon at every tick.
+    # Those of wheel_angles and wheel_rates, for the steered wheels only:
+    # the follower calls this over its horizon at every tick.
     kappa = np.atleast_1d(np.asarray(kappa, dtype=float))[..., None]
     dkappa_dt = np.atleast_1d(np.asarray(dkappa_dt, dtype=float))[..., None]
     sign, a, b = steered_terms(vehicle)
-    ak, c = a * kappa, 1.0 - b * kappa
-    # _angle and _dangle_dkappa, their shared terms once.
-    return sign * np.arctan2(ak, c), sign * (a / (c ** 2 + ak ** 2)) * dkappa_dt
+    return sign * _angle(a, b, kappa), sign * _dangle_dkappa(a, b, kappa) * dkappa_dt
 
 
 def steered_wheels_at(vehicle: Vehicle, kappa: float, dkappa_dt: float) -> tuple:
