@@ -203,10 +203,8 @@ class PathTable:
         nodes = [s0 + u * d for u in _GL_NODES]
         first, last = self._index(nodes[0]), self._index(nodes[-1])
         if first == last:
-            start, theta0, mean, half, w = self.segments[first]
-            # _heading, written out: the hottest loop of a tick.
-            headings = [theta0 + mean * (at - start) - half / w * math.sin(w * (at - start))
-                        for at in nodes]
+            segment = self.segments[first]
+            headings = [_heading(segment, at) for at in nodes]
         else:
             headings = [_heading(self._segment(at), at) for at in nodes]
         cx = cy = 0.0
