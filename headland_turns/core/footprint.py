@@ -715,9 +715,13 @@ def _trailer_on(path: PathSamples, machine: Machine):
     """Return the trailed implement's axle x, y and heading along ``path``."""
     imp = machine.implement
     assert isinstance(imp, Trailed), 'only a trailed implement follows a hitch'
+    return trailer(*_hitch_on(path, machine), float(path.heading[0]), imp.drawbar)
+
+
+def _hitch_on(path: PathSamples, machine: Machine) -> tuple[np.ndarray, np.ndarray]:
+    """Return the hitch point's x, y along ``path`` (hitch_offset behind OT), m."""
     a = machine.hitch_offset
-    hx, hy = path.x - a * np.cos(path.heading), path.y - a * np.sin(path.heading)
-    return trailer(hx, hy, float(path.heading[0]), imp.drawbar)
+    return path.x - a * np.cos(path.heading), path.y - a * np.sin(path.heading)
 
 
 def _trailed_path(turn: Turn, machine: Machine, tol: float) -> tuple:
@@ -740,8 +744,8 @@ def _trailed_path(turn: Turn, machine: Machine, tol: float) -> tuple:
     straight = np.array([s.k1 == 0.0 and s.k2 == 0.0 for s in turn.segments])
     path = sample_path(turn, np.where(straight, math.inf, steps), trailer_run_on(machine),
                        math.inf)
-    length, a = imp.drawbar, machine.hitch_offset
-    hx, hy = path.x - a * np.cos(path.heading), path.y - a * np.sin(path.heading)
+    length = imp.drawbar
+    hx, hy = _hitch_on(path, machine)
     th = _dragged_heading(hx, hy, float(path.heading[0]), length)
     curved = steps[~straight]
     ds = float(curved.min()) if len(curved) else math.inf
