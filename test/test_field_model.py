@@ -29,7 +29,8 @@ import pytest
 
 from headland_turns.core.config import DEFAULTS
 from headland_turns.core.field import (
-    Aborted, Completed, Failed, Field, FieldDone, FieldSettings, Moved, OffSchedule,
+    Aborted, Completed, Failed, Field, FieldDone, FieldSettings, MAX_WALL_GAP_NS, Moved,
+    OffSchedule,
     PassEndReached, Phase, Planned, Rejected, Replaced, Setpoint, Started, TRANSITIONS,
     TurnResult)
 from headland_turns.core.follow import COMPLETED, start
@@ -498,20 +499,50 @@ def test_each_clock_has_its_own_way_to_integrate():
         Field(field_settings()).run_to(10)
 
 
-def test_on_the_wall_clock_the_field_integrates_what_elapsed_but_never_jumps():
+def test_on_the_wall_clock_the_field_drives_all_that_elapsed_and_never_goes_back():
     field = Field(field_settings(lockstep=False, pass_length=30.0))
     t0 = 3 * 10**9
     field.start(t0)
     assert field.run_to(t0) == () and field.time_ns == t0
-    (moved,) = field.run_to(t0 + 3 * STEP_NS)
-    assert moved.reading.state.x == pytest.approx(V * 3 * STEP_NS * 1e-9, abs=1e-12)
-    x = moved.reading.state.x
-    # A stalled caller: at most ten steps are integrated, the clock is taken as it is.
-    (moved,) = field.run_to(t0 + 10**9)
-    assert moved.reading.state.x - x == pytest.approx(V * 10 * STEP_NS * 1e-9, abs=1e-12)
+    out = field.run_to(t0 + 3 * STEP_NS)
+    assert [o.reading.t_ns for o in out] == [t0 + k * STEP_NS for k in (1, 2, 3)]
+    x = out[-1].reading.state.x
+    assert x == pytest.approx(V * 3 * STEP_NS * 1e-9, abs=1e-12)
+    # A stalled caller: the tractor drove on for the whole second, step by step.
+    out = field.run_to(t0 + 10**9)
+    assert len(out) == 200 - 3 and all(isinstance(o, Moved) for o in out)
+    driven = out[-1].reading.state.x - x
+    assert driven == pytest.approx(V * (10**9 - 3 * STEP_NS) * 1e-9, abs=1e-9)
     assert field.time_ns == t0 + 10**9
-    # A clock that jumped back: nothing integrated.
-    assert field.run_to(t0) == () and field.time_ns == t0
+    # A clock that jumped back: nothing integrated, and the field's time stays.
+    assert field.run_to(t0) == () and field.time_ns == t0 + 10**9
+
+
+def test_on_the_wall_clock_a_stall_in_a_turn_drives_the_held_command_as_steps_would():
+    kappa = 0.2
+    angles = tuple(float(a) for a in wheel_angles(Vehicle('II'), [kappa])[0])
+    ends = []
+    for stride in (1, 60):
+        field = Field(field_settings(lockstep=False, lag=0.1))
+        field.start(0)
+        while field.phase is Phase.PASS:
+            field.run_to(field.time_ns + STEP_NS)
+        feed(field, [Planned(1, 'u', 'left', 25.0, 11.0, (0.0, 16.0, math.pi)),
+                     Setpoint(angles, V, V * kappa, field.time_ns)])
+        t_end = field.time_ns + 60 * STEP_NS
+        while field.time_ns < t_end:
+            field.run_to(field.time_ns + stride * STEP_NS)
+        ends.append(field.reading().state)
+    assert ends[1] == ends[0]
+
+
+def test_on_the_wall_clock_a_gap_over_ten_seconds_fails_the_field():
+    field = Field(field_settings(lockstep=False))
+    field.start(0)
+    assert field.run_to(MAX_WALL_GAP_NS) != ()
+    _assert_failed(field, field.run_to(2 * MAX_WALL_GAP_NS + 1),
+                   'the wall clock moved 10.0 s between two steps, over 10 s: a paused '
+                   'process or a clock set forward; the tractor\'s motion is unknown')
 
 
 def test_on_the_wall_clock_a_pass_end_splits_the_step_and_the_tractor_drives_on():
@@ -522,10 +553,15 @@ def test_on_the_wall_clock_a_pass_end_splits_the_step_and_the_tractor_drives_on(
     while not of(PassEndReached, out):
         t += 7_000_000
         out = field.run_to(t)
-    moved_before, reached, moved_after = out
+    (reached,) = of(PassEndReached, out)
+    at = out.index(reached)
+    moved_before, moved_after = out[at - 1], out[-1]
     assert reached.reading.state.x == pytest.approx(4.0, abs=1e-9)
     assert moved_before.reading == reached.reading
     assert moved_after.reading.t_ns == t and moved_after.reading.state.x > 4.0
+    # Steps of at most STEP_NS, the one that reached the pass end cut short there.
+    times = [o.reading.t_ns for o in out if isinstance(o, Moved)]
+    assert all(0 < b - a <= STEP_NS for a, b in zip(times, times[1:]))
     assert field.phase is Phase.AWAIT_TURN
 
 

@@ -27,6 +27,7 @@ import pathlib
 import subprocess
 import sys
 import threading
+import time
 
 from geometry_msgs.msg import PoseStamped
 from hypothesis import given, settings, strategies as st
@@ -37,11 +38,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 from headland_turns.ros import interface
 from headland_turns.core.kinematic_model import (
     Actuator, arc, closing_error, curvature_from_wheels, crossing, SimState, step,
     wheel_curvatures, wrap_angle)
+from headland_turns.core.config import request, settings_from, with_defaults
+from headland_turns.core.plan import plan_turn
 from headland_turns.core.steering import Vehicle, wheel_angles
 from headland_turns.ros.field_sim import FieldSim, PARAMETERS
 from headland_turns.ros.interface import (
@@ -353,30 +357,85 @@ def test_the_real_time_factor_paces_sim_time(ros):
     assert abs(turn['lateral_error']) < 0.05
 
 
-def test_in_wall_time_the_tractor_follows_the_stream_too(ros):
-    events, _ = drive_field(
-        ros, planner={'use_sim_time': False, 'turn.type': 'u', 'turn.speed': FAST,
-                      'vehicle.max_steering_rate': 5.0},
-        sim={'field.passes': 2, 'field.speed': FAST, 'sim.publish_clock': False})
+class ExecutorStall(Node):
+    """
+    Block the executor it spins on for ``STALL`` s, ``STALL_AFTER`` s into the first turn.
+
+    Planner and simulator spin on that executor too: for that long neither
+    runs, as on a loaded machine, while the middleware keeps receiving.
+    """
+
+    def __init__(self, context, namespace):
+        super().__init__('stall', namespace=namespace, context=context)
+        self.stalled = False
+        self._timer = None
+        self.create_subscription(String, interface.TURN_STATUS_TOPIC, self._on_status,
+                                 interface.EVENTS)
+
+    def _on_status(self, msg):
+        event = interface.read_status(msg)
+        if isinstance(event, interface.TurnStarted) and self._timer is None:
+            self._timer = self.create_timer(STALL_AFTER, self._stall)
+
+    def _stall(self):
+        self._timer.cancel()
+        self.stalled = True
+        time.sleep(STALL)
+
+
+STALL = 0.3          # s: what a loaded 2-core machine can do to a process
+STALL_AFTER = 2.5    # s into the turn: where its curvature falls fastest
+WALL_SPEED = 3.0     # m/s: a brisk headland turn, 8 s on the wall clock
+
+
+def held_heading_change(turn, gap: float) -> float:
+    """
+    Return the most heading (rad) holding one setpoint ``gap`` s can cost in ``turn``.
+
+    The tractor drives the held curvature while the plan's moves on: the
+    worst window of the turn, max over t0 of v * integral |k(t0) - k(t)| dt.
+    """
+    dt = 0.002
+    kappa = turn.at_t(np.arange(0.0, turn.duration, dt)).kappa
+    n = max(1, round(gap / dt))
+    windows = np.lib.stride_tricks.sliding_window_view(kappa, n)
+    return float(np.max(np.sum(np.abs(windows - windows[:, :1]), axis=1)) * dt * turn.speed)
+
+
+def test_in_wall_time_the_tractor_follows_the_stream_through_a_stall(ros):
+    planner = {'use_sim_time': False, 'turn.type': 'u', 'turn.speed': WALL_SPEED}
+    events, nodes = drive_field(
+        ros, planner=planner,
+        sim={'field.passes': 2, 'field.speed': WALL_SPEED, 'sim.publish_clock': False},
+        extra_nodes=[ExecutorStall])
     (turn,) = turns_of(events)
+    assert nodes[-1].stalled
     assert [e['event'] for e in events] == [k.EVENT for k in (
         SimReady, SimPassEnd, SimTurn, SimPassEnd, SimFieldDone)]
     assert events[0]['clock'] == 'wall'
     assert all(math.isfinite(turn[k])
                for k in ('lateral_error', 'heading_error', 'time_error', 'max_setpoint_gap'))
-    # On the wall clock a late timer holds a setpoint longer than planned, so
-    # the accuracy here is the machine's load (seen: 0.4-0.6 m on a loaded
-    # 2-core machine, millimetres on a quiet one); test_closed_loop asserts it
-    # in sim time.  These bounds are the logic's: a tractor that ignored the
-    # stream would never cross the next pass's start line (a failed field), one
-    # steered the wrong way or half the turn would miss it by the width, 16 m.
-    assert abs(turn['lateral_error']) < 0.2 * turn['width']
-    assert abs(math.degrees(turn['heading_error'])) < 20.0
+    # The stall held a setpoint at least that long: the tractor drove on with
+    # it (all of the stall: a simulator that drove only its last ten steps
+    # put the tractor behind the stream, 2.9 m and 37 deg off at review), and
+    # the stream, indexed by time, then went on from where the plan is.  So
+    # the closing error is what holding setpoints cost: in heading at most the
+    # longest hold's worst case, twice over (a loaded machine adds holds of
+    # its own); laterally that heading, turning the rest of the turn about
+    # where it was held, times the turn's extent along the pass, and the
+    # drift during the hold.  Seen here: 2.2-2.5 deg and 0.23-0.26 m against
+    # bounds of 5.3-5.8 deg and 0.69-0.75 m.
+    gap = turn['max_setpoint_gap']
+    assert gap >= STALL
+    planned = plan_turn(request(settings_from(with_defaults(planner)), 'left'))
+    heading = 2.0 * held_heading_change(planned, gap) + math.radians(0.5)
+    x_min, x_max = planned.x_range()
+    assert abs(turn['heading_error']) < heading
+    assert abs(turn['lateral_error']) < heading * (x_max - x_min + WALL_SPEED * gap) + 0.05
     # Not lockstep: the planner's own timer paces the stream (a late one skips
     # periods), one setpoint a period at most, and the straight-ahead one.
     nominal = turn['duration'] * 50.0
     assert 0.5 * nominal < turn['setpoints'] <= nominal + 2
-    assert turn['max_setpoint_gap'] > 0.0
 
 
 def test_a_pass_end_the_planner_rejects_fails_the_field_with_its_reason(ros):

@@ -65,6 +65,8 @@ FIRST_SETPOINT_AGE_NS = 10**9
 MIN_SEARCH = 10.0
 #: Odometer slack that still counts as having reached the pass end, m.
 PASS_END_SLACK = 1e-9
+#: On the wall clock, the longest gap between two steps the tractor drives through, ns.
+MAX_WALL_GAP_NS = 10 * 10**9
 #: "Not before the end of the field": time to a pass end when none is due, ns.
 _NEVER_NS = 10**15
 
@@ -465,7 +467,6 @@ class _Motion:
     kappa: float = 0.0      # of the actual wheel angles (slip included), 1/m
     t_ns: int = 0
     odometer: float = 0.0   # m driven since the start
-    last_step_ns: int = 0   # where the wall clock was last integrated to
 
 
 @dataclass
@@ -556,7 +557,7 @@ class Field:
         """Drive the first pass from ``t_ns``, the field's time zero: the planner is there."""
         self._go(Phase.PASS)
         m = self._motion
-        m.t_ns = m.last_step_ns = self._progress.t0_ns = t_ns
+        m.t_ns = self._progress.t0_ns = t_ns
         return ()
 
     def step(self) -> tuple:
@@ -583,24 +584,31 @@ class Field:
         """
         Integrate on the wall clock up to ``now_ns``; return what happened.
 
-        The gap since the last call counts at most ten steps (a stalled
-        caller does not make the tractor jump), split at the pass end; the
-        field's time is then ``now_ns``.
+        The whole gap since the field's time is driven, in steps of at most
+        ``step_ns`` split at the pass end, with the command held: a tractor
+        drives on while its simulator is stalled, and a stall that made it
+        drive less would put it behind a stream indexed by time.  A time at
+        or before the field's does nothing; a gap over ``MAX_WALL_GAP_NS``
+        (a paused process, a clock set forward) fails the field.
         """
         if self._settings.lockstep:
             raise ValueError('run_to() follows a wall clock; in lockstep call step()')
         if self._phase not in (Phase.PASS, Phase.AWAIT_TURN, Phase.TURN):
             return ()
         m = self._motion
-        dt_ns = max(0, min(now_ns - m.last_step_ns, 10 * self._settings.step_ns))
-        m.last_step_ns = now_ns
+        gap_ns = now_ns - m.t_ns
+        if gap_ns <= 0:
+            return ()
+        if gap_ns > MAX_WALL_GAP_NS:
+            return (self._fail(f'the wall clock moved {gap_ns * 1e-9:.1f} s between two '
+                               f'steps, over {MAX_WALL_GAP_NS * 1e-9:g} s: a paused process '
+                               'or a clock set forward; the tractor\'s motion is unknown'),)
         out: tuple = ()
-        while dt_ns > 0 and self._phase in (Phase.PASS, Phase.AWAIT_TURN, Phase.TURN):
-            part = min(dt_ns, self._ns_to_pass_end())
+        while m.t_ns < now_ns and self._phase in (Phase.PASS, Phase.AWAIT_TURN, Phase.TURN):
+            part = min(now_ns - m.t_ns, self._settings.step_ns, self._ns_to_pass_end())
             self._integrate(part)
-            dt_ns -= part
             out += (Moved(self.reading()),) + self._after_step()
-        m.t_ns = now_ns
+        m.t_ns = max(m.t_ns, now_ns)
         return out
 
     def setpoint(self, sp: Setpoint) -> tuple:

@@ -55,7 +55,10 @@ Two clocks:
   so a time-indexed and an odometry-indexed stream both work.  Run the
   planner with ``use_sim_time:=true``.
 - ``false`` (wall time): a timer at ``sim.rate`` integrates the latest
-  setpoints over the elapsed time of the node's clock.
+  setpoints over the elapsed time of the node's clock, all of it however
+  late the timer fires, and each setpoint is taken at the time the
+  middleware received it, so a loaded simulator does not drive a different
+  turn from the one streamed.
 
 Load the planner's parameter file too: the vehicle's geometry
 (``vehicle.*``), the control rate and ``base_frame`` are declared here from
@@ -68,7 +71,7 @@ import math
 import time
 from typing import Any
 
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock, ClockType, ROSClock
 from rclpy.node import Node
 
 from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -490,14 +493,28 @@ class FieldSim(Node):
     # -- the planner's stream and events ------------------------------------
 
     def _buffer(self, key):
-        def store(msg):
+        def store(msg, info):
             if not self._field.expects_setpoints:
                 return
-            for setpoint in self._pairs.add(key, msg):
+            completed = self._pairs.add(key, msg)
+            if completed and self._step_timer is not None:
+                # On the wall clock the tractor drives to when the setpoint
+                # arrived before it takes it: a callback run late (a busy
+                # executor) does not leave the old one held longer.
+                self._handle(self._field.run_to(self._arrival_ns(info)))
+            for setpoint in completed:
                 self._handle(self._field.setpoint(setpoint))
                 self._blocked_since = None
                 self._kick.trigger()
         return store
+
+    def _arrival_ns(self, info) -> int:
+        """Return when the middleware received a message: ns of the node's clock, <= now."""
+        clock = self.get_clock()
+        now_ns = clock.now().nanoseconds
+        if isinstance(clock, ROSClock) and clock.ros_time_is_active:
+            return now_ns    # the receive stamp is system time; the node's clock is not
+        return min(int(info['received_timestamp']), now_ns)
 
     def _on_turn_status(self, msg):
         if not self._field.expects_setpoints:
