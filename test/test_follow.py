@@ -22,6 +22,8 @@ follower at 50 Hz, and reproduces the figures of test_follow_closed_loop.py
 in pure Python.
 """
 
+import dataclasses
+from dataclasses import replace
 import math
 
 from hypothesis import given, settings, strategies as st
@@ -29,7 +31,8 @@ import numpy as np
 import pytest
 
 from headland_turns.core.follow import (
-    ABORTED, COMPLETED, END_TOLERANCE, OdometrySample, start, STREAMING)
+    _evolve, ABORTED, COMPLETED, END_TOLERANCE, Follower, OdometrySample, Setpoint, start,
+    STREAMING)
 from headland_turns.core.frames import Pose2D
 from headland_turns.core.kinematic_model import (
     Actuator, closing_error, crossing, curvature_from_wheels, SimState, step)
@@ -554,3 +557,20 @@ def test_closed_loop_odometry_indexed_absorbs_a_start_offset():
                                    start_offset=0.3)
     assert follower.status == COMPLETED
     assert lat < 0.10 and head < math.radians(1.0)
+
+
+def test_a_follower_and_its_setpoint_evolve_as_dataclasses_replace_would():
+    # _evolve copies fields, which is all replace does for records that have
+    # no __post_init__; one given such a check would need replace again.
+    for record_type in (Follower, Setpoint):
+        assert not hasattr(record_type, '__post_init__')
+    follower, sp = start(_turn(), PASS_END, FRAME, T0, _options()).step(T0 + 10**8)
+    for record, changes in ((follower, {'commands': (0.1, -0.2), 'tick_ns': 7, 's': 1.5}),
+                            (sp, {'commands': (0.3,), 'steer': -0.25})):
+        evolved = _evolve(record, **changes)
+        assert evolved == replace(record, **changes) and type(evolved) is type(record)
+        assert record != evolved    # the original is untouched
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            evolved.commands = ()
+    with pytest.raises(TypeError, match='no field'):
+        _evolve(sp, steering=0.0)

@@ -19,6 +19,7 @@ import math
 from hypothesis import given, settings, strategies as st
 from nav_msgs.msg import Path
 import pytest
+import rclpy.time
 from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
@@ -83,3 +84,11 @@ def test_markers_draw_the_path_where_it_is():
         wy = line.pose.position.y + s * point.x + c * point.y
         assert (wx, wy) == pytest.approx((pose.pose.position.x, pose.pose.position.y), abs=1e-9)
     assert len(line.points) == len(path.poses)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**31 * 10**9 - 1), st.sampled_from(['', 'base_link']))
+def test_a_header_is_stamped_as_rclpy_would_stamp_it(stamp_ns, frame):
+    header = messages.header(stamp_ns, frame)
+    assert header.stamp == rclpy.time.Time(nanoseconds=stamp_ns).to_msg()
+    assert header.frame_id == frame

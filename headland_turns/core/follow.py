@@ -42,7 +42,7 @@ every steered wheel's command, lag compensated and clipped to the largest
 wheel angle, and the bicycle angle at the front axle the same way.
 """
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 import math
 
 import numpy as np
@@ -238,6 +238,23 @@ class Setpoint:
     predicted_miss: PredictedMiss | None = None
 
 
+def _evolve(record, **changes):
+    """
+    Return ``record`` (a Follower or a Setpoint) with ``changes``: dataclasses.replace, cheaper.
+
+    These records have no __post_init__, so a copy of their fields is all
+    replace does; its generic path (every field through __init__ and a
+    frozen __setattr__) was a third of a time-indexed tick.
+    """
+    unknown = changes.keys() - record.__dataclass_fields__.keys()
+    if unknown:
+        raise TypeError(f'{type(record).__name__} has no field {sorted(unknown)}')
+    new = object.__new__(type(record))
+    new.__dict__.update(record.__dict__)
+    new.__dict__.update(changes)
+    return new
+
+
 def setpoint(options: FollowOptions, kappa: float, dkappa_dt: float, speed: float,
              grip: float = 1.0, status: str = STREAMING, reason: str = '',
              lag: float | None = None) -> Setpoint:
@@ -358,7 +375,7 @@ class Follower:
     def abort(self, reason: str) -> tuple:
         """Return (the aborted follower, its setpoint): a stop, the last steering held."""
         self._require()
-        aborted = replace(self, status=ABORTED, reason=reason)
+        aborted = _evolve(self, status=ABORTED, reason=reason)
         return aborted, aborted.held()
 
     def held(self) -> Setpoint:
@@ -379,11 +396,11 @@ class Follower:
             # The identifying follower's commands lead its identified lag and
             # are rate limited: its wheels are heading for the last ones
             # streamed, so those are held (no step the rate limit forbids).
-            sp = replace(sp, commands=self.commands[:-1], steer=self.commands[-1])
+            sp = _evolve(sp, commands=self.commands[:-1], steer=self.commands[-1])
         return sp
 
     def _complete(self):
-        return (replace(self, status=COMPLETED),
+        return (_evolve(self, status=COMPLETED),
                 setpoint(self.options, 0.0, 0.0, self.options.speed, status=COMPLETED))
 
     def _require(self, odometry: bool | None = None):
@@ -400,10 +417,10 @@ class Follower:
         """Return (the follower, ``sp``) with its commands within follow.max_rate."""
         wanted = sp.commands + (sp.steer,)
         if self.options.max_rate is None:
-            return replace(self, commands=wanted, tick_ns=now_ns), sp
+            return _evolve(self, commands=wanted, tick_ns=now_ns), sp
         limited = self._limited(now_ns, wanted)
-        return (replace(self, commands=limited, tick_ns=now_ns),
-                replace(sp, commands=limited[:-1], steer=limited[-1]))
+        return (_evolve(self, commands=limited, tick_ns=now_ns),
+                _evolve(sp, commands=limited[:-1], steer=limited[-1]))
 
     def _limited(self, now_ns: int, wanted: tuple, future=None) -> tuple:
         """
@@ -442,7 +459,7 @@ class Follower:
             # What the machine drove since the last tick, against the wheels'
             # curvature then (the lag inverted, the wheels are where commanded).
             grip = update_grip(grip, yaw_rate / v, self.kappa_wheels, prog.s - self.s)
-        moved = replace(self, s=prog.s, grip=grip)
+        moved = _evolve(self, s=prog.s, grip=grip)
         if prog.s >= self.turn.length - END_TOLERANCE:
             return moved._complete()
         return moved._steer(prog, max(v, 0.0), max(0.0, sample.age(now_ns)))
@@ -458,7 +475,7 @@ class Follower:
         # the wheels to kappa / g, which their own limit caps at g * kappa_max.
         grip = self.grip.value
         kappa = commanded_curvature(prog, o.gains, o.kappa_max * grip, kappa_ff)
-        return (replace(self, kappa=kappa, kappa_wheels=kappa / grip),
+        return (_evolve(self, kappa=kappa, kappa_wheels=kappa / grip),
                 setpoint(o, kappa, dkappa_ff * v, o.speed, grip))
 
     def _follow_identifying(self, now_ns, sample):
@@ -499,7 +516,7 @@ class Follower:
         if off.distance > o.max_offset:
             return self.abort(f'the machine is {off.distance:.3f} m from the path, '
                               f'over follow.max_offset {o.max_offset:g} m')
-        moved = replace(self, s=prog.s, identified=ident, estimate=estimate, fix=fix)
+        moved = _evolve(self, s=prog.s, identified=ident, estimate=estimate, fix=fix)
         if prog.s >= self.turn.length - END_TOLERANCE:
             # The straight-ahead setpoint must be within the rate limit of the
             # last: on along the next pass until the wheels are straight.
@@ -508,7 +525,7 @@ class Follower:
             if (max(map(abs, self.commands), default=0.0) <= step
                     or (now_ns - ended) * 1e-9 >= ANTICIPATION):
                 return moved._complete()
-            moved = replace(moved, ended_ns=ended)
+            moved = _evolve(moved, ended_ns=ended)
         return moved._steer_identified(prog, speed_of(now_ns), now_ns)
 
     def _observed(self, ident, fix, v, yaw_rate):
@@ -593,11 +610,11 @@ class Follower:
         factor = self._governed(now_ns, steepest, *ahead)
         # One new follower and one setpoint a tick: each copy of these
         # records costs as much as a numpy call.
-        follower = replace(self, kappa=kappa, kappa_wheels=kappa / grip, commands=commands,
+        follower = _evolve(self, kappa=kappa, kappa_wheels=kappa / grip, commands=commands,
                            tick_ns=now_ns, faces=faces,
                            identified=ident.commanded(now_ns, commands), predicted_miss=miss,
                            speeds=(self.speeds + ((now_ns, factor),))[-ident.HISTORY:])
-        return follower, replace(sp, commands=commands[:-1], steer=commands[-1],
+        return follower, _evolve(sp, commands=commands[:-1], steer=commands[-1],
                                  predicted_miss=miss, speed=o.speed * factor)
 
     def _speed_factor_at(self, t_ns: int, strict: bool = False) -> float:

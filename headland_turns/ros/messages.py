@@ -235,6 +235,14 @@ def restamped(cdr: bytes, stamp) -> bytes:
     return cdr[:4] + struct.pack('<iI', stamp.sec, stamp.nanosec) + cdr[12:]
 
 
+def header(stamp_ns: int, frame_id: str) -> Header:
+    """Return a header stamped ``stamp_ns`` (ns of the node's clock) in ``frame_id``."""
+    # builtin Time directly: through rclpy.time.Time it costs twice as much,
+    # at every control tick.
+    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    return Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=frame_id)
+
+
 def float64(value: float) -> Float64:
     """Wrap one wheel angle."""
     return Float64(data=float(value))

@@ -32,8 +32,6 @@ import math
 import os
 
 import numpy as np
-import rclpy
-import rclpy.time
 from rclpy.clock import ROSClock
 from rclpy.node import Node
 from rclpy.qos import qos_check_compatible, QoSCompatibility
@@ -269,7 +267,7 @@ class PlannerNode(Node):
         self._publish_markers(turn, pass_end, header, settings)
         # Stamped with the stream's start, so a joint_trajectory_controller
         # and the streamed setpoints agree on when the turn began.
-        start = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg())
+        start = messages.header(now_ns, '')
         self._publish_trajectory(turn, settings, start)
 
     def _read_pose(self, msg, what: str) -> Pose2D:
@@ -582,8 +580,7 @@ class PlannerNode(Node):
     def _step(self, active, now_ns):
         """Stream the follower's setpoint for ``now_ns``; say when the turn ends."""
         self._last_step_ns = now_ns
-        header = Header(stamp=rclpy.time.Time(nanoseconds=now_ns).to_msg(),
-                        frame_id=active.settings.base_frame)
+        header = messages.header(now_ns, active.settings.base_frame)
         was = active.follower.status
         active.follower, setpoint = active.follower.step(now_ns, self._odom)
         self._publish_setpoint(header, setpoint)
