@@ -39,14 +39,19 @@ planner streams by time, as it does by default.  On a machine loaded past
 its cores the playback (in this process) can fall behind by more than
 follow.odom_timeout, and the planner then rightly aborts the turn.
 
+Each executor is measured over ``--windows`` windows (3), each a turn started
+anew by a fresh pass end; every window's shares are printed, and the median
+ratio is the figure (one 10 s window's ratio moved by 0.1 from run to run).
+
 Run: ``make bench`` (or, with the Makefile's environment,
-``python bench/bench_cpu.py [--rate HZ] [--window S] [--odometry]``).
+``python bench/bench_cpu.py [--rate HZ] [--window S] [--windows N] [--odometry]``).
 """
 
 import argparse
 import os
 import pathlib
 import signal
+import statistics
 import subprocess
 import sys
 import time
@@ -170,8 +175,13 @@ class OdometryPlayback(Node):
             pub.publish(msg)
 
 
-def measure(ros, executor, rate, window, bare_heard=True, odometry=False):
-    """Return (planner CPU share, bare node CPU share) streaming at ``rate`` on ``executor``."""
+def measure(ros, executor, rate, window, bare_heard=True, odometry=False, windows=1):
+    """
+    Return [(planner CPU share, bare node CPU share)], one per window, at ``rate`` on ``executor``.
+
+    Each window starts a turn anew (a fresh pass end, the stream settled) so
+    that it streams all through, however many windows.
+    """
     ns = f'/cpu_{executor}'
     planner = _start('planner', executor, ns + '/planner', rate, odometry)
     bare = _start('bare', executor, ns + '/bare', rate, odometry)
@@ -181,6 +191,7 @@ def measure(ros, executor, rate, window, bare_heard=True, odometry=False):
     # The bare node's consumer: the same subscriptions, in its namespace.
     listener = (ros.add(Probe(ros.context, namespace=ns + '/bare', name='cpu_listener'))
                 if bare_heard else None)
+    shares = []
     try:
         if listener is not None:
             assert listener.wait_for(
@@ -188,16 +199,8 @@ def measure(ros, executor, rate, window, bare_heard=True, odometry=False):
                 timeout=30), 'bare node did not start'
         assert probe.wait_for_subscriber(timeout=30), 'planner did not start'
         time.sleep(1.0)
-        if machine is not None:
-            machine.pass_end_ns = machine.get_clock().now().nanoseconds
-        probe.send_pass_end()
-        assert probe.wait_for(lambda: len(probe.messages('reference')) > 10), 'no stream'
-        c0 = (cpu_seconds(planner.pid), cpu_seconds(bare.pid))
-        w0 = time.monotonic()
-        time.sleep(window)
-        c1 = (cpu_seconds(planner.pid), cpu_seconds(bare.pid))
-        wall = time.monotonic() - w0
-        ended = [e for e in probe.events() if e['event'] in ('completed', 'aborted')]
+        for _ in range(windows):
+            shares.append(_window(probe, machine, (planner.pid, bare.pid), window))
     finally:
         ros.remove(probe)
         for node in (listener, machine):
@@ -207,7 +210,24 @@ def measure(ros, executor, rate, window, bare_heard=True, odometry=False):
             proc.send_signal(signal.SIGINT)
         for proc in (planner, bare):
             proc.wait(timeout=20)
-    assert not ended, f'the turn ended inside the window ({ended}); lengthen it'
+    return shares
+
+
+def _window(probe, machine, pids, window):
+    """Start a turn, let it stream, and return both processes' CPU shares over ``window`` s."""
+    if machine is not None:
+        machine.pass_end_ns = machine.get_clock().now().nanoseconds
+    streamed = len(probe.messages('reference'))
+    probe.send_pass_end()
+    assert probe.wait_for(lambda: len(probe.messages('reference')) > streamed + 10), 'no stream'
+    ended = len([e for e in probe.events() if e['event'] in ('completed', 'aborted')])
+    c0 = [cpu_seconds(pid) for pid in pids]
+    w0 = time.monotonic()
+    time.sleep(window)
+    c1 = [cpu_seconds(pid) for pid in pids]
+    wall = time.monotonic() - w0
+    now = [e for e in probe.events() if e['event'] in ('completed', 'aborted')]
+    assert len(now) == ended, f'the turn ended inside the window ({now[ended:]}); shorten it'
     return (c1[0] - c0[0]) / wall, (c1[1] - c0[1]) / wall
 
 
@@ -215,7 +235,10 @@ def main():
     """Print the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--rate', type=float, default=100.0, help='control rate, Hz')
-    parser.add_argument('--window', type=float, default=10.0, help='measuring window, s')
+    parser.add_argument('--window', type=float, default=10.0,
+                        help='measuring window, s (at most 20: one turn streams about 21 s)')
+    parser.add_argument('--windows', type=int, default=3,
+                        help='windows per executor, each a new turn (the median is the figure)')
     parser.add_argument('--bare-unheard', action='store_true',
                         help='no subscriber for the bare node (its messages go nowhere)')
     parser.add_argument('--odometry', action='store_true',
@@ -225,7 +248,7 @@ def main():
     ros = RosFixture()
     try:
         results = {ex: measure(ros, ex, opts.rate, opts.window, not opts.bare_unheard,
-                               opts.odometry)
+                               opts.odometry, opts.windows)
                    for ex in EXECUTORS}
     finally:
         ros.close()
@@ -233,11 +256,14 @@ def main():
              else 'each node heard by the same probe')
     indexed = ('following odometry at 50 Hz' if opts.odometry
                else 'indexed by time (no odometry)')
-    print(f'streaming at {opts.rate:g} Hz, {indexed}, {opts.window:g} s windows, both '
-          f'processes at once, {heard} (CPU is user + system time, % of one core)')
-    for ex, (planner, bare) in results.items():
-        print(f'  {ex:>6} executor: planner {planner * 100:5.1f} %, bare node '
-              f'{bare * 100:5.1f} %, ratio {planner / bare:.2f} (target <= 1.3)')
+    print(f'streaming at {opts.rate:g} Hz, {indexed}, {opts.windows} windows of '
+          f'{opts.window:g} s per executor, both processes at once, {heard} (CPU is user + '
+          'system time, % of one core)')
+    for ex, shares in results.items():
+        ratios = [planner / bare for planner, bare in shares]
+        each = ', '.join(f'{p * 100:.1f} / {b * 100:.1f} % ({p / b:.2f})' for p, b in shares)
+        print(f'  {ex:>6} executor: planner / bare node {each}; median ratio '
+              f'{statistics.median(ratios):.2f} (target <= 1.3)')
 
 
 if __name__ == '__main__':
