@@ -67,13 +67,34 @@ about 1.4 ms each: GEOS's ``shortest_line`` (now mostly the side edges'
 zigzags and the corners' paths, all near the fence) and ``sweep``
 (``Turn.at_s`` a third of it, the trailer's recurrence and the straights'
 cuts in plain floats, the rest a few dozen numpy calls of a few
-microseconds); the rest of the check 0.3-0.5 ms.  The samples are what
-costs: 96 for the trailed implement against 41 for the body, set by
-``chord_bounds``, which on these turns is two to seven times the largest
-|p''| of the implement's corners (followed every 2 mm; W 6 and 20 m): an a
-posteriori bound from the integrated hitch angle could sample the curves
-about 1.7 times as coarsely, but needs a second ``at_s`` and trailer pass
-to resample.  Tried and dropped
+microseconds); the rest of the check 0.3-0.5 ms.  The samples cost less than
+in proportion: 96 for the trailed implement against 41 for the body, set
+by ``chord_bounds``, which on these turns is two to seven times the largest
+|p''| of the implement's corners (followed every 2 mm; W 6 and 20 m).
+Tried 2026-12-17 and dropped (branch h-f14b, not committed): a bound over
+the hitch angles the implement can reach, with no second ``at_s`` or
+trailer pass (the hitch angle's equation needs the curvature only: per
+segment, the solutions for its smallest and largest curvature, in closed
+form, hold psi between them by comparison, and the implement's exact p''
+= (v_t' - w theta_t'' - u f^2) e + (v_t f - w f^2 + u theta_t'') J e,
+bounded over that psi range in 0.5 rad parts, keeps the chord error <= tol
+as a proof; 1.3 to 3 times the true |p''|).  It samples these turns at 72
+instead of 96 (median; W 2 m: 86 instead of 122), and a hypothesis test
+against 20 times denser poses held (40 turns and implements).  But, CPU
+minimum of 15 runs, median over the turns, 05:35 UTC at load average 1.3
+to 1.6, check ms, 3f6a0d4 / with it / with it and its bound given free:
+roomy 2.97 / 2.87 / 2.63, tight 3.08 / 3.02 / 2.70, hug 4.81 / 4.33 /
+4.63 (on hug the free one reads higher: a minimum of 15 still moves by
+tenths of a ms at this load; per turn, with it / 3f6a0d4: 0.93, 0.99,
+1.005): a quarter fewer samples take only a tenth off ``sweep`` plus ``fits``, and the bound
+itself, 10-20 plain-float evaluations in Python, costs 0.14-0.20 ms against
+``segment_steps``' 0.05-0.09; the whole bench (05:31 UTC, load 1.6 to 1.9)
+had it within its noise, +0.5 to -0.5 ms.  And the trailer, integrated
+along fewer and longer hitch chords, drifts further: on the omega turn
+test_footprint's solve_ivp check reads 2.07e-3 rad (limit 2e-3) and the
+corners' check 1.07 cm (limit tol, 1 cm), so keeping the accuracy would
+also need a better trailer integration (exact on arcs and straights by the
+same closed form; not tried).  Also tried and dropped
 (slower here): an exact numpy point-segment search over boxes of steps (2-3
 times GEOS's time: numpy's per-call cost, and temporaries of 100 kB and
 more were several times slower per element than small ones), leaving out
