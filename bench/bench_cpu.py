@@ -216,18 +216,23 @@ def measure(ros, executor, rate, window, bare_heard=True, odometry=False, window
 def _window(probe, machine, pids, window):
     """Start a turn, let it stream, and return both processes' CPU shares over ``window`` s."""
     if machine is not None:
+        # Back at the turn's start, and the planner told so, before the pass end.
+        machine.pass_end_ns = None
+        time.sleep(0.2)
         machine.pass_end_ns = machine.get_clock().now().nanoseconds
-    streamed = len(probe.messages('reference'))
+    seen, streamed = len(probe.events()), len(probe.messages('reference'))
     probe.send_pass_end()
+    assert probe.wait_for(lambda: [e for e in probe.events()[seen:] if e['event'] == 'started']
+                          ), f'the pass end started no turn: {probe.events()[seen:]}'
     assert probe.wait_for(lambda: len(probe.messages('reference')) > streamed + 10), 'no stream'
-    ended = len([e for e in probe.events() if e['event'] in ('completed', 'aborted')])
     c0 = [cpu_seconds(pid) for pid in pids]
     w0 = time.monotonic()
     time.sleep(window)
     c1 = [cpu_seconds(pid) for pid in pids]
     wall = time.monotonic() - w0
-    now = [e for e in probe.events() if e['event'] in ('completed', 'aborted')]
-    assert len(now) == ended, f'the turn ended inside the window ({now[ended:]}); shorten it'
+    ended = [e for e in probe.events()[seen:]
+             if e['event'] in ('rejected', 'aborted', 'completed')]
+    assert not ended, f'the turn did not stream through the window: {ended}'
     return (c1[0] - c0[0]) / wall, (c1[1] - c0[1]) / wall
 
 
