@@ -179,7 +179,7 @@ def measure(ros, executor, rate, window, bare_heard=True, odometry=False, window
     """
     Return [(planner CPU share, bare node CPU share)], one per window, at ``rate`` on ``executor``.
 
-    Each window starts a turn anew (a fresh pass end, the stream settled) so
+    Each window starts a turn anew (a fresh pass end, its stream running) so
     that it streams all through, however many windows.
     """
     ns = f'/cpu_{executor}'

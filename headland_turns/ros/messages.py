@@ -239,8 +239,8 @@ def header(stamp_ns: int, frame_id: str) -> Header:
     """Return a header stamped ``stamp_ns`` (ns of the node's clock) in ``frame_id``."""
     # builtin Time directly: through rclpy.time.Time it costs twice as much,
     # at every control tick.
-    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    return Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=frame_id)
+    return Header(stamp=Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9),
+                  frame_id=frame_id)
 
 
 def float64(value: float) -> Float64:
