@@ -111,7 +111,8 @@ def yaw_from_quaternion(qx, qy, qz, qw, level_tolerance: float = LEVEL_TOLERANCE
     # range still normalises.
     scale = max(abs(c) for c in q)
     unit = [c / scale for c in q] if scale > 0.0 else q
-    norm = scale * math.hypot(*unit)
+    length = math.hypot(*unit)
+    norm = scale * length
     if norm < 1e-9:
         raise ValueError(f'orientation quaternion has norm {norm:.3g}; it must be non-zero '
                          '(a unit quaternion, or one that can be normalised)')
@@ -120,7 +121,7 @@ def yaw_from_quaternion(qx, qy, qz, qw, level_tolerance: float = LEVEL_TOLERANCE
     # Rotation: this runs for every pass end before its path is published
     # and for every odometry message, and building a Rotation costs 0.3 ms;
     # test_frames holds it to scipy's.
-    x, y, z, w = (c / math.hypot(*unit) for c in unit)
+    x, y, z, w = (c / length for c in unit)
     # Tilt of the body z axis from world z: roll and pitch combined, with no
     # gimbal ambiguity.
     body_z_up = 1.0 - 2.0 * (x * x + y * y)
