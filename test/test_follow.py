@@ -565,6 +565,9 @@ def test_a_follower_and_its_setpoint_evolve_as_dataclasses_replace_would():
     for record_type in (Follower, Setpoint):
         assert not hasattr(record_type, '__post_init__')
     follower, sp = start(_turn(), PASS_END, FRAME, T0, _options()).step(T0 + 10**8)
+    # Nothing but fields in them (a cached value would be copied stale).
+    for record in (follower, sp):
+        assert record.__dict__.keys() == record.__dataclass_fields__.keys()
     for record, changes in ((follower, {'commands': (0.1, -0.2), 'tick_ns': 7, 's': 1.5}),
                             (sp, {'commands': (0.3,), 'steer': -0.25})):
         evolved = _evolve(record, **changes)

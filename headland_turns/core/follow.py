@@ -639,8 +639,11 @@ class Follower:
         o = self.options
         if not o.govern_speed or o.max_rate is None or v <= MIN_GRIP_SPEED or self.fix is None:
             return None
-        scale = v / (o.speed * self._speed_factor_at(now_ns))
-        return scale * self._held_share * o.speed
+        return self._speed_scale(now_ns, v) * self._held_share * o.speed
+
+    def _speed_scale(self, now_ns: int, v: float) -> float:
+        """Return the measured speed ``v`` over the speed commanded when it was measured."""
+        return v / (self.options.speed * self._speed_factor_at(now_ns))
 
     @property
     def _held_share(self) -> float:
@@ -665,7 +668,7 @@ class Follower:
         if steepest is None or o.max_rate is None:
             return last
         period = 1.0 / o.control_rate
-        scale = v / (o.speed * self._speed_factor_at(now_ns))
+        scale = self._speed_scale(now_ns, v)
         allowed = GOVERNED_RATE * o.max_rate * period
         # Monotone: the speed held now asks no more than allowed, so it stays
         # (one speed looked at, not the grid's nine: most ticks).
@@ -696,7 +699,7 @@ class Follower:
         model-predictive step (``tracking.predictive_commands``) steers the
         lagging wheels as close to the plan as the rate limit lets them; its
         moves at the rate limit (``faces``) are the next tick's warm start.
-        ``inverted`` is ``_wanted_ahead`` from ``s`` at ``v``.
+        ``inverted`` is ``_ahead``'s commands wanted from ``s`` at ``v``.
         """
         o = self.options
         period = 1.0 / o.control_rate
@@ -728,7 +731,7 @@ class Follower:
         """
         Return, at each of ``speeds`` (m/s), the largest step a period of the commands ahead.
 
-        The commands of ``_wanted_ahead`` (the lag inverted) over
+        The commands of ``_inverted_rows`` (the lag inverted) over
         GOVERNOR_HORIZON s from ``s`` on, every speed in one vectorised pass, rad.
         """
         n = self._governor_rows
@@ -762,21 +765,15 @@ class Follower:
         limit = self.options.kappa_max * grip
         return clip(kappa + correction, -limit, limit) / grip
 
-    def _wanted_ahead(self, s: float, v: float, correction: float, grip: float, lag: float):
-        """
-        Return the commands and bicycle angle wanted over ANTICIPATION s from ``s`` on.
-
-        One row a control period, the first at ``s`` itself; ``lag`` (s) is
-        inverted in them (0: the angles the wheels should have).
-        """
-        return self._ahead(s, v, None, correction, grip, lag)[0]
-
     def _ahead(self, s: float, v: float, held: float | None, correction: float, grip: float,
                lag: float) -> tuple:
         """
-        Return (``_wanted_ahead``, the governor's steepest step at ``held`` m/s or None).
+        Return (the commands wanted ahead, the governor's steepest step at ``held`` m/s or None).
 
-        Both horizons in one vectorised pass (they share every step from the
+        The commands and bicycle angle wanted over ANTICIPATION s from ``s``
+        on: one row a control period, the first at ``s`` itself, ``lag`` (s)
+        inverted in them (0: the angles the wheels should have).  Both
+        horizons in one vectorised pass (they share every step from the
         plan's curvature to the clipped commands): the anticipation's rows
         first, then those of ``_steepest_steps`` at the one speed ``held``.
         """
