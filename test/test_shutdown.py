@@ -18,7 +18,7 @@ Ctrl-C stops the planner and the simulator within seconds, every time.
 Both run as users run them, as processes, driving a field in sim time (the
 simulator as fast as the planner answers, so that a callback is running when
 the signal comes).  Each pair gets SIGINT at the same instant, at a different
-moment of the drive, twelve times; each process must exit 0 within
+moment of the drive, six times; each process must exit 0 within
 ``DEADLINE``, with no traceback.
 """
 
@@ -37,9 +37,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
 #: Longest a process may take to exit after SIGINT, s.
 DEADLINE = 5.0
-#: Twelve pairs, 24 stops: each round costs a planner's and a simulator's start
-#: (some 4 s of CPU), and the spread of moments below stays the same.
-ROUNDS = 12
+#: Six pairs, 12 stops, 0.38 s apart over the same spread of moments (on the
+#: pass, at its end, in the turn): each round costs a planner's and a
+#: simulator's start (some 4 s of CPU, 9 s of a loaded CI worker), and twelve
+#: made this one test a quarter of the suite's longest worker.
+ROUNDS = 6
 #: m: a pass the simulator drives in about 0.3 s of wall time, so that the
 #: signals come on the pass, at its end and through the turn that follows.
 PASS_LENGTH = 3.0
