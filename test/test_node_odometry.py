@@ -214,3 +214,27 @@ def test_leaving_the_path_aborts(planner):
         time.sleep(0.02)
     aborted = probe.wait_for_event(TurnAborted, timeout=3)
     assert aborted and 'follow.max_offset' in aborted[0]['reason']
+
+
+def test_odom_is_taken_only_once_follow_odometry_is_on(ros, planner):
+    # A stream indexed by time reads no odometry: the node takes none (a real
+    # machine's 50-100 Hz would cost its executor for nothing), and subscribes
+    # when follow.odometry is turned on, for the next turn.
+    from rclpy.parameter import Parameter
+    _, probe = planner()
+    assert probe.odom_pub.get_subscription_count() == 1
+    starter = PlannerStarter(ros, 'odt', {'follow.odometry': False})
+    try:
+        timed, timed_probe = starter()
+        # By now the graph shows the node's other subscriptions (pass_end).
+        assert timed.count_publishers(timed_probe.odom_pub.topic_name) == 1
+        time.sleep(0.3)
+        assert timed_probe.odom_pub.get_subscription_count() == 0
+        assert timed.set_parameters([Parameter('follow.odometry', value=True)])[0].successful
+        assert timed_probe.wait_for(lambda: timed_probe.odom_pub.get_subscription_count() == 1)
+        # Once subscribed it stays so: a turn streaming then is still odometry-indexed.
+        assert timed.set_parameters([Parameter('follow.odometry', value=False)])[0].successful
+        time.sleep(0.3)
+        assert timed_probe.odom_pub.get_subscription_count() == 1
+    finally:
+        starter.close()

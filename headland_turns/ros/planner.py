@@ -133,9 +133,10 @@ class PlannerNode(Node):
         self._subscription(PoseStamped, interface.PASS_END, self._on_pass_end,
                            interface.DEFAULT)
         self._odom = None
+        self._odom_sub = None
         self._pending_ns = None   # a tick waiting for its instant's odometry, ns
         self._last_step_ns = None  # the instant of the last setpoint, ns
-        self._subscription(Odometry, interface.ODOM, self._on_odom, interface.DEFAULT)
+        self._listen_to_odometry()
         self.create_service(Trigger, interface.RESET, self._on_reset)
         self._subscription(PoseStamped, interface.NEXT_PASS_START,
                            self._on_next_pass_start, interface.LATCHED)
@@ -219,6 +220,7 @@ class PlannerNode(Node):
                 reason='vehicle.model cannot change at run time (it sets which steering '
                        'topics exist); restart the node with the new model')
         self._settings = settings
+        self._listen_to_odometry()
         self._plan_ahead()
         self.get_logger().info('parameters changed; they apply from the next turn')
         return SetParametersResult(successful=True)
@@ -651,6 +653,17 @@ class PlannerNode(Node):
         return response
 
     # -- odometry ---------------------------------------------------------
+
+    def _listen_to_odometry(self):
+        """Subscribe to odom once follow.odometry is on; a stream indexed by time needs none."""
+        # Taking a machine's odometry (50-100 Hz on a real one) costs the
+        # executor a wake-up and a message per sample: a few % of a core that
+        # a time-indexed planner would spend on messages it never reads.  Once
+        # subscribed it stays so: the turn streaming when follow.odometry is
+        # turned off is still indexed by odometry.
+        if self._odom_sub is None and self._settings.follow:
+            self._odom_sub = self._subscription(Odometry, interface.ODOM, self._on_odom,
+                                                interface.DEFAULT)
 
     def _on_odom(self, msg: Odometry):
         # Only copied here: the follower checks it when it uses it.
