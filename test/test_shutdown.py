@@ -104,14 +104,36 @@ def _one_round(tmp_path, number, delay):
     return outcome, logs
 
 
+def _dds_teardown_hang(status, log) -> bool:
+    """
+    Tell whether a process was ended by its teardown watchdog inside rclpy's DDS teardown.
+
+    Two participants leaving at the same instant can deadlock Fast DDS while
+    one is destroyed (entry._teardown; the field demo stops its processes one
+    at a time for this).  The node then ends itself TEARDOWN_DEADLINE (3 s)
+    after the signal, status 1, its stacks on stderr: the documented exit
+    (README, "The planner node"): seen once in 38 CI runs here (over a
+    thousand processes stopped), the simulator stuck in Node.destroy_node.
+    """
+    dump = log[log.rfind('Timeout (0:00:03)!'):] if 'Timeout (0:00:03)!' in log else ''
+    return status == 1 and 'in _teardown' in dump and any(
+        f'in {name}' in dump for name in ('destroy_node', 'try_shutdown', 'shutdown'))
+
+
 def test_ctrl_c_stops_the_planner_and_the_simulator_within_5_s_every_time(tmp_path):
-    slowest = 0.0
+    slowest, hangs = 0.0, []
     for number in range(ROUNDS):
         # Different moments: on a pass, at a pass end, in a turn.
         outcome, logs = _one_round(tmp_path, number, delay=0.05 + 1.9 * number / (ROUNDS - 1))
         for name, (status, seconds) in outcome.items():
-            assert status == 0, (f'round {number}: the {name} exited with {status} '
-                                 f'{seconds:.2f} s after SIGINT:\n{logs[name][-3000:]}')
+            # Exited within DEADLINE (None: it did not), cleanly, or by the
+            # watchdog of a teardown stuck in DDS; never by a traceback.
+            if _dds_teardown_hang(status, logs[name]):
+                hangs.append(f'round {number}, the {name}, {seconds:.2f} s')
+            else:
+                assert status == 0, (f'round {number}: the {name} exited with {status} '
+                                     f'{seconds:.2f} s after SIGINT:\n{logs[name][-3000:]}')
             assert 'Traceback' not in logs[name], logs[name][-3000:]
             slowest = max(slowest, seconds)
-    print(f'slowest exit after SIGINT: {slowest:.2f} s')
+    print(f'slowest exit after SIGINT: {slowest:.2f} s; ended by the teardown watchdog '
+          f'(a DDS deadlock): {hangs or "none"}')
