@@ -48,6 +48,8 @@ bench: $(STAMP)
 	$(PY) bench/bench_auto.py
 	$(PY) bench/bench_node.py
 	$(PY) bench/bench_cpu.py
+	$(PY) bench/bench_footprint.py
+	$(PY) bench/bench_field_turns.py
 
 clean:
 	rm -rf $(VENV) build install log out
