@@ -18,8 +18,9 @@ Ctrl-C stops the planner and the simulator within seconds, every time.
 Both run as users run them, as processes, driving a field in sim time (the
 simulator as fast as the planner answers, so that a callback is running when
 the signal comes).  Each pair gets SIGINT at the same instant, at a different
-moment of the drive, six times; each process must exit 0 within
-``DEADLINE``, with no traceback.
+moment of the drive, six times; each process must exit within ``DEADLINE``,
+with no traceback: 0, or 1 from the watchdog of a teardown stuck in DDS
+(``_dds_teardown_hang``).
 """
 
 import os
@@ -30,6 +31,8 @@ import sys
 import time
 
 import pytest
+
+from headland_turns.ros.entry import TEARDOWN_DEADLINE
 
 pytestmark = pytest.mark.ros
 
@@ -111,13 +114,15 @@ def _dds_teardown_hang(status, log) -> bool:
     Two participants leaving at the same instant can deadlock Fast DDS while
     one is destroyed (entry._teardown; the field demo stops its processes one
     at a time for this).  The node then ends itself TEARDOWN_DEADLINE (3 s)
-    after the signal, status 1, its stacks on stderr: the documented exit
+    into its teardown, status 1, its stacks on stderr: the documented exit
     (README, "The planner node"): seen once in 38 CI runs here (over a
     thousand processes stopped), the simulator stuck in Node.destroy_node.
     """
-    dump = log[log.rfind('Timeout (0:00:03)!'):] if 'Timeout (0:00:03)!' in log else ''
+    # faulthandler's header for dump_traceback_later(TEARDOWN_DEADLINE).
+    header = f'Timeout (0:00:{round(TEARDOWN_DEADLINE):02d})!'
+    dump = log[log.rfind(header):] if header in log else ''
     return status == 1 and 'in _teardown' in dump and any(
-        f'in {name}' in dump for name in ('destroy_node', 'try_shutdown', 'shutdown'))
+        f'in {name}' in dump for name in ('destroy_node', 'try_shutdown'))
 
 
 def test_ctrl_c_stops_the_planner_and_the_simulator_within_5_s_every_time(tmp_path):
