@@ -372,6 +372,20 @@ def test_a_trailed_implement_is_on_a_next_pass_given_as_a_pose(goal):
     assert abs(lateral) > 0.05 or abs(heading) > math.radians(0.5)
 
 
+def test_a_trailed_pose_turn_checks_only_turns_it_would_drive():
+    # The run-in's first plan, without the run-in, only guesses its length:
+    # the boundary check sweeps the turns with their run-in alone, the one
+    # returned last (it was swept twice as many times before).
+    from headland_turns.core.headland import fit_pose_turn
+    machine = fp.machine_for(None, fp.Trailed(6.0, 4.0, 0.5))
+    req = TurnRequest('auto', 16.0, RMIN, SPEED)
+    fit = fit_pose_turn(req, (-4.0, 12.0, 2.8), machine, Boundary(BIG), report=True)
+    assert fit.run_in > 0.0
+    assert [(t.length, t.run_in, t.fits) for t in fit.tried] == [
+        (fit.turn.length, 0.0, True)]
+    assert fit.clearance.distance > 0.0
+
+
 def test_auto_that_may_slow_down_offers_a_shallower_turn_for_a_fence_ahead():
     limits = SteeringLimits(0.6, 0.5)
     req = TurnRequest('auto', 6.0, RMIN, 3.0, limits=limits, min_speed=0.5)
