@@ -371,31 +371,37 @@ def _pose_with_run_in(request: TurnRequest, goal: tuple, machine: Machine, tol: 
     x, y, yaw = goal
     c, s = math.cos(yaw), math.sin(yaw)
     d = 0.0
-    # The first plan, without the run-in, only guesses d from its end angle:
-    # checked against the boundary, it cost a sweep of a turn never driven
-    # (half of what a trailed implement's footprint cost per turn of the
-    # shipped field, bench_field_turns).  Every plan after it is checked,
-    # the one returned included.
-    guessing = fits is not None
-    for _ in range(_RUN_IN_STEPS + guessing):
+    if fits is not None:
+        # The turn without a run-in only guesses d from its end angle:
+        # checked against the boundary, it cost a sweep of a turn never
+        # driven (half of what a trailed implement's footprint cost per turn
+        # of the shipped field, bench_field_turns).  Every plan below is
+        # checked, the one returned included.
+        need = _run_in_for(trailer_end_angle(plan_pose_turn(request, x, y, yaw), machine, tol),
+                           machine)
+        d = _past(need) if need > 0.0 else 0.0
+    for _ in range(_RUN_IN_STEPS):
         # The inner turn's frame is the turn frame moved d ahead along the pass.
         # An aligned goal stays aligned (x = 0): the default edge, x = 0, is
         # stricter than x = -d, and lets plan_turn plan it as for a width.
         inner_x = x - d * c - d
         edge = None if d == 0.0 or (x == 0.0 and inner_x == 0.0) else CropEdge(-d, 0.0, x - d, y)
         inner = plan_pose_turn(request, inner_x, y - d * s, yaw, edge=edge,
-                               fits=None if fits is None or guessing else (
+                               fits=None if fits is None else (
                                    lambda t, d=d: fits(_padded(t, d))))
         psi = trailer_end_angle(inner, machine, tol)
         need = _run_in_for(psi, machine)
-        if need <= d and not guessing:
+        if need <= d:
             return _padded(inner, d), d, psi
-        guessing = False
-        if need > d:
-            d = need * (1.0 + _RUN_IN_RTOL) + _RUN_IN_RTOL
+        d = _past(need)
     raise ValueError(f'the run-in of the trailed implement to this next-pass pose did not '
                      f'settle in {_RUN_IN_STEPS} plans (last {d:.6g} m): give the width, or a '
                      f'pose with more room')
+
+
+def _past(need: float) -> float:
+    """Return the next run-in to plan for: ``need`` and the run-in's resolution beyond it, m."""
+    return need * (1.0 + _RUN_IN_RTOL) + _RUN_IN_RTOL
 
 
 def _require_depth(request: TurnRequest, turn: Turn, d: float) -> None:
